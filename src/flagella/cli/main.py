@@ -1,0 +1,70 @@
+"""The ``flagella`` command: a thin shell over the Python API.
+
+Each sub-command lives in its own module ``flagella.cli.<name>`` with two functions,
+``register(subparsers)`` (adds its parser and sets ``func``) and ``run(args) -> int``.
+Any :class:`~flagella.errors.FlagellaError` becomes a one-paragraph message on stderr
+and exit code 2; no traceback reaches the user for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from flagella import __version__
+from flagella.errors import FlagellaError
+
+__all__ = ["main", "build_parser", "COMMANDS"]
+
+#: Sub-command modules, in the order ``flagella --help`` lists them.
+COMMANDS = ("demo", "analyze", "track", "theory", "simulate", "sweep", "fit")
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose usage errors exit with code 2 and a clear message."""
+
+    def error(self, message: str) -> None:  # pragma: no cover - argparse path
+        self.print_usage(sys.stderr)
+        self.exit(2, f"flagella: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the top-level parser with every available sub-command."""
+    parser = _Parser(
+        prog="flagella",
+        description="Tracking, waveform analysis, theory and simulation of beating flagella.",
+    )
+    parser.add_argument("--version", action="version", version=f"flagella {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMANDS:
+        modname = f"flagella.cli.{name}"
+        try:
+            mod = importlib.import_module(modname)
+        except ModuleNotFoundError as exc:
+            if exc.name == modname:  # command not built yet in this tree
+                continue
+            raise
+        mod.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except FlagellaError as exc:
+        print(f"flagella {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"flagella {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

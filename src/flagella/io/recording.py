@@ -1,0 +1,109 @@
+"""The in-memory form of one recording: tracked midlines (or only a curvature kymograph).
+
+Data conventions (written down once, used everywhere):
+
+* ``midlines_um`` : ndarray, shape (T, N, 2), µm. Frame ``t``, point ``i`` (0 at the head
+  end, increasing toward the tip), coordinates (x, y). NaN marks a point not tracked.
+* ``curvature_per_um`` : ndarray, shape (T, M), 1/µm, positive for counter-clockwise bends.
+* ``head_um`` : ndarray, shape (T, 2), µm, head (or tether) position per frame, optional.
+* ``tether_um`` : ndarray, shape (2,), µm, the fixed point the cell rotates about, optional.
+* ``fps`` : frames per second (Hz).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flagella.errors import InputError
+
+__all__ = ["Recording"]
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One recording, either as midlines or as a curvature kymograph.
+
+    Parameters
+    ----------
+    fps : float or None
+        Frame rate in frames per second (Hz). ``None`` when the source did not carry it.
+    midlines_um : ndarray, shape (T, N, 2), µm, optional
+        Tracked midlines, head first, NaN for untracked points.
+    curvature_per_um : ndarray, shape (T, M), 1/µm, optional
+        A curvature kymograph, used when no midlines are available.
+    curvature_ds_um : float, optional
+        Arclength spacing of ``curvature_per_um`` columns in µm (default 0.9 µm, the paper's).
+    head_um : ndarray, shape (T, 2), µm, optional
+        Head position per frame.
+    tether_um : ndarray, shape (2,), µm, optional
+        Tether point (the point the cell rotates about).
+    source : str
+        Where the data came from (file name), used in messages.
+    meta : dict
+        Anything else the reader found (pixel size, tracking quality, ...).
+    """
+
+    fps: float | None
+    midlines_um: np.ndarray | None = None
+    curvature_per_um: np.ndarray | None = None
+    curvature_ds_um: float = 0.9
+    head_um: np.ndarray | None = None
+    tether_um: np.ndarray | None = None
+    source: str = "<array>"
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.midlines_um is None and self.curvature_per_um is None:
+            raise InputError(f"{self.source}: neither midlines nor a curvature kymograph given")
+        if self.midlines_um is not None:
+            m = np.asarray(self.midlines_um, dtype=float)
+            if m.ndim != 3 or m.shape[2] != 2:
+                raise InputError(
+                    f"{self.source}: midlines must have shape (frames, points, 2), got {m.shape}"
+                )
+            if np.isinf(m).any():
+                t = int(np.argwhere(np.isinf(m))[0, 0])
+                raise InputError(f"{self.source}: infinite coordinate in frame {t}")
+            object.__setattr__(self, "midlines_um", m)
+        if self.curvature_per_um is not None:
+            c = np.asarray(self.curvature_per_um, dtype=float)
+            if c.ndim != 2:
+                raise InputError(
+                    f"{self.source}: a curvature kymograph must have shape (frames, points), "
+                    f"got {c.shape}"
+                )
+            if not np.isfinite(c).all():
+                t = int(np.argwhere(~np.isfinite(c))[0, 0])
+                raise InputError(
+                    f"{self.source}: curvature kymograph has NaN or infinite values in frame {t};"
+                    " fill or trim them first"
+                )
+            object.__setattr__(self, "curvature_per_um", c)
+        if self.fps is not None and not (np.isfinite(self.fps) and self.fps > 0):
+            raise InputError(f"{self.source}: fps must be a positive number, got {self.fps}")
+        for name in ("head_um", "tether_um"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, np.asarray(v, dtype=float))
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames T."""
+        if self.midlines_um is not None:
+            return int(self.midlines_um.shape[0])
+        return int(self.curvature_per_um.shape[0])
+
+    @property
+    def has_positions(self) -> bool:
+        """True when midlines (not only curvature) are available."""
+        return self.midlines_um is not None
+
+    def with_fps(self, fps: float | None) -> Recording:
+        """Return a copy with ``fps`` replaced (when ``fps`` is not None)."""
+        if fps is None:
+            return self
+        from dataclasses import replace
+
+        return replace(self, fps=float(fps))

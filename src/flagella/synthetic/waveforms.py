@@ -1,0 +1,289 @@
+"""Prescribed flagellar beats with known ground truth.
+
+The curvature wave is eq. S9 of the paper with the second harmonic at twice the
+fundamental frequency (S9 as printed puts it at ω0, a misprint; eq. 2 and Fig. 1e
+put it at 2ω0)::
+
+    C(s, t) = C0(t) + C1(t) cos(k s − ω0 t) + C2(t) cos(k s − 2 ω0 t + φ(t))
+
+with ``ω0 = 2π f0`` (``f0 = beat_hz``) and ``k = 2π / λ``. The shape is integrated from
+the head end (eq. S10) with the head clamped to the body axis, whose angle ψ0(t) turns
+rigidly about the tether point with a prescribed rotation velocity Ω(t) (Hz,
+counter-clockwise positive): ψ0(t) = ψ0(0) + 2π ∫ Ω dt.
+
+Amplitudes, phase and mean curvature may drift in time: pass a callable of time (s)
+instead of a number.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flagella.errors import ParameterError
+from flagella.io.recording import Recording
+
+__all__ = [
+    "SyntheticBeat",
+    "SyntheticRecording",
+    "curvature_wave",
+    "shapes_from_curvature",
+    "synthetic_recording",
+]
+
+TimeFunction = float | Callable[[np.ndarray], np.ndarray]
+
+
+def _eval(f: TimeFunction, t: np.ndarray) -> np.ndarray:
+    if callable(f):
+        return np.broadcast_to(np.asarray(f(t), dtype=float), t.shape).copy()
+    return np.full(t.shape, float(f))
+
+
+@dataclass(frozen=True)
+class SyntheticBeat:
+    """Parameters of a prescribed beat (defaults: a typical tethered human sperm).
+
+    Parameters
+    ----------
+    beat_hz : float
+        Fundamental beat frequency f0 in Hz (ω0 = 2π f0).
+    c1_per_um, c2_per_um, c0_per_um : float or callable
+        First-, second-harmonic and mean curvature amplitudes in 1/µm (callables of t in s).
+    phi_rad : float or callable
+        Second-harmonic phase φ in rad (callable of t in s).
+    wavelength_um : float
+        Wavelength λ in µm (k = 2π/λ).
+    length_um : float
+        Flagellar length L (tracked part) in µm.
+    head_offset_um : float
+        Distance from the tether point to the first flagellar point (head + neck), µm.
+    rotation_hz : float or callable
+        Rigid rotation velocity Ω(t) about the tether in Hz, counter-clockwise positive.
+    body_angle0_rad : float
+        Initial angle of the body axis to the x axis.
+    """
+
+    beat_hz: float = 20.0
+    c1_per_um: TimeFunction = 0.10
+    c2_per_um: TimeFunction = 0.03
+    phi_rad: TimeFunction = 1.0
+    c0_per_um: TimeFunction = 0.004
+    wavelength_um: float = 45.0
+    length_um: float = 40.0
+    head_offset_um: float = 5.0
+    rotation_hz: TimeFunction = 0.3
+    body_angle0_rad: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name in ("beat_hz", "wavelength_um", "length_um"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ParameterError(f"SyntheticBeat.{name} must be > 0, got {v}")
+        if self.head_offset_um < 0:
+            raise ParameterError(
+                f"SyntheticBeat.head_offset_um must be >= 0, got {self.head_offset_um}"
+            )
+
+
+def curvature_wave(
+    s_um: np.ndarray, t_s: np.ndarray, beat: SyntheticBeat
+) -> np.ndarray:
+    """Curvature C(s, t) of the prescribed beat.
+
+    Parameters
+    ----------
+    s_um : ndarray, shape (M,), µm
+        Arclength from the head end.
+    t_s : ndarray, shape (T,), s
+        Times.
+    beat : SyntheticBeat
+
+    Returns
+    -------
+    ndarray, shape (T, M), 1/µm
+    """
+    s = np.asarray(s_um, dtype=float)[None, :]
+    t = np.asarray(t_s, dtype=float)
+    w = 2 * np.pi * beat.beat_hz
+    k = 2 * np.pi / beat.wavelength_um
+    c0, c1, c2, phi = (_eval(f, t)[:, None] for f in
+                       (beat.c0_per_um, beat.c1_per_um, beat.c2_per_um, beat.phi_rad))
+    tt = t[:, None]
+    return c0 + c1 * np.cos(k * s - w * tt) + c2 * np.cos(k * s - 2 * w * tt + phi)
+
+
+def _tangent_angle(s: np.ndarray, t: np.ndarray, beat: SyntheticBeat) -> np.ndarray:
+    """ψ(s,t) − ψ0(t) = ∫0^s C ds', in closed form. Shape (T, M)."""
+    w = 2 * np.pi * beat.beat_hz
+    k = 2 * np.pi / beat.wavelength_um
+    c0, c1, c2, phi = (_eval(f, t)[:, None] for f in
+                       (beat.c0_per_um, beat.c1_per_um, beat.c2_per_um, beat.phi_rad))
+    tt = t[:, None]
+    ss = s[None, :]
+    a1 = (np.sin(k * ss - w * tt) - np.sin(-w * tt)) / k
+    a2 = (np.sin(k * ss - 2 * w * tt + phi) - np.sin(-2 * w * tt + phi)) / k
+    return c0 * ss + c1 * a1 + c2 * a2
+
+
+def shapes_from_curvature(
+    angle_rel: np.ndarray, s_fine: np.ndarray, origin: np.ndarray, body_angle: np.ndarray
+) -> np.ndarray:
+    """Integrate tangent angles into positions (eq. S10), trapezoidal rule.
+
+    Parameters
+    ----------
+    angle_rel : ndarray, shape (T, M)
+        Tangent angle relative to the body axis, rad.
+    s_fine : ndarray, shape (M,), µm
+        Arclength grid (fine, starting at 0).
+    origin : ndarray, shape (T, 2), µm
+        Position of the first point.
+    body_angle : ndarray, shape (T,), rad
+        Body-axis angle ψ0(t).
+
+    Returns
+    -------
+    ndarray, shape (T, M, 2), µm
+    """
+    psi = angle_rel + body_angle[:, None]
+    ds = np.diff(s_fine)[None, :]
+    cx, cy = np.cos(psi), np.sin(psi)
+    x = np.concatenate([np.zeros((psi.shape[0], 1)),
+                        np.cumsum(0.5 * (cx[:, 1:] + cx[:, :-1]) * ds, axis=1)], axis=1)
+    y = np.concatenate([np.zeros((psi.shape[0], 1)),
+                        np.cumsum(0.5 * (cy[:, 1:] + cy[:, :-1]) * ds, axis=1)], axis=1)
+    return np.stack([x + origin[:, :1], y + origin[:, 1:2]], axis=2)
+
+
+@dataclass(frozen=True)
+class SyntheticRecording:
+    """A synthetic recording and its ground truth.
+
+    Attributes
+    ----------
+    recording : Recording
+        What a tracker would deliver (noisy, with missing points).
+    time_s : ndarray, shape (T,)
+    s_um : ndarray, shape (N,)
+        True arclength of each output point.
+    midlines_true_um : ndarray, shape (T, N, 2)
+        Noise-free midlines at ``s_um``.
+    truth : dict of ndarray, shape (T,)
+        ``c0_per_um, c1_per_um, c2_per_um, phi_rad, rotation_hz, body_angle_rad``.
+    beat : SyntheticBeat
+    tether_um : ndarray, shape (2,)
+    head_um : ndarray, shape (T, 2)
+        Head centre (midway between tether and first flagellar point).
+    """
+
+    recording: Recording
+    time_s: np.ndarray
+    s_um: np.ndarray
+    midlines_true_um: np.ndarray
+    truth: dict = field(repr=False)
+    beat: SyntheticBeat = field(default_factory=SyntheticBeat)
+    tether_um: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    head_um: np.ndarray | None = None
+
+
+def synthetic_recording(
+    beat: SyntheticBeat | None = None,
+    *,
+    duration_s: float = 10.0,
+    fps: float = 500.0,
+    point_spacing_um: float = 0.9,
+    noise_um: float = 0.0,
+    tip_missing_max_points: int = 0,
+    dropout_fraction: float = 0.0,
+    tether_um: tuple[float, float] = (0.0, 0.0),
+    fine_step_um: float = 0.05,
+    seed: int | None = 0,
+) -> SyntheticRecording:
+    """Make a tethered-sperm recording with known harmonics and rotation.
+
+    Parameters
+    ----------
+    beat : SyntheticBeat, optional
+        The prescribed beat; defaults to :class:`SyntheticBeat()`.
+    duration_s : float
+        Length of the recording in s.
+    fps : float
+        Frame rate in Hz.
+    point_spacing_um : float
+        Arclength spacing of the output midline points, µm.
+    noise_um : float
+        Standard deviation of Gaussian tracking noise on each coordinate, µm.
+    tip_missing_max_points : int
+        Per frame, a random number in [0, this] of points is cut from the tip.
+    dropout_fraction : float
+        Fraction of interior points (not the first) randomly set to NaN.
+    tether_um : (float, float)
+        Tether point, µm.
+    fine_step_um : float
+        Integration step of the shape, µm.
+    seed : int or None
+        Seed of the random generator (noise, missing points).
+
+    Returns
+    -------
+    SyntheticRecording
+    """
+    beat = beat or SyntheticBeat()
+    if duration_s <= 0 or fps <= 0:
+        raise ParameterError(f"duration_s and fps must be > 0, got {duration_s}, {fps}")
+    rng = np.random.default_rng(seed)
+    n_t = int(round(duration_s * fps))
+    t = np.arange(n_t) / fps
+    n_fine = int(np.ceil(beat.length_um / fine_step_um)) + 1
+    s_fine = np.linspace(0.0, beat.length_um, n_fine)
+    s_out = np.arange(0.0, beat.length_um + 1e-9, point_spacing_um)
+
+    omega = _eval(beat.rotation_hz, t)
+    # body angle: exact integral of Ω where Ω is constant, trapezoid otherwise (fine at fps)
+    body = beat.body_angle0_rad + 2 * np.pi * np.concatenate(
+        [[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) / fps)]
+    )
+    tether = np.asarray(tether_um, dtype=float)
+    axis = np.stack([np.cos(body), np.sin(body)], axis=1)
+    origin = tether[None, :] + beat.head_offset_um * axis
+    head = tether[None, :] + 0.5 * beat.head_offset_um * axis
+
+    # integrate in chunks to bound memory for long recordings
+    true = np.empty((n_t, len(s_out), 2))
+    chunk = max(1, 2_000_000 // n_fine)
+    for a in range(0, n_t, chunk):
+        b = min(n_t, a + chunk)
+        ang = _tangent_angle(s_fine, t[a:b], beat)
+        pos = shapes_from_curvature(ang, s_fine, origin[a:b], body[a:b])
+        true[a:b, :, 0] = np.stack([np.interp(s_out, s_fine, p) for p in pos[:, :, 0]])
+        true[a:b, :, 1] = np.stack([np.interp(s_out, s_fine, p) for p in pos[:, :, 1]])
+
+    obs = true + (rng.normal(0.0, noise_um, true.shape) if noise_um > 0 else 0.0)
+    if tip_missing_max_points > 0:
+        cut = rng.integers(0, tip_missing_max_points + 1, n_t)
+        idx = np.arange(len(s_out))[None, :]
+        obs[idx >= (len(s_out) - cut)[:, None]] = np.nan
+    if dropout_fraction > 0:
+        drop = rng.random((n_t, len(s_out))) < dropout_fraction
+        drop[:, 0] = False
+        obs[drop] = np.nan
+
+    truth = {
+        "c0_per_um": _eval(beat.c0_per_um, t),
+        "c1_per_um": _eval(beat.c1_per_um, t),
+        "c2_per_um": _eval(beat.c2_per_um, t),
+        "phi_rad": _eval(beat.phi_rad, t),
+        "rotation_hz": omega,
+        "body_angle_rad": body,
+    }
+    rec = Recording(
+        fps=fps, midlines_um=obs, head_um=head, tether_um=tether, source="<synthetic>",
+        meta={"synthetic": True},
+    )
+    return SyntheticRecording(
+        recording=rec, time_s=t, s_um=s_out, midlines_true_um=true, truth=truth, beat=beat,
+        tether_um=tether, head_um=head,
+    )
