@@ -49,7 +49,9 @@ class SyntheticBeat:
     Parameters
     ----------
     beat_hz : float
-        Fundamental beat frequency f0 in Hz (ω0 = 2π f0).
+        Fundamental beat frequency f0 in Hz (ω0 = 2π f0). The default, 19.7 Hz, is near
+        the paper's 20 Hz but not commensurate with 500 frames/s, so that successive beats
+        sample different phases (as in real recordings).
     c1_per_um, c2_per_um, c0_per_um : float or callable
         First-, second-harmonic and mean curvature amplitudes in 1/µm (callables of t in s).
     phi_rad : float or callable
@@ -66,7 +68,7 @@ class SyntheticBeat:
         Initial angle of the body axis to the x axis.
     """
 
-    beat_hz: float = 20.0
+    beat_hz: float = 19.7
     c1_per_um: TimeFunction = 0.10
     c2_per_um: TimeFunction = 0.03
     phi_rad: TimeFunction = 1.0

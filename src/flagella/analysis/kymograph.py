@@ -1,0 +1,147 @@
+"""From midlines to a gap-free curvature kymograph over the arclength tracked in
+(nearly) all frames (Methods, "Flagellar curvature"; Suppl. Fig. 1)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flagella.analysis.curvature import curvature_three_point
+from flagella.analysis.resample import resample_midlines
+from flagella.errors import InputError
+
+__all__ = ["Kymograph", "kymograph_from_midlines", "fill_gaps_in_time"]
+
+
+@dataclass(frozen=True)
+class Kymograph:
+    """A curvature kymograph and how it was obtained.
+
+    Attributes
+    ----------
+    curvature_per_um : ndarray, shape (T, M)
+        C(s, t), 1/µm, positive for counter-clockwise bends; no NaN.
+    s_um : ndarray, shape (M,)
+        Arclength from the first tracked point, µm.
+    points_um : ndarray, shape (T, M + 2, 2) or None
+        Resampled midlines over the analysed range (gaps filled), µm.
+    points_s_um : ndarray, shape (M + 2,) or None
+    lengths_um : ndarray, shape (T,) or None
+        Tracked length of each frame.
+    tracked_length_um : float
+        Length of the analysed range (last resampled point), µm.
+    filled_fraction : float
+        Fraction of kymograph values that were filled in by interpolation in time.
+    empty_frames : ndarray of int
+        Frames without any tracked point.
+    warnings : list of str
+    """
+
+    curvature_per_um: np.ndarray
+    s_um: np.ndarray
+    points_um: np.ndarray | None = None
+    points_s_um: np.ndarray | None = None
+    lengths_um: np.ndarray | None = None
+    tracked_length_um: float = float("nan")
+    filled_fraction: float = 0.0
+    empty_frames: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    warnings: list = field(default_factory=list)
+
+
+def fill_gaps_in_time(values: np.ndarray) -> tuple[np.ndarray, int]:
+    """Fill NaN along axis 0 by linear interpolation (nearest value beyond the ends).
+
+    Parameters
+    ----------
+    values : ndarray, shape (T, ...)
+
+    Returns
+    -------
+    filled : ndarray, same shape
+    n_filled : int
+    """
+    v = np.array(values, dtype=float, copy=True)
+    flat = v.reshape(v.shape[0], -1)
+    bad = ~np.isfinite(flat)
+    n = int(bad.sum())
+    if n:
+        t = np.arange(flat.shape[0])
+        for j in np.flatnonzero(bad.any(axis=0)):
+            ok = ~bad[:, j]
+            if ok.any():
+                flat[bad[:, j], j] = np.interp(t[bad[:, j]], t[ok], flat[ok, j])
+    return flat.reshape(v.shape), n
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    d = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
+
+
+def kymograph_from_midlines(
+    midlines_um: np.ndarray,
+    *,
+    ds_um: float = 0.9,
+    min_coverage: float = 0.95,
+    max_gap_frames: int = 10,
+    max_empty_fraction: float = 0.05,
+    source: str = "<midlines>",
+) -> Kymograph:
+    """Resample, pick the arclength range tracked in ≥ ``min_coverage`` of frames, fill
+    the rest by interpolation in time, and compute the curvature.
+
+    Raises
+    ------
+    InputError
+        When too many frames (or too long a run of frames) have no tracked point, or the
+        commonly tracked range is too short for a curvature (fewer than 3 points).
+    """
+    pts, s, lengths = resample_midlines(midlines_um, ds_um=ds_um)
+    n_t = pts.shape[0]
+    empty = ~np.isfinite(lengths)
+    warnings: list[str] = []
+    if empty.all():
+        raise InputError(f"{source}: no frame has any tracked point")
+    if empty.any():
+        runs = _runs(empty)
+        longest = max(b - a for a, b in runs)
+        frac = empty.mean()
+        where = ", ".join(f"{a}" if b - a == 1 else f"{a}-{b - 1}" for a, b in runs[:5])
+        if longest > max_gap_frames or frac > max_empty_fraction:
+            raise InputError(
+                f"{source}: {int(empty.sum())} of {n_t} frames have no tracked point "
+                f"(frames {where}{', ...' if len(runs) > 5 else ''}; longest run {longest} "
+                f"frames). At most {max_gap_frames} frames in a row and "
+                f"{max_empty_fraction:.0%} in all are filled in; trim the recording to the "
+                "tracked part or re-track it"
+            )
+        warnings.append(
+            f"{int(empty.sum())} frames without tracked points (frames {where}) were filled "
+            "by interpolation in time"
+        )
+    n_pts = np.isfinite(pts[..., 0]).sum(axis=1)  # per frame
+    counts = np.sort(n_pts[~empty])
+    q = int(np.floor((1 - min_coverage) * len(counts)))
+    m = int(counts[min(q, len(counts) - 1)])
+    if m < 3:
+        raise InputError(
+            f"{source}: the arclength tracked in {min_coverage:.0%} of the frames is "
+            f"{max(m - 1, 0) * ds_um:.1f} µm, too short for a curvature (>= 3 points, "
+            f"{2 * ds_um:.1f} µm); check the tracking or lower min_coverage"
+        )
+    pts = pts[:, :m]
+    short = (n_pts < m) & ~empty
+    if short.any():
+        warnings.append(
+            f"{int(short.sum())} frames ({short.mean():.1%}) tracked shorter than the analysed "
+            f"{(m - 1) * ds_um:.1f} µm; their missing tips were filled by interpolation in time"
+        )
+    pts, n_fill = fill_gaps_in_time(pts)
+    curv = curvature_three_point(pts)
+    return Kymograph(
+        curvature_per_um=curv, s_um=s[1 : m - 1], points_um=pts, points_s_um=s[:m],
+        lengths_um=lengths, tracked_length_um=float(s[m - 1]),
+        filled_fraction=n_fill / (2 * pts.shape[0] * pts.shape[1]),
+        empty_frames=np.flatnonzero(empty), warnings=warnings,
+    )

@@ -1,0 +1,118 @@
+"""Parameters of the waveform analysis, with the paper's values as defaults."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+from flagella.errors import ParameterError
+
+__all__ = ["AnalysisParams"]
+
+
+@dataclass(frozen=True)
+class AnalysisParams:
+    """Every tunable of :func:`flagella.analysis.pipeline.analyze` (paper defaults).
+
+    Parameters
+    ----------
+    ds_um : float
+        Arclength resampling step Δs in µm (Methods, "Flagellar curvature": 0.9 µm).
+    min_coverage : float
+        The analysed arclength range is the one tracked in at least this fraction of the
+        frames (Methods: "tracked for all frames"; 0.95 tolerates a few short frames,
+        whose missing values are filled by linear interpolation in time and reported).
+    max_gap_frames : int
+        Longest run of frames without any tracked point that is filled in (else an error).
+    max_empty_fraction : float
+        Largest fraction of frames without any tracked point that is filled in.
+    s0_um : tuple of float
+        Arclengths (µm from the first tracked point) for spectra and spectrograms
+        (Fig. 1d,e: 15 and 25 µm).
+    reference_s0_um : float
+        The arclength whose spectrogram defines φ0 and the summary values (Suppl. Fig. 4:
+        25 µm); the largest s0 inside the tracked range is used when it is beyond it.
+    window_frames : int
+        Spectrogram window W in frames (Methods: 250).
+    hop_frames : int
+        Spectrogram step in frames (Methods: 30).
+    min_beat_hz, max_beat_hz : float
+        Search range of the fundamental, Hz.
+    rotation_sigma_s : float
+        Standard deviation of the Gaussian that smooths the rotation angle, s
+        (Methods, "Rotation velocity": width 1 s).
+    n_noise_realisations : int
+        Realisations of random curvature for the mode-significance test (Suppl. Fig. 2).
+    significance_sigmas : float
+        A mode is significant when its eigenvalue exceeds the random one of the same rank
+        by this many standard deviations of the random eigenvalue.
+    phase_bins : int
+        Bins of the limit-cycle phase α for ω(α) (Fig. 2e).
+    drag_ratio : float
+        ξ⊥/ξ∥ for the dissipated power (1.81, bull sperm).
+    xi_par_fn_s_per_um2 : float
+        ξ∥ in fN·s/µm² (0.69).
+    seed : int
+        Seed of the random generator of the significance test.
+    """
+
+    ds_um: float = 0.9
+    min_coverage: float = 0.95
+    max_gap_frames: int = 10
+    max_empty_fraction: float = 0.05
+    s0_um: tuple[float, ...] = (15.0, 25.0)
+    reference_s0_um: float = 25.0
+    window_frames: int = 250
+    hop_frames: int = 30
+    min_beat_hz: float = 2.0
+    max_beat_hz: float = 120.0
+    rotation_sigma_s: float = 1.0
+    n_noise_realisations: int = 10
+    significance_sigmas: float = 3.0
+    phase_bins: int = 36
+    drag_ratio: float = 1.81
+    xi_par_fn_s_per_um2: float = 0.69
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "s0_um", tuple(float(s) for s in self.s0_um))
+        positive = ("ds_um", "window_frames", "hop_frames", "min_beat_hz", "max_beat_hz",
+                    "rotation_sigma_s", "n_noise_realisations", "phase_bins", "drag_ratio",
+                    "xi_par_fn_s_per_um2")
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"analysis parameter {name} must be > 0, got {v!r}")
+        if not 0 < self.min_coverage <= 1:
+            raise ParameterError(f"min_coverage must be in (0, 1], got {self.min_coverage}")
+        if not 0 <= self.max_empty_fraction < 1:
+            raise ParameterError(
+                f"max_empty_fraction must be in [0, 1), got {self.max_empty_fraction}"
+            )
+        if self.window_frames < 16:
+            raise ParameterError(f"window_frames must be >= 16, got {self.window_frames}")
+        if self.min_beat_hz >= self.max_beat_hz:
+            raise ParameterError("min_beat_hz must be below max_beat_hz")
+        if not self.s0_um or any(s <= 0 for s in self.s0_um):
+            raise ParameterError(f"s0_um must be positive arclengths, got {self.s0_um}")
+
+    @property
+    def xi_par(self) -> float:
+        """ξ∥ in nN·s/µm² (internal units)."""
+        return self.xi_par_fn_s_per_um2 * 1e-6
+
+    @property
+    def xi_perp(self) -> float:
+        """ξ⊥ in nN·s/µm² (internal units)."""
+        return self.xi_par * self.drag_ratio
+
+    def to_dict(self) -> dict:
+        """Plain dict of the parameters (for summary.json)."""
+        d = asdict(self)
+        d["s0_um"] = list(self.s0_um)
+        return d
+
+    @classmethod
+    def field_names(cls) -> list[str]:
+        """Names of all parameters."""
+        return [f.name for f in fields(cls)]

@@ -1,0 +1,355 @@
+"""The complete waveform analysis of one recording (issue "Foundation"; the paper's
+Results and Methods sections, Suppl. Figs. 1–5).
+
+:func:`analyze` runs every step on a :class:`~flagella.io.recording.Recording` and
+returns an :class:`AnalysisResult` holding every array and the ``summary`` dict that
+``flagella analyze`` writes to ``summary.json``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flagella.analysis.correlation import (
+    Correlation,
+    cosine_similarity,
+    second_harmonic_correlation,
+)
+from flagella.analysis.kymograph import Kymograph, kymograph_from_midlines
+from flagella.analysis.limit_cycle import LimitCycle, limit_cycle
+from flagella.analysis.modes import ShapeModes, shape_modes
+from flagella.analysis.params import AnalysisParams
+from flagella.analysis.power import DissipatedPower, dissipated_power
+from flagella.analysis.rotation import first_tracked_points, fit_tether, rotation_angle
+from flagella.analysis.rotation import rotation_velocity as _rotation_velocity
+from flagella.analysis.spectral import (
+    Spectrogram,
+    fundamental_frequency,
+    power_spectrum,
+    spectrogram,
+    wavenumber,
+    window_fundamentals,
+    window_starts,
+)
+from flagella.analysis.stimulus import StimulusComparison, compare_stimulus
+from flagella.errors import InputError
+from flagella.io.recording import Recording
+
+__all__ = ["AnalysisResult", "analyze"]
+
+
+@dataclass(frozen=True)
+class AnalysisResult:
+    """Everything :func:`analyze` computed. Arrays follow the package conventions.
+
+    Attributes
+    ----------
+    recording : Recording
+    params : AnalysisParams
+    kymograph : Kymograph
+    fundamental_hz : float
+    spectra : dict
+        ``freq_hz`` (F,) and ``psd`` (F, len(s0)) at the spectrogram arclengths.
+    spectrograms : dict of float -> Spectrogram
+        Keyed by the requested s0 (µm).
+    reference_s0_um : float
+    wavenumber_per_um : float
+    modes : ShapeModes
+    limit_cycle : LimitCycle or None
+    tether_um : ndarray (2,) or None
+    tether_estimated : bool
+    rotation_angle_rad, rotation_hz : ndarray (T,) or None
+    rotation_at_windows_hz : ndarray (K,) or None
+    correlation : Correlation or None
+    correlation_other : dict of float -> float
+        R at the other s0 with φ0 of the reference.
+    correlation_c0 : float
+    power : DissipatedPower or None
+    stimulus : StimulusComparison or None
+    summary : dict
+    warnings : list of str
+    """
+
+    recording: Recording
+    params: AnalysisParams
+    kymograph: Kymograph
+    fundamental_hz: float
+    spectra: dict
+    spectrograms: dict
+    reference_s0_um: float
+    wavenumber_per_um: float
+    modes: ShapeModes
+    limit_cycle: LimitCycle | None
+    tether_um: np.ndarray | None
+    tether_estimated: bool
+    rotation_angle_rad: np.ndarray | None
+    rotation_hz: np.ndarray | None
+    rotation_at_windows_hz: np.ndarray | None
+    correlation: Correlation | None
+    correlation_other: dict
+    correlation_c0: float
+    power: DissipatedPower | None
+    stimulus: StimulusComparison | None
+    summary: dict
+    warnings: list = field(default_factory=list)
+
+    @property
+    def time_s(self) -> np.ndarray:
+        """Frame times, s, shape (T,)."""
+        return np.arange(self.kymograph.curvature_per_um.shape[0]) / self.recording.fps
+
+
+def _circmean(a: np.ndarray, w: np.ndarray | None = None) -> tuple[float, float]:
+    z = np.exp(1j * np.asarray(a))
+    m = np.average(z, weights=w)
+    return float(np.angle(m)), float(np.sqrt(max(-2 * np.log(max(abs(m), 1e-12)), 0.0)))
+
+
+def _f(x) -> float | None:
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def analyze(
+    recording: Recording,
+    params: AnalysisParams | None = None,
+    *,
+    tether_um: tuple[float, float] | np.ndarray | None = None,
+    stimulus_time_s: float | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> AnalysisResult:
+    """Run the whole waveform analysis on one recording.
+
+    Parameters
+    ----------
+    recording : Recording
+        Midlines (T, N, 2) µm, or a curvature kymograph (T, M) 1/µm; ``fps`` must be set.
+    params : AnalysisParams, optional
+        Paper defaults when omitted.
+    tether_um : (float, float), optional
+        Tether point in µm; overrides the recording's. Estimated by a circle fit to the
+        head-end positions when neither is given.
+    stimulus_time_s : float, optional
+        Time of a stimulus (e.g. progesterone release), s; adds a before/after comparison.
+    progress : callable, optional
+        Called with a short message before each step.
+
+    Raises
+    ------
+    InputError, AnalysisError
+        For unusable input, with the source and the fix in the message.
+    """
+    p = params or AnalysisParams()
+    say = progress or (lambda msg: None)
+    src = recording.source
+    if recording.fps is None:
+        raise InputError(f"{src}: the frame rate is unknown; pass --fps (frames per second)")
+    fps = float(recording.fps)
+    warnings: list[str] = []
+    unavailable: list[str] = []
+
+    say("curvature")
+    if recording.has_positions:
+        kymo = kymograph_from_midlines(
+            recording.midlines_um, ds_um=p.ds_um, min_coverage=p.min_coverage,
+            max_gap_frames=p.max_gap_frames, max_empty_fraction=p.max_empty_fraction,
+            source=src,
+        )
+    else:
+        c = recording.curvature_per_um
+        ds = recording.curvature_ds_um
+        kymo = Kymograph(curvature_per_um=c, s_um=np.arange(c.shape[1]) * ds,
+                         tracked_length_um=float((c.shape[1] - 1) * ds))
+        unavailable += ["rotation_hz", "correlation", "power", "tether_um"]
+    warnings += kymo.warnings
+    c = kymo.curvature_per_um
+    s = kymo.s_um
+    n_t = c.shape[0]
+    starts = window_starts(n_t, window_frames=p.window_frames, hop_frames=p.hop_frames)
+
+    s0_list = [s0 for s0 in p.s0_um if s0 <= s[-1] + 1e-9]
+    for s0 in p.s0_um:
+        if s0 not in s0_list:
+            warnings.append(
+                f"s0 = {s0:g} µm lies beyond the analysed range (0–{s[-1]:.1f} µm); skipped"
+            )
+    if not s0_list:
+        s0_list = [float(s[int(round(0.66 * (len(s) - 1)))])]
+        warnings.append(f"no requested s0 inside the tracked range; using s0 = {s0_list[0]:.1f} µm")
+    ref = p.reference_s0_um if p.reference_s0_um in s0_list else max(s0_list)
+    if ref != p.reference_s0_um:
+        warnings.append(f"reference s0 {p.reference_s0_um:g} µm unavailable; using {ref:g} µm")
+    cols = [int(np.argmin(np.abs(s - s0))) for s0 in s0_list]
+
+    say("spectra")
+    f0 = fundamental_frequency(c[:, cols], fps=fps, min_hz=p.min_beat_hz,
+                               max_hz=p.max_beat_hz, source=src)
+    freq, psd = power_spectrum(c[:, cols], fps=fps)
+    jref = cols[s0_list.index(ref)]
+    idx = starts[:, None] + np.arange(p.window_frames)[None, :]
+    f_win = window_fundamentals(c[idx, jref], fps=fps, f_guess_hz=f0)
+    k, _ = wavenumber(c, s, fps=fps, f_hz=f_win, starts=starts, window_frames=p.window_frames)
+    if k <= 0:
+        warnings.append(
+            f"the fundamental travels tip → head (k = {k:.3f} rad/µm); check the point order "
+            "(point 0 must be at the head)"
+        )
+    specs: dict[float, Spectrogram] = {}
+    for s0 in s0_list:
+        specs[s0] = spectrogram(c, s, s0, fps=fps, f0_hz=f0, k_per_um=k,
+                                window_frames=p.window_frames, hop_frames=p.hop_frames)
+    sref = specs[ref]
+
+    say("modes")
+    modes = shape_modes(c, n_realisations=p.n_noise_realisations,
+                        significance_sigmas=p.significance_sigmas, seed=p.seed)
+    lc = None
+    if c.shape[1] >= 2:
+        lc = limit_cycle(modes.amplitudes[:, 0], modes.amplitudes[:, 1], fps=fps,
+                         phase_bins=p.phase_bins)
+    if modes.n_significant < 2:
+        warnings.append(
+            f"only {modes.n_significant} shape mode(s) significant against noise; the limit "
+            "cycle uses modes 1 and 2 regardless"
+        )
+
+    tether = None
+    tether_est = False
+    angle = omega = omega_win = None
+    corr = None
+    corr_other: dict[float, float] = {}
+    corr_c0 = float("nan")
+    power = None
+    if recording.has_positions:
+        say("rotation")
+        if tether_um is not None:
+            tether = np.asarray(tether_um, dtype=float)
+        elif recording.tether_um is not None:
+            tether = recording.tether_um
+        else:
+            tether, radius, arc = fit_tether(first_tracked_points(recording.midlines_um))
+            tether_est = True
+            msg = (f"tether point estimated by a circle fit to the head-end positions: "
+                   f"({tether[0]:.2f}, {tether[1]:.2f}) µm, radius {radius:.2f} µm, arc "
+                   f"{np.degrees(arc):.0f}°")
+            if arc < 0.5:
+                msg += "; the arc is short, so the estimate is uncertain: pass --tether X,Y"
+            warnings.append(msg)
+        angle = rotation_angle(recording.midlines_um, tether)
+        omega = _rotation_velocity(angle, fps=fps, sigma_s=p.rotation_sigma_s)
+        t_frames = np.arange(n_t) / fps
+        omega_win = np.interp(sref.time_s, t_frames, omega)
+        if n_t / fps < 4 * p.rotation_sigma_s:
+            warnings.append(
+                f"the recording ({n_t / fps:.1f} s) is short compared with the 1-s smoothing "
+                "of the rotation angle; Ω(t) is nearly constant"
+            )
+        say("correlation")
+        corr = second_harmonic_correlation(omega_win / sref.fundamental_hz, sref.c2,
+                                           sref.phase_rad)
+        for s0, sp in specs.items():
+            if s0 != ref:
+                corr_other[s0] = cosine_similarity(
+                    np.interp(sp.time_s, t_frames, omega) / sp.fundamental_hz,
+                    sp.c2 * np.sin(sp.phase_rad + corr.phi0_rad))
+        corr_c0 = cosine_similarity(omega_win / sref.fundamental_hz, sref.c0)
+        say("power")
+        power = dissipated_power(kymo.points_um, kymo.points_s_um, fps=fps,
+                                 xi_par=p.xi_par, xi_perp=p.xi_perp)
+
+    stim = None
+    if stimulus_time_s is not None:
+        stim = compare_stimulus(sref, omega_win, stimulus_time_s,
+                                phi0_rad=corr.phi0_rad if corr else 0.0)
+
+    # --- summary -------------------------------------------------------------------------
+    phase, phase_sd = _circmean(sref.phase_rad, sref.c2)
+    mean_c_ref = float(np.mean(c[:, jref]))
+    c0_over_c2 = float(np.median(np.abs(sref.c0) / sref.c2))
+    pv = lc.phase_velocity_hz[np.isfinite(lc.phase_velocity_hz)] if lc else np.array([])
+    summary = {
+        "source": src,
+        "fps": fps,
+        "n_frames": n_t,
+        "duration_s": n_t / fps,
+        "tracked_length_um": kymo.tracked_length_um,
+        "fundamental_hz": f0,
+        "first_harmonic_amplitude_per_um": float(np.median(sref.c1)),
+        "second_harmonic": {
+            "amplitude_per_um": float(np.median(sref.c2)),
+            "phase_rad": phase,
+            "phase_spread_rad": phase_sd,
+            "intensity_per_um": float(np.mean(sref.c2 * np.sin(sref.phase_rad))),
+            "s0_um": ref,
+        },
+        "harmonics_by_s0": {
+            f"{s0:g}": {
+                "s0_um": sp.s0_um,
+                "fundamental_hz": float(np.median(sp.fundamental_hz)),
+                "c0_per_um": float(np.mean(sp.c0)),
+                "c1_per_um": float(np.median(sp.c1)),
+                "c2_per_um": float(np.median(sp.c2)),
+                "phase_rad": _circmean(sp.phase_rad, sp.c2)[0],
+            }
+            for s0, sp in specs.items()
+        },
+        "mean_curvature_per_um": mean_c_ref,
+        "mean_curvature_profile_per_um": c.mean(axis=0),
+        "c0_over_c2": c0_over_c2,
+        "curvature_rms_per_um": float(np.sqrt(np.mean(c**2))),
+        "wavelength_um": float(2 * np.pi / abs(k)) if k != 0 else None,
+        "wavenumber_per_um": k,
+        "rotation_hz": (
+            {"mean": float(np.mean(omega)), "std": float(np.std(omega))}
+            if omega is not None else None
+        ),
+        "tether_um": tether.tolist() if tether is not None else None,
+        "tether_estimated": tether_est,
+        "correlation": (
+            {
+                "R": _f(corr.R), "phi0_rad": _f(corr.phi0_rad), "s0_um": ref,
+                "R_other_s0": {f"{s0:g}": _f(r) for s0, r in corr_other.items()},
+                "R_mean_curvature": _f(corr_c0),
+                "R_centred": _f(np.corrcoef(
+                    omega_win / sref.fundamental_hz,
+                    sref.c2 * np.sin(sref.phase_rad + corr.phi0_rad))[0, 1])
+                if np.std(omega_win) > 0 else None,
+                "definition": "cosine similarity <a b>/sqrt(<a^2><b^2>), a = Omega/omega0, "
+                              "b = C2 sin(phi + phi0) (eq. 6 with its denominator corrected)",
+            } if corr is not None else None
+        ),
+        "modes": {
+            "variance_fraction": modes.variance_fraction,
+            "n_significant": modes.n_significant,
+            "eigenvalues_per_um2": modes.eigenvalues,
+        },
+        "phase_velocity_hz": (
+            {"min": float(pv.min()), "max": float(pv.max()), "mean": lc.mean_frequency_hz}
+            if len(pv) else None
+        ),
+        "power": (
+            {"dissipated_fw": power.total_fw, "fit_p0_fw_per_um": power.fit_p0_fw_per_um,
+             "fit_p1_fw_per_um2": power.fit_p1_fw_per_um2}
+            if power is not None else None
+        ),
+        "stimulus": stim.to_dict() if stim is not None else None,
+        "missing": {
+            "empty_frames": int(len(kymo.empty_frames)),
+            "filled_fraction": kymo.filled_fraction,
+        },
+        "unavailable": unavailable,
+        "warnings": warnings,
+        "params": p.to_dict(),
+    }
+    return AnalysisResult(
+        recording=recording, params=p, kymograph=kymo, fundamental_hz=f0,
+        spectra={"freq_hz": freq, "psd": psd, "s0_um": [float(s[j]) for j in cols]},
+        spectrograms=specs, reference_s0_um=ref, wavenumber_per_um=k, modes=modes,
+        limit_cycle=lc, tether_um=tether, tether_estimated=tether_est,
+        rotation_angle_rad=angle, rotation_hz=omega, rotation_at_windows_hz=omega_win,
+        correlation=corr, correlation_other=corr_other, correlation_c0=corr_c0,
+        power=power, stimulus=stim, summary=summary, warnings=warnings,
+    )

@@ -1,0 +1,182 @@
+"""Many recordings at once, on Dask distributed (local by default), and their population
+statistics (Fig. 3b, e–g; Suppl. Fig. 5; "n = 35 cells" style summaries)."""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from flagella.errors import FlagellaError, InputError
+from flagella.io.atomic import atomic_path, write_json
+
+__all__ = ["analyze_many", "population_table", "population_summary"]
+
+_SCALARS = {
+    "fundamental_hz": lambda s: s["fundamental_hz"],
+    "wavelength_um": lambda s: s["wavelength_um"],
+    "tracked_length_um": lambda s: s["tracked_length_um"],
+    "c1_per_um": lambda s: s["first_harmonic_amplitude_per_um"],
+    "c2_per_um": lambda s: s["second_harmonic"]["amplitude_per_um"],
+    "phi_rad": lambda s: s["second_harmonic"]["phase_rad"],
+    "c0_per_um": lambda s: s["mean_curvature_per_um"],
+    "c0_over_c2": lambda s: s["c0_over_c2"],
+    "rotation_hz": lambda s: (s["rotation_hz"] or {}).get("mean"),
+    "R": lambda s: (s["correlation"] or {}).get("R"),
+    "R_mean_curvature": lambda s: (s["correlation"] or {}).get("R_mean_curvature"),
+    "n_significant_modes": lambda s: s["modes"]["n_significant"],
+    "variance_modes_1_2": lambda s: float(np.sum(s["modes"]["variance_fraction"][:2])),
+}
+
+
+def population_table(summaries: Sequence[dict], names: Sequence[str]):  # -> DataFrame
+    """One row per recording with the key scalars of its summary."""
+    import pandas as pd
+
+    rows = []
+    for name, s in zip(names, summaries, strict=True):
+        row = {"recording": name, "status": "ok" if "error" not in s else "failed",
+               "error": s.get("error", "")}
+        if "error" not in s:
+            for k, f in _SCALARS.items():
+                try:
+                    row[k] = f(s)
+                except (KeyError, TypeError, IndexError):
+                    row[k] = None
+            stim = s.get("stimulus")
+            if stim:
+                for side in ("before", "after"):
+                    for q, v in stim[side].items():
+                        row[f"{q}_{side}"] = v["mean"]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def population_summary(table) -> dict:
+    """Mean, s.d. and n of every numeric column over the recordings that succeeded."""
+    ok = table[table["status"] == "ok"]
+    out = {"n_recordings": int(len(table)), "n_ok": int(len(ok))}
+    for col in ok.columns:
+        if col in ("recording", "status", "error"):
+            continue
+        v = np.asarray(ok[col].to_numpy(dtype=float, na_value=np.nan))
+        v = v[np.isfinite(v)]
+        if len(v):
+            out[col] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1
+                        else 0.0, "n": int(len(v))}
+    return out
+
+
+def _population_figure(table, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = table[table["status"] == "ok"]
+    panels = [("R", "R(Ω/ω0, C2 sin φ_eff) (Fig. 3b)"), ("c0_over_c2", "|C0|/|C2| (Suppl. 5)"),
+              ("fundamental_hz", "fundamental (Hz)"), ("rotation_hz", "rotation Ω (Hz)")]
+    stim = "fundamental_hz_before" in ok.columns
+    fig, axes = plt.subplots(1, len(panels) + (3 if stim else 0),
+                             figsize=(3.2 * (len(panels) + (3 if stim else 0)), 3),
+                             constrained_layout=True)
+    for ax, (col, title) in zip(axes, panels, strict=False):
+        v = ok[col].to_numpy(dtype=float, na_value=np.nan) if col in ok else np.array([])
+        v = v[np.isfinite(v)]
+        if len(v):
+            ax.hist(v, bins=max(5, len(v) // 2), color="#888")
+        ax.set_title(title, fontsize=9)
+    if stim:
+        for ax, q in zip(axes[len(panels):], ("fundamental_hz", "rotation_hz",
+                                              "second_harmonic_intensity_per_um"),
+                         strict=False):
+            if f"{q}_before" in ok:
+                b, a = ok[f"{q}_before"].astype(float), ok[f"{q}_after"].astype(float)
+                ax.plot(b, a, "o")
+                lim = [min(b.min(), a.min()), max(b.max(), a.max())]
+                ax.plot(lim, lim, "k:")
+                ax.set_xlabel("before")
+                ax.set_ylabel("after")
+                ax.set_title(f"{q} (Fig. 3e–g)", fontsize=9)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+
+
+def _safe(worker: Callable, path: str, out: str, args) -> dict:
+    try:
+        return worker(path, out, args)
+    except FlagellaError as exc:
+        return {"error": str(exc)}
+
+
+def analyze_many(
+    inputs: Sequence[str | os.PathLike], out_dir: str | os.PathLike, args, *,
+    worker: Callable,
+):
+    """Analyse every input into ``out_dir/<name>/`` on Dask and write the population table.
+
+    Parameters
+    ----------
+    inputs : sequence of paths
+    out_dir : path
+    args : argparse.Namespace
+        Options of ``flagella analyze`` (``scheduler``, ``workers``, ...).
+    worker : callable(path, out, args) -> summary dict
+        Analysis of one input (run on the workers).
+
+    Returns
+    -------
+    pandas.DataFrame, the population table (also ``population.csv``).
+    """
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    out = Path(out_dir)
+    names, seen = [], set()
+    for p in inputs:
+        stem = Path(p).stem if Path(p).stem not in ("curvature", "midlines") else \
+            Path(p).parent.name
+        name, i = stem, 1
+        while name in seen:
+            i += 1
+            name = f"{stem}_{i}"
+        seen.add(name)
+        names.append(name)
+    for p in inputs:
+        if not Path(p).exists():
+            raise InputError(f"{p}: no such file")
+    if getattr(args, "scheduler", None):
+        client = Client(args.scheduler)
+        cluster = None
+    else:
+        n = args.workers or min(len(inputs), os.cpu_count() or 1)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    try:
+        futs = {client.submit(_safe, worker, str(p), str(out / name), args, pure=False): name
+                for p, name in zip(inputs, names, strict=True)}
+        results: dict[str, dict] = {}
+        for k, fut in enumerate(as_completed(futs), 1):
+            results[futs[fut]] = fut.result()
+            status = "failed: " + results[futs[fut]]["error"] if "error" in \
+                results[futs[fut]] else "done"
+            if not getattr(args, "quiet", False):
+                print(f"[{k}/{len(futs)}] {futs[fut]}: {status}", file=sys.stderr, flush=True)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    summaries = [results[n] for n in names]
+    table = population_table(summaries, names)
+    with atomic_path(out / "population.csv") as tmp:
+        table.to_csv(tmp, index=False, float_format="%.6g")
+    write_json(out / "population.json", population_summary(table))
+    if (table["status"] == "ok").any():
+        _population_figure(table, out / "population.png")
+    else:
+        raise InputError("every recording failed: " + "; ".join(s["error"] for s in summaries))
+    return table

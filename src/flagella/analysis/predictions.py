@@ -1,0 +1,40 @@
+"""Rotation predicted by resistive-force theory from an analysed recording (issue
+"Theory"): eq. 4, the corrected closed form and the exact calculation on the
+reconstructed waveform, added to the summary as ``predicted_rotation_hz``."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+__all__ = ["add_predictions"]
+
+
+def add_predictions(result):
+    """Return a copy of ``result`` whose summary has ``predicted_rotation_hz``.
+
+    Uses the measured C1, C2, φ (reference s0), wavelength, analysed length, ω0 and C0,
+    with the drag of the analysis parameters. Sign: Ω counter-clockwise positive.
+    """
+    from flagella.theory import Drag, predict_rotation
+
+    s = result.summary
+    if not s.get("wavelength_um"):
+        return result
+    p = result.params
+    drag = Drag(xi_par=p.xi_par, drag_ratio=p.drag_ratio)
+    pred = predict_rotation(
+        c1_per_um=s["first_harmonic_amplitude_per_um"],
+        c2_per_um=s["second_harmonic"]["amplitude_per_um"],
+        phi_rad=s["second_harmonic"]["phase_rad"],
+        wavelength_um=s["wavelength_um"],
+        length_um=s["tracked_length_um"],
+        beat_hz=s["fundamental_hz"],
+        c0_per_um=s["mean_curvature_per_um"],
+        drag=drag,
+    )
+    summary = dict(s)
+    summary["predicted_rotation_hz"] = {k: float(v) if np.isfinite(v) else None
+                                        for k, v in pred.items()}
+    return replace(result, summary=summary)

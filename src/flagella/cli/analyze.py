@@ -1,0 +1,145 @@
+"""``flagella analyze``: waveform analysis of tracked midlines, kymographs or videos."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from flagella.cli._common import parse_xy, progress_printer
+from flagella.errors import InputError
+
+__all__ = ["register", "run", "load_input"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``analyze`` parser."""
+    p = sub.add_parser(
+        "analyze",
+        help="analyse tracked midlines / a kymograph / a video; write summary, results, report",
+        description="Waveform analysis of one or more recordings: curvature, spectra, "
+        "spectrogram (C0, C1, C2, φ), shape modes, limit cycle, rotation Ω, correlation R, "
+        "dissipated power. Inputs: midline CSV, XYZ text, .npy/.npz, a results file (.nc), "
+        "or a video (TIFF stack, AVI/MP4, image folder), which is tracked first.",
+    )
+    p.add_argument("inputs", nargs="+", metavar="INPUT", help="input file(s)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--fps", type=float, help="frame rate in frames/s (Hz), if the file lacks it")
+    p.add_argument("--tether", help="tether point X,Y in µm (default: stored or estimated)")
+    p.add_argument("--s0-um", type=float, nargs="+", help="arclengths for spectra (default 15 25)")
+    p.add_argument("--reference-s0-um", type=float, help="arclength for φ0 and the summary (25)")
+    p.add_argument("--ds-um", type=float, help="arclength resampling step, µm (0.9)")
+    p.add_argument("--window-frames", type=int, help="spectrogram window W, frames (250)")
+    p.add_argument("--hop-frames", type=int, help="spectrogram step, frames (30)")
+    p.add_argument("--rotation-sigma-s", type=float, help="smoothing of the rotation angle, s (1)")
+    p.add_argument("--stimulus-s", type=float, help="stimulus time (s): before/after comparison")
+    p.add_argument("--flip-sign", action="store_true",
+                   help="negate a kymograph's curvature (for sources with the opposite sign)")
+    p.add_argument("--kymograph-ds-um", type=float, default=0.9,
+                   help="arclength spacing of kymograph columns, µm (0.9)")
+    p.add_argument("--pixel-size-um", type=float, help="video: µm per pixel, if not in metadata")
+    p.add_argument("--invert", action="store_true", help="video: dark flagellum on bright")
+    p.add_argument("--no-report", action="store_true", help="skip report.html and figures")
+    p.add_argument("--no-theory", action="store_true", help="skip the theory predictions")
+    p.add_argument("--scheduler", help="several inputs: address of a Dask scheduler to use")
+    p.add_argument("--workers", type=int, help="several inputs: local Dask workers (cores)")
+    p.add_argument("--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(func=run)
+
+
+def _params(args):
+    from flagella.analysis.params import AnalysisParams
+
+    kw = {}
+    for name, attr in (("s0_um", "s0_um"), ("reference_s0_um", "reference_s0_um"),
+                       ("ds_um", "ds_um"), ("window_frames", "window_frames"),
+                       ("hop_frames", "hop_frames"), ("rotation_sigma_s", "rotation_sigma_s")):
+        v = getattr(args, attr, None)
+        if v is not None:
+            kw[name] = tuple(v) if name == "s0_um" else v
+    if "s0_um" in kw and "reference_s0_um" not in kw:
+        kw["reference_s0_um"] = max(kw["s0_um"])
+    return AnalysisParams(**kw)
+
+
+def load_input(path: str | Path, args, say) -> tuple:
+    """Read (or track) one input; returns (Recording, tracking outputs or None)."""
+    from dataclasses import replace
+
+    from flagella.io.midlines import read_recording
+
+    path = Path(path)
+    tracking = None
+    if _is_video(path):
+        try:
+            from flagella.tracking import track_video
+        except ImportError as exc:  # pragma: no cover - tracking is part of the package
+            raise InputError(f"{path}: video input needs the tracking module ({exc})") from None
+        say(f"tracking {path.name}")
+        tracking = track_video(path, pixel_size_um=args.pixel_size_um, fps=args.fps,
+                               invert=args.invert, progress=not args.quiet)
+        rec = tracking.recording
+    else:
+        rec = read_recording(path, fps=args.fps)
+    if rec.curvature_per_um is not None and not rec.has_positions:
+        c = -rec.curvature_per_um if args.flip_sign else rec.curvature_per_um
+        rec = replace(rec, curvature_per_um=c, curvature_ds_um=args.kymograph_ds_um)
+    elif args.flip_sign:
+        raise InputError(f"{path}: --flip-sign applies to curvature kymographs only")
+    return rec, tracking
+
+
+def _is_video(path: Path) -> bool:
+    try:
+        from flagella.io.video import is_video_path
+    except ImportError:  # pragma: no cover
+        return False
+    return is_video_path(path)
+
+
+def analyze_one(path: str, out: str, args) -> dict:
+    """Analyse one input into ``out``; returns its summary."""
+    from flagella.analysis.pipeline import analyze
+    from flagella.io.outputs import write_analysis_outputs
+
+    say = progress_printer(f"analyze {Path(path).name}", quiet=args.quiet)
+    rec, tracking = load_input(path, args, say)
+    res = analyze(rec, _params(args), tether_um=parse_xy(args.tether, flag="--tether"),
+                  stimulus_time_s=args.stimulus_s, progress=say)
+    if not args.no_theory:
+        res = _add_theory(res, say)
+    if tracking is not None:
+        from flagella.tracking import write_tracking_outputs
+
+        write_tracking_outputs(tracking, Path(out) / "tracking")
+    say("writing outputs" + ("" if args.no_report else " and report"))
+    write_analysis_outputs(res, out, report=not args.no_report)
+    return res.summary
+
+
+def _add_theory(res, say):
+    """Add ``predicted_rotation_hz`` from :mod:`flagella.theory` to the summary."""
+    try:
+        from flagella.analysis.predictions import add_predictions
+    except ImportError:  # theory not available in this tree
+        return res
+    say("theory predictions")
+    return add_predictions(res)
+
+
+def run(args) -> int:
+    """Run the analysis; print where the outputs are."""
+    from flagella.analysis.population import analyze_many
+
+    out = Path(args.out)
+    if len(args.inputs) == 1:
+        s = analyze_one(args.inputs[0], str(out), args)
+        rot = s.get("rotation_hz")
+        print(f"analysed {args.inputs[0]}: fundamental {s['fundamental_hz']:.2f} Hz, "
+              f"C2 {s['second_harmonic']['amplitude_per_um']:.4f} 1/µm"
+              + (f", rotation {rot['mean']:.3f} Hz" if rot else ""))
+        print(f"results in {out}/ (summary.json, timeseries.csv, results.nc"
+              + ("" if args.no_report else f", report.html); open {out / 'report.html'}"))
+        return 0
+    table = analyze_many(args.inputs, out, args, worker=analyze_one)
+    print(f"analysed {len(table)} recordings; population table {out / 'population.csv'}")
+    return 0

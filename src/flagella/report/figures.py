@@ -1,0 +1,316 @@
+"""Figures of the paper, drawn from a user's own analysis (PNG, matplotlib Agg).
+
+Each function takes an :class:`~flagella.analysis.pipeline.AnalysisResult` and returns a
+matplotlib Figure, or None when the data it needs are unavailable (e.g. no positions).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["FIGURES"]
+
+_BLUE, _RED, _GREEN, _GREY = "#1f77b4", "#d62728", "#2ca02c", "#7f7f7f"
+
+
+def _segment(res, seconds: float) -> slice:
+    n = min(res.kymograph.curvature_per_um.shape[0], int(round(seconds * res.recording.fps)))
+    return slice(0, max(n, 2))
+
+
+def fig_kymograph(res):
+    """Fig. 1c and Suppl. Fig. 1: curvature kymograph, raw and rebuilt from modes."""
+    seg = _segment(res, 0.5)
+    c = res.kymograph.curvature_per_um[seg]
+    rec = res.modes.reconstruct()[seg]
+    t = res.time_s[seg]
+    s = res.kymograph.s_um
+    lim = np.percentile(np.abs(c), 99) or 1.0
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True, constrained_layout=True)
+    for ax, data, title in ((axes[0], c, "Curvature C(s,t) (Fig. 1c, Suppl. 1a)"),
+                            (axes[1], rec, f"Rebuilt from {max(res.modes.n_significant, 1)} "
+                                           "significant modes (Suppl. 1b)")):
+        im = ax.imshow(data.T, aspect="auto", origin="lower", cmap="RdBu_r", vmin=-lim,
+                       vmax=lim, extent=[t[0], t[-1], s[0], s[-1]])
+        ax.set_xlabel("time (s)")
+        ax.set_title(title, fontsize=10)
+        for s0 in res.spectrograms:
+            ax.axhline(res.spectrograms[s0].s0_um, color="k", lw=0.6, ls="--")
+    axes[0].set_ylabel("arclength s (µm)")
+    fig.colorbar(im, ax=axes, label="curvature (1/µm)")
+    return fig
+
+
+def fig_curvature_traces(res):
+    """Fig. 1d: curvature at the spectrogram arclengths over 0.5 s."""
+    seg = _segment(res, 0.5)
+    fig, ax = plt.subplots(figsize=(7, 3), constrained_layout=True)
+    for col, s0 in zip((_BLUE, _RED, _GREEN, _GREY), res.spectrograms, strict=False):
+        j = int(np.argmin(np.abs(res.kymograph.s_um - s0)))
+        ax.plot(res.time_s[seg], res.kymograph.curvature_per_um[seg, j], color=col,
+                label=f"s = {res.kymograph.s_um[j]:.1f} µm")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("curvature (1/µm)")
+    ax.set_title("Curvature at fixed arclength (Fig. 1d)", fontsize=10)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def fig_spectra(res):
+    """Fig. 1e: power spectra of the curvature with ω0 and its harmonics marked."""
+    fig, ax = plt.subplots(figsize=(7, 3), constrained_layout=True)
+    f, psd = res.spectra["freq_hz"], res.spectra["psd"]
+    for i, (col, s0) in enumerate(zip((_BLUE, _RED, _GREEN), res.spectra["s0_um"],
+                                      strict=False)):
+        ax.semilogy(f, psd[:, i], color=col, lw=0.8, label=f"s = {s0:.1f} µm")
+    f0 = res.fundamental_hz
+    for n in (1, 2, 3):
+        ax.axvline(n * f0, color=_GREY, lw=0.6, ls=":")
+    ax.set_xlim(0, min(f[-1], 4.5 * f0))
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("PSD ((1/µm)²/Hz)")
+    ax.set_title(f"Power spectrum (Fig. 1e): fundamental ω0 = {f0:.2f} Hz", fontsize=10)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def fig_spectrogram(res):
+    """Suppl. Fig. 3: spectrogram at the reference arclength, with the rotation below."""
+    sp = res.spectrograms[res.reference_s0_um]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True, constrained_layout=True,
+                             gridspec_kw={"height_ratios": [2, 1]})
+    fmax = min(sp.freq_hz[-1], 4.5 * res.fundamental_hz)
+    keep = sp.freq_hz <= fmax
+    axes[0].imshow(np.log10(sp.power[:, keep].T + 1e-6), aspect="auto", origin="lower",
+                   extent=[sp.time_s[0], sp.time_s[-1], 0, sp.freq_hz[keep][-1]],
+                   cmap="magma", vmin=-4, vmax=0)
+    axes[0].plot(sp.time_s, sp.fundamental_hz, color="w", lw=0.6)
+    axes[0].plot(sp.time_s, 2 * sp.fundamental_hz, color="w", lw=0.6, ls="--")
+    axes[0].set_ylabel("frequency (Hz)")
+    axes[0].set_title(f"Spectrogram at s0 = {sp.s0_um:.1f} µm (Suppl. Fig. 3; log power, "
+                      "normalised)", fontsize=10)
+    if res.rotation_at_windows_hz is not None:
+        axes[1].plot(sp.time_s, res.rotation_at_windows_hz, color=_BLUE)
+        axes[1].set_ylabel("Ω (Hz)")
+    else:
+        axes[1].plot(sp.time_s, sp.c2, color=_RED)
+        axes[1].set_ylabel("C2 (1/µm)")
+    axes[1].set_xlabel("time (s)")
+    return fig
+
+
+def fig_modes(res):
+    """Fig. 2a and Suppl. Fig. 2: shape modes and their significance against noise."""
+    m = res.modes
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), constrained_layout=True)
+    s = res.kymograph.s_um
+    for n, col in zip(range(min(3, m.modes.shape[1])), (_BLUE, _RED, _GREEN), strict=False):
+        axes[0].plot(s, m.modes[:, n], color=col,
+                     label=f"Γ{n + 1} ({100 * m.variance_fraction[n]:.1f} %)")
+    axes[0].set_xlabel("arclength s (µm)")
+    axes[0].set_ylabel("Γn(s)")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("Principal shape modes (Fig. 2a)", fontsize=10)
+    rank = np.arange(1, len(m.eigenvalues) + 1)
+    axes[1].semilogy(rank, m.eigenvalues, "ko-", ms=3, label="data")
+    axes[1].errorbar(rank, m.noise_mean, yerr=m.noise_std, color=_RED, fmt="s-", ms=3,
+                     label="random curvature, same variance")
+    axes[1].axvline(m.n_significant + 0.5, color=_GREY, ls=":")
+    axes[1].set_xlabel("mode rank n")
+    axes[1].set_ylabel("eigenvalue σn ((1/µm)²)")
+    axes[1].set_title(f"{m.n_significant} significant modes (Suppl. Fig. 2)", fontsize=10)
+    axes[1].legend(fontsize=8)
+    return fig
+
+
+def fig_mode_amplitudes(res):
+    """Fig. 2b: mode amplitudes χ1(t), χ2(t) over a few beats."""
+    seg = _segment(res, 0.25)
+    fig, ax = plt.subplots(figsize=(7, 3), constrained_layout=True)
+    a = res.modes.amplitudes
+    ax.plot(res.time_s[seg], a[seg, 0], color=_BLUE, label="χ1")
+    if a.shape[1] > 1:
+        ax.plot(res.time_s[seg], a[seg, 1], color=_RED, label="χ2")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("mode amplitude (1/µm)")
+    ax.set_title("Mode amplitudes (Fig. 2b)", fontsize=10)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def fig_limit_cycle(res):
+    """Fig. 2d,e: limit-cycle histogram P(χ1, χ2) and phase velocity ω(α)."""
+    lc = res.limit_cycle
+    if lc is None:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    e = lc.chi1_edges
+    axes[0].imshow(lc.hist.T, origin="lower", extent=[e[0], e[-1], e[0], e[-1]],
+                   cmap="viridis")
+    axes[0].set_xlabel("χ1 (1/µm)")
+    axes[0].set_ylabel("χ2 (1/µm)")
+    axes[0].set_title("P(χ1, χ2) (Fig. 2d)", fontsize=10)
+    axes[1].plot(lc.bin_centres_rad, lc.phase_velocity_hz, color="k")
+    axes[1].fill_between(lc.bin_centres_rad, lc.phase_velocity_hz - lc.phase_velocity_std_hz,
+                         lc.phase_velocity_hz + lc.phase_velocity_std_hz, color=_GREY,
+                         alpha=0.3, label="± s.d.")
+    axes[1].set_xlabel("phase α (rad)")
+    axes[1].set_ylabel("ω(α) = ⟨∂t α | α⟩ / 2π (Hz)")
+    axes[1].set_title("Phase velocity (Fig. 2e)", fontsize=10)
+    axes[1].legend(fontsize=8)
+    return fig
+
+
+def fig_rotation(res):
+    """Fig. 1b and Fig. 3a: Ω(t), and Ω/ω0 with C2 sin(φ_eff) and C0."""
+    if res.rotation_hz is None:
+        return None
+    sp = res.spectrograms[res.reference_s0_um]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), constrained_layout=True)
+    axes[0].plot(res.time_s, res.rotation_hz, color=_BLUE)
+    axes[0].axhline(0, color=_GREY, lw=0.5)
+    axes[0].set_xlabel("time (s)")
+    axes[0].set_ylabel("Ω (Hz, CCW +)")
+    axes[0].set_title("Rotation velocity about the tether (Fig. 1b)", fontsize=10)
+    phi0 = res.correlation.phi0_rad if res.correlation else 0.0
+    a = res.rotation_at_windows_hz / sp.fundamental_hz
+    b = sp.c2 * np.sin(sp.phase_rad + phi0)
+
+    def norm(x):
+        d = np.sqrt(np.mean(np.asarray(x) ** 2))
+        return x / d if d > 0 else x
+
+    axes[1].plot(sp.time_s, norm(a), color=_BLUE, label="Ω/ω0")
+    axes[1].plot(sp.time_s, norm(b), color=_RED, label="C2 sin(φ + φ0)")
+    axes[1].plot(sp.time_s, norm(sp.c0), color=_GREEN, label="C0")
+    axes[1].axhline(0, color=_GREY, lw=0.5)
+    r = res.correlation.R if res.correlation else float("nan")
+    axes[1].set_title(f"Rotation and second-harmonic intensity (Fig. 3a): R = {r:.2f}, "
+                      f"φ0 = {phi0:.2f} rad", fontsize=10)
+    axes[1].set_xlabel("time (s)")
+    axes[1].set_ylabel("normalised (by RMS)")
+    axes[1].legend(fontsize=8, ncol=3)
+    return fig
+
+
+def fig_correlation(res):
+    """Suppl. Fig. 4: Ω/ω0 against C2 sin(φ + φ0) at each s0, and R(φ0)."""
+    if res.correlation is None:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), constrained_layout=True)
+    phi0 = res.correlation.phi0_rad
+    for col, (s0, sp) in zip((_BLUE, _RED, _GREEN), res.spectrograms.items(), strict=False):
+        om = np.interp(sp.time_s, res.time_s, res.rotation_hz) / sp.fundamental_hz
+        r = res.correlation.R if s0 == res.reference_s0_um else res.correlation_other[s0]
+        axes[0].plot(sp.c2 * np.sin(sp.phase_rad + phi0), om, ".", ms=3, color=col,
+                     label=f"s0 = {sp.s0_um:.1f} µm: R = {r:.2f}")
+    axes[0].set_xlabel("C2 sin(φ + φ0) (1/µm)")
+    axes[0].set_ylabel("Ω/ω0")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("R at two arclengths, φ0 from the reference (Suppl. Fig. 4)",
+                      fontsize=10)
+    axes[1].plot(res.correlation.curve_phi0_rad, res.correlation.curve_R, color="k")
+    axes[1].axvline(phi0, color=_RED, ls=":")
+    axes[1].set_xlabel("φ0 (rad)")
+    axes[1].set_ylabel("R(φ0)")
+    axes[1].set_title("Choice of the phase offset φ0", fontsize=10)
+    return fig
+
+
+def fig_c0_ratio(res):
+    """Suppl. Fig. 5: distribution of |C0|/|C2| over the spectrogram windows."""
+    sp = res.spectrograms[res.reference_s0_um]
+    ratio = np.abs(sp.c0) / sp.c2
+    fig, ax = plt.subplots(figsize=(6, 3), constrained_layout=True)
+    ax.hist(ratio, bins=30, density=True, color=_GREY)
+    ax.axvline(np.median(ratio), color=_RED, label=f"median {np.median(ratio):.2f}")
+    ax.set_xlabel("|C0| / |C2|")
+    ax.set_ylabel("probability density")
+    ax.set_title("Mean curvature vs second harmonic (Suppl. Fig. 5)", fontsize=10)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def fig_power(res):
+    """Fig. 4f (experimental part), Suppl. Figs. 8, 9: dissipated power along s."""
+    pw = res.power
+    if pw is None:
+        return None
+    fig, ax = plt.subplots(figsize=(7, 3.2), constrained_layout=True)
+    ax.plot(pw.s_um, pw.total_fw_per_um, color=_BLUE, label="total P_d")
+    ax.plot(pw.s_um, pw.normal_fw_per_um, color=_GREEN, ls="--", label="normal velocity")
+    ax.plot(pw.s_um, pw.tangential_fw_per_um, color=_RED, ls="--", label="tangential velocity")
+    ax.plot(pw.s_um, pw.fit_p0_fw_per_um + pw.fit_p1_fw_per_um2 * pw.s_um, color="k", lw=0.8,
+            label=f"fit {pw.fit_p0_fw_per_um:.2f} + {pw.fit_p1_fw_per_um2:.3f}·s (eq. S20)")
+    ax.set_xlabel("arclength s (µm)")
+    ax.set_ylabel("P_d (fW/µm)")
+    ax.set_title("Dissipated power per length (Suppl. Figs. 8, 9)", fontsize=10)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def fig_snapshots(res):
+    """Fig. 1a / 3d: stroboscopic view of the tracked midlines and the tether."""
+    if not res.recording.has_positions:
+        return None
+    pts = res.kymograph.points_um
+    fps = res.recording.fps
+    step = max(1, int(round(0.004 * fps)))
+    n = min(len(pts), int(round(1.0 / max(res.fundamental_hz, 1e-3) * fps)) + 1)
+    fig, ax = plt.subplots(figsize=(5, 5), constrained_layout=True)
+    for i, t in enumerate(range(0, n, step)):
+        ax.plot(pts[t, :, 0], pts[t, :, 1], color=plt.cm.viridis(i / max(n // step, 1)),
+                lw=1)
+    if res.tether_um is not None:
+        ax.plot(*res.tether_um, "k+", ms=12, mew=2, label="tether")
+        ax.legend(fontsize=8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (µm)")
+    ax.set_ylabel("y (µm)")
+    ax.set_title(f"One beat, every {1000 * step / fps:.0f} ms (Fig. 3d style)", fontsize=10)
+    return fig
+
+
+def fig_theory(res):
+    """Measured rotation against the theory's predictions (eq. 4, corrected, exact)."""
+    pred = res.summary.get("predicted_rotation_hz")
+    if not pred or res.rotation_hz is None:
+        return None
+    labels = ["measured"] + list(pred)
+    values = [res.summary["rotation_hz"]["mean"]] + [pred[k] for k in pred]
+    fig, ax = plt.subplots(figsize=(6, 3), constrained_layout=True)
+    ax.bar(labels, [np.nan if v is None else v for v in values],
+           color=[_BLUE] + [_GREY] * len(pred))
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_ylabel("Ω (Hz)")
+    ax.set_title("Rotation: measured vs resistive-force predictions", fontsize=10)
+    return fig
+
+
+#: (file stem, caption, function) in report order.
+FIGURES: list[tuple[str, str, Callable]] = [
+    ("snapshots", "Tracked midlines over one beat with the tether point.", fig_snapshots),
+    ("rotation", "Rotation velocity Ω(t) (Fig. 1b) and its correlation with the "
+                 "second-harmonic intensity and mean curvature (Fig. 3a).", fig_rotation),
+    ("kymograph", "Curvature kymograph (Fig. 1c) and its reconstruction from the "
+                  "significant modes (Suppl. Fig. 1).", fig_kymograph),
+    ("curvature_traces", "Curvature at two arclengths (Fig. 1d).", fig_curvature_traces),
+    ("spectra", "Power spectra of the curvature (Fig. 1e).", fig_spectra),
+    ("spectrogram", "Sliding spectrogram and rotation (Suppl. Fig. 3).", fig_spectrogram),
+    ("modes", "Principal shape modes and their significance (Fig. 2a, Suppl. Fig. 2).",
+     fig_modes),
+    ("mode_amplitudes", "Mode amplitudes χ1, χ2 (Fig. 2b).", fig_mode_amplitudes),
+    ("limit_cycle", "Limit cycle P(χ1, χ2) and phase velocity ω(α) (Fig. 2d,e).",
+     fig_limit_cycle),
+    ("correlation", "R at two arclengths and its phase offset (Suppl. Fig. 4).",
+     fig_correlation),
+    ("c0_ratio", "|C0|/|C2| (Suppl. Fig. 5).", fig_c0_ratio),
+    ("power", "Dissipated power along the flagellum (Suppl. Figs. 8, 9).", fig_power),
+    ("theory", "Measured rotation and resistive-force predictions.", fig_theory),
+]

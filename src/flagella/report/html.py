@@ -1,0 +1,118 @@
+"""The analysis report: one HTML page with the summary and the paper's figures as PNGs."""
+
+from __future__ import annotations
+
+import html
+import os
+from pathlib import Path
+
+from flagella.io.atomic import atomic_path, write_text
+
+__all__ = ["write_report"]
+
+_CSS = """
+body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;
+color:#222}
+h1{font-size:1.5em} h2{font-size:1.15em;margin-top:1.8em}
+table{border-collapse:collapse} td,th{padding:2px 10px;border-bottom:1px solid #ddd;
+text-align:left} figure{margin:1.2em 0} img{max-width:100%;border:1px solid #eee}
+figcaption{font-size:.9em;color:#555} .warn{color:#a60}
+"""
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return html.escape(str(v))
+
+
+def _rows(summary: dict) -> list[tuple[str, str]]:
+    s = summary
+    sh = s.get("second_harmonic") or {}
+    rot = s.get("rotation_hz") or {}
+    cor = s.get("correlation") or {}
+    pv = s.get("phase_velocity_hz") or {}
+    pw = s.get("power") or {}
+    rows = [
+        ("source", s.get("source")),
+        ("frames / fps / duration", f"{s['n_frames']} / {s['fps']:g} Hz / "
+                                    f"{s['duration_s']:.2f} s"),
+        ("analysed arclength", f"{s['tracked_length_um']:.1f} µm"),
+        ("fundamental ω0", f"{s['fundamental_hz']:.3f} Hz"),
+        ("wavelength λ", f"{_fmt(s.get('wavelength_um'))} µm"),
+        ("C1 (first harmonic)", f"{s['first_harmonic_amplitude_per_um']:.4f} 1/µm"),
+        (f"C2, φ (second harmonic, s0 = {_fmt(sh.get('s0_um'))} µm)",
+         f"{_fmt(sh.get('amplitude_per_um'))} 1/µm, {_fmt(sh.get('phase_rad'))} rad"),
+        ("mean curvature C0", f"{s['mean_curvature_per_um']:.4g} 1/µm"),
+        ("|C0|/|C2|", _fmt(s.get("c0_over_c2"))),
+        ("curvature RMS", f"{s['curvature_rms_per_um']:.4f} 1/µm"),
+        ("rotation Ω (mean ± s.d.)",
+         f"{_fmt(rot.get('mean'))} ± {_fmt(rot.get('std'))} Hz" if rot else "unavailable"),
+        ("correlation R (φ0)", f"{_fmt(cor.get('R'))} ({_fmt(cor.get('phi0_rad'))} rad)"
+         if cor else "unavailable"),
+        ("significant modes / variance of modes 1–2",
+         f"{s['modes']['n_significant']} / "
+         f"{100 * sum(s['modes']['variance_fraction'][:2]):.1f} %"),
+        ("phase velocity ω(α) min–max", f"{_fmt(pv.get('min'))}–{_fmt(pv.get('max'))} Hz"
+         if pv else "—"),
+        ("dissipated power", f"{_fmt(pw.get('dissipated_fw'))} fW" if pw else "unavailable"),
+    ]
+    pred = s.get("predicted_rotation_hz")
+    if pred:
+        rows.append(("predicted Ω (eq. 4 / corrected / exact)",
+                     " / ".join(_fmt(pred.get(k)) for k in ("eq4", "corrected", "exact"))
+                     + " Hz"))
+    return [(k, v if isinstance(v, str) else _fmt(v)) for k, v in rows]
+
+
+def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None) -> Path:
+    """Draw every figure into ``out_dir/figures/`` and write ``out_dir/report.html``.
+
+    Each file is written atomically; the page refers to the PNGs by relative path.
+
+    Returns
+    -------
+    Path of report.html.
+    """
+    import matplotlib.pyplot as plt
+
+    from flagella.report.figures import FIGURES
+
+    out = Path(out_dir)
+    figdir = out / "figures"
+    figdir.mkdir(parents=True, exist_ok=True)
+    items = []
+    for stem, caption, func in FIGURES:
+        fig = func(result)
+        if fig is None:
+            continue
+        path = figdir / f"{stem}.png"
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=100)
+        plt.close(fig)
+        items.append((path.relative_to(out).as_posix(), caption))
+    s = result.summary
+    title = title or f"flagella analysis — {Path(str(s.get('source', ''))).name}"
+    warn = "".join(f"<li class='warn'>{html.escape(w)}</li>" for w in s.get("warnings", []))
+    unav = ", ".join(s.get("unavailable", []))
+    body = [f"<h1>{html.escape(title)}</h1>",
+            "<p>Units: µm, s; curvature 1/µm (counter-clockwise positive); frequencies Hz. "
+            "Paper: Saggiorato, Alvarez et al., <i>Human sperm steer with second harmonics of "
+            "the flagellar beat</i>.</p>",
+            "<h2>Summary</h2><table>",
+            *[f"<tr><th>{html.escape(k)}</th><td>{v}</td></tr>" for k, v in _rows(s)],
+            "</table>"]
+    if warn:
+        body.append(f"<h2>Warnings</h2><ul>{warn}</ul>")
+    if unav:
+        body.append(f"<p>Unavailable without positions: {html.escape(unav)}.</p>")
+    body.append("<h2>Figures</h2>")
+    for src, cap in items:
+        body.append(f"<figure><img src='{src}' alt='{html.escape(cap)}'>"
+                    f"<figcaption>{html.escape(cap)}</figcaption></figure>")
+    page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
+            f"{html.escape(title)}</title><style>{_CSS}</style></head><body>"
+            + "\n".join(body) + "</body></html>\n")
+    return write_text(out / "report.html", page)
