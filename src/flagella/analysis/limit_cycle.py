@@ -19,7 +19,10 @@ class LimitCycle:
         Joint probability density P(χ1, χ2) (``hist[i, j]`` for χ1 bin i, χ2 bin j).
     chi1_edges, chi2_edges : ndarray, shape (B + 1,), 1/µm
     phase_rad : ndarray, shape (T,)
-        α(t) = atan2(χ2, χ1), unwrapped, oriented so that it increases on average.
+        α(t) = atan2(χ2/rms(χ2), χ1/rms(χ1)), unwrapped, oriented so that it increases on
+        average. (The paper writes arctan(χ2/χ1); normalising by the RMS makes the phase of
+        a pure single-frequency beat advance uniformly, so that any modulation of ω(α) is
+        the second harmonic's, not the unequal mode variances'.)
     direction : int
         +1 if atan2(χ2, χ1) increased on average as measured, −1 if it was reversed.
     bin_centres_rad : ndarray, shape (P,)
@@ -63,7 +66,11 @@ def limit_cycle(
     lim = np.nanmax(np.abs(np.concatenate([x, y]))) * 1.05 or 1.0
     edges = np.linspace(-lim, lim, hist_bins + 1)
     hist, _, _ = np.histogram2d(x, y, bins=[edges, edges], density=True)
-    alpha = np.unwrap(np.arctan2(y, x))
+    # normalise each amplitude by its RMS so that a single-frequency beat, whose two
+    # principal amplitudes are in quadrature but not equally strong, maps onto a circle
+    # (the "isotropic ring" of the text) and α advances uniformly
+    rx, ry = np.sqrt(np.mean(x**2)), np.sqrt(np.mean(y**2))
+    alpha = np.unwrap(np.arctan2(y / (ry or 1.0), x / (rx or 1.0)))
     direction = 1 if alpha[-1] >= alpha[0] else -1
     alpha = alpha * direction
     dadt = np.gradient(alpha) * fps / (2 * np.pi)

@@ -52,6 +52,13 @@ class AnalysisParams:
         ξ⊥/ξ∥ for the dissipated power (1.81, bull sperm).
     xi_par_fn_s_per_um2 : float
         ξ∥ in fN·s/µm² (0.69).
+    spectra_from_modes : bool
+        Take the harmonics (C1, C2, φ, ω0, λ) from the curvature rebuilt from the leading
+        modes, as the paper does ("the reconstructed curvature ... was used for further
+        analysis"), which filters white tracking noise. The means C0 always come from the
+        raw curvature, which a truncated mode set could drop.
+    min_reconstruction_modes : int
+        The reconstruction uses max(this, number of significant modes) modes (paper: 3).
     seed : int
         Seed of the random generator of the significance test.
     """
@@ -70,6 +77,8 @@ class AnalysisParams:
     n_noise_realisations: int = 10
     significance_sigmas: float = 3.0
     phase_bins: int = 36
+    spectra_from_modes: bool = True
+    min_reconstruction_modes: int = 3
     drag_ratio: float = 1.81
     xi_par_fn_s_per_um2: float = 0.69
     seed: int = 0

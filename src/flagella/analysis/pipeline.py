@@ -184,25 +184,6 @@ def analyze(
         warnings.append(f"reference s0 {p.reference_s0_um:g} µm unavailable; using {ref:g} µm")
     cols = [int(np.argmin(np.abs(s - s0))) for s0 in s0_list]
 
-    say("spectra")
-    f0 = fundamental_frequency(c[:, cols], fps=fps, min_hz=p.min_beat_hz,
-                               max_hz=p.max_beat_hz, source=src)
-    freq, psd = power_spectrum(c[:, cols], fps=fps)
-    jref = cols[s0_list.index(ref)]
-    idx = starts[:, None] + np.arange(p.window_frames)[None, :]
-    f_win = window_fundamentals(c[idx, jref], fps=fps, f_guess_hz=f0)
-    k, _ = wavenumber(c, s, fps=fps, f_hz=f_win, starts=starts, window_frames=p.window_frames)
-    if k <= 0:
-        warnings.append(
-            f"the fundamental travels tip → head (k = {k:.3f} rad/µm); check the point order "
-            "(point 0 must be at the head)"
-        )
-    specs: dict[float, Spectrogram] = {}
-    for s0 in s0_list:
-        specs[s0] = spectrogram(c, s, s0, fps=fps, f0_hz=f0, k_per_um=k,
-                                window_frames=p.window_frames, hop_frames=p.hop_frames)
-    sref = specs[ref]
-
     say("modes")
     modes = shape_modes(c, n_realisations=p.n_noise_realisations,
                         significance_sigmas=p.significance_sigmas, seed=p.seed)
@@ -215,6 +196,29 @@ def analyze(
             f"only {modes.n_significant} shape mode(s) significant against noise; the limit "
             "cycle uses modes 1 and 2 regardless"
         )
+
+    n_rec = min(c.shape[1], max(p.min_reconstruction_modes, modes.n_significant))
+    c_spec = modes.reconstruct(n_rec) if p.spectra_from_modes else c
+
+    say("spectra")
+    f0 = fundamental_frequency(c_spec[:, cols], fps=fps, min_hz=p.min_beat_hz,
+                               max_hz=p.max_beat_hz, source=src)
+    freq, psd = power_spectrum(c[:, cols], fps=fps)
+    jref = cols[s0_list.index(ref)]
+    idx = starts[:, None] + np.arange(p.window_frames)[None, :]
+    f_win = window_fundamentals(c_spec[idx, jref], fps=fps, f_guess_hz=f0)
+    k, _ = wavenumber(c_spec, s, fps=fps, f_hz=f_win, starts=starts, window_frames=p.window_frames)
+    if k <= 0:
+        warnings.append(
+            f"the fundamental travels tip → head (k = {k:.3f} rad/µm); check the point order "
+            "(point 0 must be at the head)"
+        )
+    specs: dict[float, Spectrogram] = {}
+    for s0 in s0_list:
+        specs[s0] = spectrogram(c_spec, s, s0, fps=fps, f0_hz=f0, k_per_um=k,
+                                window_frames=p.window_frames, hop_frames=p.hop_frames,
+                                mean_kymograph=c)
+    sref = specs[ref]
 
     tether = None
     tether_est = False

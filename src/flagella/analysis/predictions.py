@@ -23,7 +23,7 @@ def add_predictions(result):
     if not s.get("wavelength_um"):
         return result
     p = result.params
-    drag = Drag(xi_par=p.xi_par, drag_ratio=p.drag_ratio)
+    drag = Drag(xi_par_nNs_per_um2=p.xi_par, ratio=p.drag_ratio)
     pred = predict_rotation(
         c1_per_um=s["first_harmonic_amplitude_per_um"],
         c2_per_um=s["second_harmonic"]["amplitude_per_um"],

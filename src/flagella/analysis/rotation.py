@@ -112,9 +112,12 @@ def rotation_velocity(angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0
     """
     a = np.asarray(angle_rad, dtype=float)
     sigma = sigma_s * fps
-    pad = min(len(a) - 1, int(np.ceil(4 * sigma)))
+    pad = min(len(a) - 1, int(4 * sigma + 0.5) + 2)  # kernel radius + the gradient stencil
     left = 2 * a[0] - a[1 : pad + 1][::-1]
     right = 2 * a[-1] - a[-pad - 1 : -1][::-1]
     ext = np.concatenate([left, a, right])
-    d = gaussian_filter1d(ext, sigma, order=1, mode="nearest")[pad : pad + len(a)]
+    # smooth, then differentiate: the normalised kernel keeps a steady rotation exact
+    # (a truncated derivative-of-Gaussian kernel would scale it by ~0.9995)
+    smooth = gaussian_filter1d(ext, sigma, order=0, mode="nearest")
+    d = np.gradient(smooth)[pad : pad + len(a)]
     return d * fps / (2 * np.pi)

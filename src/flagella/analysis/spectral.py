@@ -290,6 +290,7 @@ def spectrogram(
     k_per_um: float,
     window_frames: int = 250,
     hop_frames: int = 30,
+    mean_kymograph: np.ndarray | None = None,
 ) -> Spectrogram:
     """Sliding-window harmonic analysis of C(t, s0) (Methods, "Curvature spectrogram").
 
@@ -307,6 +308,9 @@ def spectrogram(
         Wavenumber, rad/µm, for φ = φ_local + k s0.
     window_frames, hop_frames : int
         W = 250 and a step of 30 frames (paper).
+    mean_kymograph : ndarray, shape (T, M), optional
+        Kymograph from which the window means C0 are taken (default ``kymograph``). The
+        pipeline passes the raw curvature here and a mode-filtered one as ``kymograph``.
     """
     c = np.asarray(kymograph, dtype=float)
     j = int(np.argmin(np.abs(np.asarray(s_um) - s0_um)))
@@ -317,6 +321,9 @@ def spectrogram(
     f = window_fundamentals(x, fps=fps, f_guess_hz=f0_hz)
     amps = harmonic_amplitudes(x, np.stack([np.zeros_like(f), f, 2 * f], axis=1), fps=fps)
     a0, a1, a2 = amps[:, 0], amps[:, 1], amps[:, 2]
+    if mean_kymograph is not None:
+        xm = np.asarray(mean_kymograph, dtype=float)[idx, j]
+        a0 = harmonic_amplitudes(xm, np.zeros(len(f)), fps=fps)
     local = _wrap(2 * np.angle(a1) - np.angle(a2))
     wpow = np.hanning(window_frames)
     spec = np.abs(np.fft.rfft((x - x.mean(axis=1, keepdims=True)) * wpow, axis=1)) ** 2
