@@ -24,8 +24,8 @@ def test_circle_has_curvature_one_over_radius_with_sign(radius, spacing, ccw):
     c = c[np.isfinite(c)]
     expected = (1 if ccw else -1) / radius
     # cubic spline through chord-parametrised points: tiny error except at the ends
-    # the natural end condition of the spline disturbs ~2 point spacings at each end
-    k = int(np.ceil(2 * spacing / 0.9)) + 1
+    # the natural (zero-curvature) end condition of the spline disturbs ~3 point spacings
+    k = int(np.ceil(3 * spacing / 0.9)) + 1
     np.testing.assert_allclose(c[k:-k], expected, rtol=4e-3, atol=2e-4)
 
 

@@ -57,6 +57,9 @@ class AnalysisParams:
         modes, as the paper does ("the reconstructed curvature ... was used for further
         analysis"), which filters white tracking noise. The means C0 always come from the
         raw curvature, which a truncated mode set could drop.
+    c0_band_um : float
+        Mean curvature C0 per window is averaged over this arclength band around s0 (µm;
+        the mean curvature varies slowly along s, tracking noise does not).
     min_reconstruction_modes : int
         The reconstruction uses max(this, number of significant modes) modes (paper: 3).
     seed : int
@@ -79,6 +82,7 @@ class AnalysisParams:
     phase_bins: int = 36
     spectra_from_modes: bool = True
     min_reconstruction_modes: int = 3
+    c0_band_um: float = 4.5
     drag_ratio: float = 1.81
     xi_par_fn_s_per_um2: float = 0.69
     seed: int = 0

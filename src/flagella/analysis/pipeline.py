@@ -168,7 +168,8 @@ def analyze(
     c = kymo.curvature_per_um
     s = kymo.s_um
     n_t = c.shape[0]
-    starts = window_starts(n_t, window_frames=p.window_frames, hop_frames=p.hop_frames)
+    starts = window_starts(n_t, window_frames=p.window_frames, hop_frames=p.hop_frames,
+                           source=src)
 
     s0_list = [s0 for s0 in p.s0_um if s0 <= s[-1] + 1e-9]
     for s0 in p.s0_um:
@@ -217,7 +218,7 @@ def analyze(
     for s0 in s0_list:
         specs[s0] = spectrogram(c_spec, s, s0, fps=fps, f0_hz=f0, k_per_um=k,
                                 window_frames=p.window_frames, hop_frames=p.hop_frames,
-                                mean_kymograph=c)
+                                mean_kymograph=c, c0_band_um=p.c0_band_um)
     sref = specs[ref]
 
     tether = None

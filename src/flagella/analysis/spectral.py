@@ -164,11 +164,13 @@ def harmonic_amplitudes(x: np.ndarray, f_hz: np.ndarray, *, fps: float) -> np.nd
     return a[:, 0] if squeeze else a
 
 
-def window_starts(n_frames: int, *, window_frames: int, hop_frames: int) -> np.ndarray:
+def window_starts(
+    n_frames: int, *, window_frames: int, hop_frames: int, source: str = "the recording"
+) -> np.ndarray:
     """Start indices of the sliding windows (every ``hop_frames``, fully inside)."""
     if n_frames < window_frames:
         raise InputError(
-            f"the recording has {n_frames} frames, fewer than one spectrogram window of "
+            f"{source}: the recording has {n_frames} frames, fewer than one spectrogram window of "
             f"{window_frames} frames; record longer or pass a smaller --window-frames"
         )
     return np.arange(0, n_frames - window_frames + 1, hop_frames)
@@ -291,6 +293,7 @@ def spectrogram(
     window_frames: int = 250,
     hop_frames: int = 30,
     mean_kymograph: np.ndarray | None = None,
+    c0_band_um: float = 0.0,
 ) -> Spectrogram:
     """Sliding-window harmonic analysis of C(t, s0) (Methods, "Curvature spectrogram").
 
@@ -311,6 +314,9 @@ def spectrogram(
     mean_kymograph : ndarray, shape (T, M), optional
         Kymograph from which the window means C0 are taken (default ``kymograph``). The
         pipeline passes the raw curvature here and a mode-filtered one as ``kymograph``.
+    c0_band_um : float
+        C0 is the window mean of ``mean_kymograph`` averaged over arclengths within
+        ±c0_band_um/2 of s0 (0: the column at s0 only), which lowers its noise.
     """
     c = np.asarray(kymograph, dtype=float)
     j = int(np.argmin(np.abs(np.asarray(s_um) - s0_um)))
@@ -322,7 +328,8 @@ def spectrogram(
     amps = harmonic_amplitudes(x, np.stack([np.zeros_like(f), f, 2 * f], axis=1), fps=fps)
     a0, a1, a2 = amps[:, 0], amps[:, 1], amps[:, 2]
     if mean_kymograph is not None:
-        xm = np.asarray(mean_kymograph, dtype=float)[idx, j]
+        band = np.abs(np.asarray(s_um) - s0) <= c0_band_um / 2 + 1e-9
+        xm = np.asarray(mean_kymograph, dtype=float)[:, band].mean(axis=1)[idx]
         a0 = harmonic_amplitudes(xm, np.zeros(len(f)), fps=fps)
     local = _wrap(2 * np.angle(a1) - np.angle(a2))
     wpow = np.hanning(window_frames)

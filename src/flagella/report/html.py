@@ -64,7 +64,7 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
         rows.append(("predicted Ω (eq. 4 / corrected / exact)",
                      " / ".join(_fmt(pred.get(k)) for k in ("eq4", "corrected", "exact"))
                      + " Hz"))
-    return [(k, v if isinstance(v, str) else _fmt(v)) for k, v in rows]
+    return [(k, html.escape(v) if isinstance(v, str) else _fmt(v)) for k, v in rows]
 
 
 def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None) -> Path:
