@@ -1,0 +1,274 @@
+"""Resistive-force torque and rotation velocity from sampled midlines.
+
+Method (documented in ``docs/theory.md``):
+
+1. Points are used head first. Interior gaps (NaN) of a frame are filled by linear
+   interpolation along the point index; then only the leading points tracked in every
+   frame are kept (as in the paper's Methods).
+2. Positions are taken relative to the tether (default: estimated from the track of the
+   first point, its mean position if it stays put — a head clamped at the tether — or
+   the centre of the least-squares circle through it — a rotating cell).
+3. Velocities: by FFT over the record if it is one period (``periodic=True``), else by
+   fourth-order (or second-order) central differences in time. Unit tangents by
+   central differences along the points; arclength quadrature by the trapezoid rule on
+   the chord lengths of each frame.
+4. If the cell turns as a whole (lab-frame data of a rotating cell), its rigid rotation
+   Ω_m (from the body angle: the direction tether → first point, or of the first segment
+   when the first point is at the tether) is subtracted from the velocities,
+   v ← v − Ω_m ẑ × r, so that the torque is that of the beat alone, as for a clamped
+   head. This is exact for a constant Ω_m.
+5. The RFT force (eq. S2) is averaged over the record — over the largest whole number of
+   beat periods when ``beat_hz`` is given — and the torque balanced against a straight
+   rod from the tether (eq. S7 with its sign fixed, generalised to a rod starting at the
+   distance a of the first point from the tether: drag ξ⊥((a + L)³ − a³)/3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from flagella.errors import InputError, ParameterError
+from flagella.theory._spectral import periodic_derivative
+from flagella.theory.drag import DEFAULT_DRAG, Drag
+from flagella.theory.rft import RFTResult, _aggregate, _drag, _finite, _positive
+
+__all__ = ["MidlineRFTResult", "rft_midlines", "exact_rotation_from_midlines"]
+
+
+@dataclass(frozen=True)
+class MidlineRFTResult(RFTResult):
+    """:class:`~flagella.theory.rft.RFTResult` of a midline sequence, plus bookkeeping.
+
+    Attributes
+    ----------
+    measured_rotation_hz : float
+        Rigid rotation of the cell found in the sequence and removed (0 if none), Hz.
+    frames_used : int
+        Frames over which the torque was averaged.
+    points_used : int
+        Leading points tracked in every frame.
+    tether_um : ndarray, shape (2,), µm
+    """
+
+    measured_rotation_hz: float = 0.0
+    frames_used: int = 0
+    points_used: int = 0
+    tether_um: np.ndarray | None = None
+
+
+def _fill_interior_gaps(m: np.ndarray) -> np.ndarray:
+    """Linear interpolation of NaN points between tracked points of the same frame."""
+    out = m.copy()
+    idx = np.arange(m.shape[1])
+    bad = ~np.all(np.isfinite(m), axis=2)
+    for t in np.flatnonzero(bad.any(axis=1)):
+        good = ~bad[t]
+        if good.sum() < 2:
+            continue
+        last = np.flatnonzero(good)[-1]
+        fill = bad[t] & (idx < last)
+        for c in range(2):
+            out[t, fill, c] = np.interp(idx[fill], idx[good], m[t, good, c])
+    return out
+
+
+def _time_derivative(r: np.ndarray, fps: float, order: int) -> np.ndarray:
+    """Central differences along axis 0 (2nd or 4th order; edge frames left as NaN)."""
+    v = np.full_like(r, np.nan)
+    if order == 2:
+        v[1:-1] = (r[2:] - r[:-2]) * (0.5 * fps)
+    else:
+        v[2:-2] = (r[:-4] - 8.0 * r[1:-3] + 8.0 * r[3:-1] - r[4:]) * (fps / 12.0)
+    return v
+
+
+def _estimate_tether(first: np.ndarray) -> np.ndarray:
+    """Tether from the track of the first point, shape (T, 2) -> (2,).
+
+    The mean position if the first point stays within 0.5 µm (RMS) of it (head clamped
+    at the tether, or a cell that does not turn), else the centre of the least-squares
+    circle through the track (a rotating cell whose first point is off the tether).
+    """
+    centre = np.mean(first, axis=0)
+    d = first - centre
+    if float(np.sqrt(np.mean(np.sum(d * d, axis=1)))) < 0.5:
+        return centre
+    # algebraic (Kasa) circle fit: x² + y² = 2 a x + 2 b y + c
+    a = np.column_stack([2 * d[:, 0], 2 * d[:, 1], np.ones(len(d))])
+    sol, *_ = np.linalg.lstsq(a, np.sum(d * d, axis=1), rcond=None)
+    return centre + sol[:2]
+
+
+def _body_angle(r: np.ndarray, length: float) -> np.ndarray:
+    """Unwrapped body-axis angle per frame, rad."""
+    first = r[:, 0, :]
+    if float(np.mean(np.hypot(first[:, 0], first[:, 1]))) > 1e-3 * length:
+        vec = first
+    else:
+        vec = r[:, 1, :] - r[:, 0, :]
+    return np.unwrap(np.arctan2(vec[:, 1], vec[:, 0]))
+
+
+def rft_midlines(
+    midlines_um: np.ndarray,
+    *,
+    fps: float,
+    beat_hz: float | None = None,
+    tether_um: tuple[float, float] | np.ndarray | None = None,
+    drag: Drag = DEFAULT_DRAG,
+    periodic: bool = False,
+    subtract_rotation: bool = True,
+    time_order: Literal[2, 4] = 4,
+) -> MidlineRFTResult:
+    """RFT torque about the tether and rotation velocity of a sampled midline sequence.
+
+    Parameters
+    ----------
+    midlines_um : ndarray, shape (T, N, 2), µm
+        Midlines, head first, NaN for untracked points.
+    fps : float
+        Frame rate, Hz.
+    beat_hz : float, optional
+        Beat frequency, Hz: the average is taken over whole periods. With ``periodic``
+        it must equal fps/T.
+    tether_um : (float, float), optional
+        Tether point, µm; default estimated from the track of the first point (its mean
+        if it moves less than 0.5 µm RMS, else the centre of the circle it runs on).
+    drag : Drag
+    periodic : bool
+        The T frames sample exactly one period (frame T would repeat frame 0): time
+        derivatives by FFT, spectrally accurate; no rigid rotation is looked for.
+    subtract_rotation : bool
+        Remove the cell's rigid rotation from the velocities (see module notes).
+    time_order : {2, 4}
+        Order of the central differences in time when not ``periodic`` (the first and
+        last ``time_order // 2`` frames are not averaged).
+
+    Returns
+    -------
+    MidlineRFTResult
+        ``coord_um`` is the mean arclength of the points used.
+
+    Raises
+    ------
+    InputError
+        Wrong shape, too few frames or fewer than 3 points tracked in every frame.
+    ParameterError
+        Bad fps, beat_hz or tether.
+    """
+    m = np.asarray(midlines_um, dtype=float)
+    if m.ndim != 3 or m.shape[2] != 2:
+        raise InputError(f"midlines_um must have shape (frames, points, 2), got {m.shape}")
+    n_t = m.shape[0]
+    if n_t < 3:
+        raise InputError(f"midlines_um has {n_t} frames; need at least 3")
+    fps = _positive("fps", fps)
+    drag = _drag(drag)
+    if beat_hz is not None:
+        beat_hz = _positive("beat_hz", beat_hz)
+    m = _fill_interior_gaps(m)
+    ok = np.all(np.isfinite(m), axis=(0, 2))
+    n_use = int(np.argmin(ok)) if not ok.all() else m.shape[1]
+    if n_use < 3:
+        raise InputError(
+            f"only {n_use} leading points are tracked in all {n_t} frames; need at least 3 "
+            "(drop the frames that lose the flagellum, or fill the gaps first)"
+        )
+    m = m[:, :n_use]
+    if tether_um is None:
+        tether = _estimate_tether(m[:, 0, :])
+    else:
+        tether = np.array([_finite("tether_um", c) for c in np.asarray(tether_um).ravel()])
+        if tether.shape != (2,):
+            raise ParameterError(f"tether_um must be two numbers (x, y) in µm, got {tether_um!r}")
+    r = m - tether
+    seg = np.hypot(*np.moveaxis(np.diff(r, axis=1), 2, 0))  # (T, N-1)
+    if np.any(seg <= 0):
+        t_bad = int(np.flatnonzero(np.any(seg <= 0, axis=1))[0])
+        raise InputError(f"frame {t_bad}: two consecutive midline points coincide")
+    length = float(np.mean(np.sum(seg, axis=1)))
+    s_mean = np.concatenate([[0.0], np.cumsum(np.mean(seg, axis=0))])
+    wq = np.zeros(r.shape[:2])  # trapezoid weights per frame
+    wq[:, :-1] += 0.5 * seg
+    wq[:, 1:] += 0.5 * seg
+    g = np.gradient(r, axis=1)
+    tan = g / np.linalg.norm(g, axis=2, keepdims=True)
+
+    rot = 0.0
+    if periodic:
+        period = n_t / fps
+        if beat_hz is not None and abs(beat_hz * period - 1.0) > 1e-6:
+            raise ParameterError(
+                f"periodic=True means the {n_t} frames at fps={fps:g} span one period "
+                f"({1.0 / period:g} Hz), but beat_hz={beat_hz:g}"
+            )
+        v = periodic_derivative(r, period, axis=0)
+        frames = np.arange(n_t)
+    else:
+        if time_order not in (2, 4):
+            raise ParameterError(f"time_order must be 2 or 4, got {time_order!r}")
+        edge = time_order // 2
+        if n_t < 2 * edge + 1:
+            raise InputError(f"midlines_um has {n_t} frames; need at least {2 * edge + 1}")
+        v = _time_derivative(r, fps, time_order)
+        interior = np.arange(edge, n_t - edge)
+        per_frames = fps / beat_hz if beat_hz is not None else None
+        if per_frames is not None and len(interior) >= per_frames:
+            n_per = int(len(interior) // per_frames)
+            frames = interior[: max(1, int(round(n_per * per_frames)))]
+        else:
+            n_per = 0
+            frames = interior
+        if subtract_rotation:
+            alpha = _body_angle(r, length)
+            if n_per >= 2:
+                p = int(round(per_frames))
+                first = np.mean(alpha[frames[:p]])
+                last = np.mean(alpha[frames[-p:]])
+                span = (np.mean(frames[-p:]) - np.mean(frames[:p])) / fps
+                rot = float((last - first) / span)
+            else:
+                tt = frames / fps
+                rot = float(np.polyfit(tt, alpha[frames], 1)[0])
+            v = v - rot * np.stack([-r[..., 1], r[..., 0]], axis=-1)
+    r, v, tan, wq = r[frames], v[frames], tan[frames], wq[frames]
+    wbar = np.mean(wq, axis=0)
+    offset = float(np.mean(np.hypot(r[:, 0, 0], r[:, 0, 1])))
+    res = _aggregate(coord=s_mean, weights=wbar, jac=wq / wbar, r=r, v=v, tan=tan, drag=drag,
+                     length_um=length, offset_um=offset)
+    fields = {f: getattr(res, f) for f in res.__dataclass_fields__}
+    return MidlineRFTResult(**fields, measured_rotation_hz=rot / (2.0 * np.pi),
+                            frames_used=int(len(frames)), points_used=n_use,
+                            tether_um=tether)
+
+
+def exact_rotation_from_midlines(
+    midlines_um: np.ndarray,
+    *,
+    fps: float,
+    beat_hz: float | None = None,
+    tether_um: tuple[float, float] | np.ndarray | None = None,
+    drag: Drag = DEFAULT_DRAG,
+) -> float:
+    """Rotation velocity (Hz, counter-clockwise positive) predicted by RFT from midlines.
+
+    The torque of the beat about the tether (rigid rotation of the cell removed) balanced
+    against a straight rod, see :func:`rft_midlines` for the method and options.
+
+    Parameters
+    ----------
+    midlines_um : ndarray, shape (T, N, 2), µm
+    fps : float, Hz
+    beat_hz : float, optional, Hz
+    tether_um : (float, float), optional, µm
+    drag : Drag
+
+    Returns
+    -------
+    float, Hz
+    """
+    return rft_midlines(midlines_um, fps=fps, beat_hz=beat_hz, tether_um=tether_um,
+                        drag=drag).rotation_hz
