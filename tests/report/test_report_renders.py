@@ -54,9 +54,8 @@ def test_report_renders_in_headless_chromium_with_all_images(demo_dir, tmp_path)
     subprocess.run(cmd_shot, capture_output=True, timeout=120)
     assert shot.exists() and shot.stat().st_size > 20000
     # the screenshot is not blank: figures put many distinct colours on the page
-    from PIL import Image
-
     import numpy as np
+    from PIL import Image
 
     im = np.asarray(Image.open(shot).convert("RGB"))
     assert len(np.unique(im.reshape(-1, 3), axis=0)) > 200
