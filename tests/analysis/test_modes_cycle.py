@@ -63,3 +63,21 @@ def test_second_harmonic_makes_the_phase_velocity_oscillate():
     assert np.argmax(spec) == 1
     amp = 2 * spec[1] / len(pv) / 17.3
     assert amp == pytest.approx(0.04 / 0.1, rel=0.3)
+
+
+def test_paper_phase_definition_shows_the_ellipse_artefact_twice_per_cycle():
+    # a pure single-frequency wave whose mode amplitudes differ in size: arctan(χ2/χ1)
+    # advances non-uniformly, twice per cycle; the normalised phase does not
+    fps = 5000  # fine sampling: α advances up to 2π·43 Hz, finite differences must resolve it
+    t = np.arange(20000) / fps
+    x, y = 0.5 * np.cos(2 * np.pi * 17.3 * t), 0.2 * np.sin(2 * np.pi * 17.3 * t)
+    raw = limit_cycle(x, y, fps=fps, normalise=False)
+    spec = np.abs(np.fft.rfft(raw.phase_velocity_hz - raw.phase_velocity_hz.mean()))
+    assert np.argmax(spec) == 2
+    # ellipse x = a cos θ, y = b sin θ: dα/dt = ω (b/a cos²α + a/b sin²α)
+    a_, b_ = 0.5, 0.2
+    al = raw.bin_centres_rad
+    expected = 17.3 * (b_ / a_ * np.cos(al) ** 2 + a_ / b_ * np.sin(al) ** 2)
+    np.testing.assert_allclose(raw.phase_velocity_hz, expected, rtol=0.02)
+    norm = limit_cycle(x, y, fps=fps)
+    np.testing.assert_allclose(norm.phase_velocity_hz, 17.3, rtol=1e-3)

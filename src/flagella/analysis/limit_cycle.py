@@ -46,7 +46,13 @@ class LimitCycle:
 
 
 def limit_cycle(
-    chi1: np.ndarray, chi2: np.ndarray, *, fps: float, phase_bins: int = 36, hist_bins: int = 40
+    chi1: np.ndarray,
+    chi2: np.ndarray,
+    *,
+    fps: float,
+    phase_bins: int = 36,
+    hist_bins: int = 40,
+    normalise: bool = True,
 ) -> LimitCycle:
     """Histogram P(χ1, χ2), phase α and phase velocity ω(α).
 
@@ -60,6 +66,10 @@ def limit_cycle(
         Number of α bins over [0, 2π) for ω(α).
     hist_bins : int
         Bins per axis of the histogram.
+    normalise : bool
+        Divide χ1, χ2 by their RMS before taking the phase (default). ``False`` gives the
+        paper's α = arctan(χ2/χ1), whose phase velocity then also oscillates twice per
+        cycle through the unequal mode variances alone (an ellipse traversed uniformly).
     """
     x = np.asarray(chi1, dtype=float)
     y = np.asarray(chi2, dtype=float)
@@ -69,7 +79,7 @@ def limit_cycle(
     # normalise each amplitude by its RMS so that a single-frequency beat, whose two
     # principal amplitudes are in quadrature but not equally strong, maps onto a circle
     # (the "isotropic ring" of the text) and α advances uniformly
-    rx, ry = np.sqrt(np.mean(x**2)), np.sqrt(np.mean(y**2))
+    rx, ry = (np.sqrt(np.mean(x**2)), np.sqrt(np.mean(y**2))) if normalise else (1.0, 1.0)
     alpha = np.unwrap(np.arctan2(y / (ry or 1.0), x / (rx or 1.0)))
     direction = 1 if alpha[-1] >= alpha[0] else -1
     alpha = alpha * direction

@@ -48,6 +48,9 @@ class AnalysisParams:
         by this many standard deviations of the random eigenvalue.
     phase_bins : int
         Bins of the limit-cycle phase α for ω(α) (Fig. 2e).
+    limit_cycle_normalise : bool
+        Phase α from RMS-normalised mode amplitudes (default) or, when False, the paper's
+        arctan(χ2/χ1) (see :func:`flagella.analysis.limit_cycle.limit_cycle`).
     drag_ratio : float
         ξ⊥/ξ∥ for the dissipated power (1.81, bull sperm).
     xi_par_fn_s_per_um2 : float
@@ -80,6 +83,7 @@ class AnalysisParams:
     n_noise_realisations: int = 10
     significance_sigmas: float = 3.0
     phase_bins: int = 36
+    limit_cycle_normalise: bool = True
     spectra_from_modes: bool = True
     min_reconstruction_modes: int = 3
     c0_band_um: float = 4.5

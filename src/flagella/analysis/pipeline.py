@@ -191,7 +191,7 @@ def analyze(
     lc = None
     if c.shape[1] >= 2:
         lc = limit_cycle(modes.amplitudes[:, 0], modes.amplitudes[:, 1], fps=fps,
-                         phase_bins=p.phase_bins)
+                         phase_bins=p.phase_bins, normalise=p.limit_cycle_normalise)
     if modes.n_significant < 2:
         warnings.append(
             f"only {modes.n_significant} shape mode(s) significant against noise; the limit "
