@@ -81,3 +81,21 @@ def test_paper_phase_definition_shows_the_ellipse_artefact_twice_per_cycle():
     np.testing.assert_allclose(raw.phase_velocity_hz, expected, rtol=0.02)
     norm = limit_cycle(x, y, fps=fps)
     np.testing.assert_allclose(norm.phase_velocity_hz, 17.3, rtol=1e-3)
+
+
+def test_mode_pairs_collapse_after_rotation_and_mirror():
+    from flagella.analysis.modes import align_mode_pairs
+
+    x = np.linspace(0, 0.8, 40)
+    base = np.stack([np.cos(2 * np.pi * x), np.sin(2 * np.pi * x)], axis=1)
+    pairs, xs = [base], [x]
+    for ang, mirror, lam in ((0.7, False, 1.1), (2.0, True, 0.9)):
+        q = np.array([[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]])
+        if mirror:
+            q = q @ np.diag([1, -1])
+        xi = x * lam  # a cell sampled over a different range of s/λ
+        pairs.append(np.stack([np.cos(2 * np.pi * xi), np.sin(2 * np.pi * xi)], 1) @ q)
+        xs.append(xi)
+    grid, al = align_mode_pairs(pairs, xs)
+    for a in al[1:]:
+        np.testing.assert_allclose(a, al[0], atol=1e-3)

@@ -105,6 +105,7 @@ def test_several_recordings_make_a_population_table(csv_input, tmp_path):
     assert (out / "cell" / "summary.json").exists() and (out / "k" / "summary.json").exists()
     pop = json.loads((out / "population.json").read_text())
     assert pop["n_ok"] == 2
+    assert (out / "population_modes.png").stat().st_size > 5000  # Fig. 2a collapse
 
 
 def test_no_command_prints_help_and_exits_2(capsys):

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ShapeModes", "shape_modes", "random_eigenvalues"]
+__all__ = ["ShapeModes", "shape_modes", "random_eigenvalues", "align_mode_pairs"]
 
 
 @dataclass(frozen=True)
@@ -110,3 +110,45 @@ def shape_modes(
         eigenvalues=ev, modes=vec, amplitudes=amps, variance_fraction=frac,
         noise_mean=nm, noise_std=ns, n_significant=n_sig,
     )
+
+
+def align_mode_pairs(
+    pairs: list[np.ndarray], x: list[np.ndarray], *, n_grid: int = 100
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rotate and mirror each cell's first two modes onto a reference pair (Fig. 2a).
+
+    Arclength is measured in wavelengths (x = s/λ); each pair is interpolated onto a common
+    grid over the range all cells share and transformed by the orthogonal 2×2 matrix
+    (rotation, or rotation and mirror) that best matches the first cell's pair (orthogonal
+    Procrustes: Q = U Vᵀ from the SVD of Gᵀ G_ref).
+
+    Parameters
+    ----------
+    pairs : list of ndarray, shape (M_i, 2)
+        Γ1, Γ2 of each cell.
+    x : list of ndarray, shape (M_i,)
+        s/λ of each cell's samples.
+    n_grid : int
+        Points of the common grid.
+
+    Returns
+    -------
+    grid : ndarray, shape (n_grid,)
+        Common s/λ.
+    aligned : ndarray, shape (n_cells, n_grid, 2)
+        Aligned modes on the grid (each pair scaled to a mean unit norm per mode).
+    """
+    lo = max(float(np.min(xi)) for xi in x)
+    hi = min(float(np.max(xi)) for xi in x)
+    if not hi > lo:
+        raise ValueError("the cells share no range of s/λ")
+    grid = np.linspace(lo, hi, n_grid)
+    g = np.stack([np.stack([np.interp(grid, xi, p[:, k]) for k in range(2)], axis=1)
+                  for p, xi in zip(pairs, x, strict=True)])
+    g /= np.linalg.norm(g, axis=(1, 2), keepdims=True) / np.sqrt(2)  # a rotation keeps this
+    ref = g[0]
+    out = np.empty_like(g)
+    for i, gi in enumerate(g):
+        u, _, vt = np.linalg.svd(gi.T @ ref)
+        out[i] = gi @ (u @ vt)
+    return grid, out

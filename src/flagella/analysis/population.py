@@ -106,6 +106,44 @@ def _population_figure(table, path: Path) -> None:
     plt.close(fig)
 
 
+def _mode_collapse_figure(paths: list[Path], summaries: list[dict], path: Path) -> None:
+    """Fig. 2a: every cell's Γ1, Γ2 against s/λ after rotation and mirroring."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from flagella.analysis.modes import align_mode_pairs
+    from flagella.io.results import read_results
+
+    pairs, xs = [], []
+    for p, sm in zip(paths, summaries, strict=True):
+        if not p.exists() or not sm.get("wavelength_um"):
+            continue
+        ds = read_results(p)
+        pairs.append(ds["mode_shapes"].values[:, :2])
+        xs.append(ds["s_um"].values / sm["wavelength_um"])
+    if len(pairs) < 2:
+        return
+    try:
+        grid, al = align_mode_pairs(pairs, xs)
+    except ValueError:
+        return
+    fig, ax = plt.subplots(figsize=(6, 3.5), constrained_layout=True)
+    for a in al:
+        ax.plot(grid, a[:, 0], color="#1f77b4", alpha=0.3, lw=0.8)
+        ax.plot(grid, a[:, 1], color="#d62728", alpha=0.3, lw=0.8)
+    ax.plot(grid, al[:, :, 0].mean(axis=0), color="#1f77b4", lw=2, label="Γ1 (mean)")
+    ax.plot(grid, al[:, :, 1].mean(axis=0), color="#d62728", lw=2, label="Γ2 (mean)")
+    ax.set_xlabel("s / λ")
+    ax.set_ylabel("mode (aligned)")
+    ax.set_title(f"Shape modes of {len(al)} cells, rotated and mirrored (Fig. 2a)", fontsize=10)
+    ax.legend(fontsize=8)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+
+
 def _safe(worker: Callable, path: str, out: str, args) -> dict:
     try:
         return worker(path, out, args)
@@ -177,6 +215,10 @@ def analyze_many(
     write_json(out / "population.json", population_summary(table))
     if (table["status"] == "ok").any():
         _population_figure(table, out / "population.png")
+        ok = [n for n, sm in zip(names, summaries, strict=True) if "error" not in sm]
+        if len(ok) >= 2:
+            _mode_collapse_figure([out / n / "results.nc" for n in ok],
+                                  [results[n] for n in ok], out / "population_modes.png")
     else:
         raise InputError("every recording failed: " + "; ".join(s["error"] for s in summaries))
     return table
