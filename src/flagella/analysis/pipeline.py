@@ -281,6 +281,10 @@ def analyze(
         "n_frames": n_t,
         "duration_s": n_t / fps,
         "tracked_length_um": kymo.tracked_length_um,
+        "flagellum_length_um": (
+            float(np.nanmedian(kymo.lengths_um)) if kymo.lengths_um is not None
+            else kymo.tracked_length_um
+        ),
         "fundamental_hz": f0,
         "first_harmonic_amplitude_per_um": float(np.median(sref.c1)),
         "second_harmonic": {

@@ -14,8 +14,10 @@ __all__ = ["add_predictions"]
 def add_predictions(result):
     """Return a copy of ``result`` whose summary has ``predicted_rotation_hz``.
 
-    Uses the measured C1, C2, φ (reference s0), wavelength, analysed length, ω0 and C0,
-    with the drag of the analysis parameters. Sign: Ω counter-clockwise positive.
+    Uses the measured C1, C2, φ (reference s0), wavelength, the median tracked flagellar
+    length, ω0 and C0, with the drag of the analysis parameters. Sign: Ω counter-clockwise
+    positive. The theory puts the tether at the first tracked point and treats the
+    flagellum as clamped there; a head between tether and flagellum adds drag it ignores.
     """
     from flagella.theory import Drag, predict_rotation
 
@@ -29,7 +31,7 @@ def add_predictions(result):
         c2_per_um=s["second_harmonic"]["amplitude_per_um"],
         phi_rad=s["second_harmonic"]["phase_rad"],
         wavelength_um=s["wavelength_um"],
-        length_um=s["tracked_length_um"],
+        length_um=s["flagellum_length_um"],
         beat_hz=s["fundamental_hz"],
         c0_per_um=s["mean_curvature_per_um"],
         drag=drag,
