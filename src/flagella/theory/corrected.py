@@ -142,8 +142,8 @@ def torque_small_amplitude_lambda_eq_L(
 ) -> float:
     """S6 corrected: at λ = L, T = 2π c ω0 y1² y2 sin φ (the y f_x term vanishes there).
 
-    c = ξ⊥/2 − ξ∥ ... precisely c = (ξ⊥ − ξ∥) − ξ⊥/2 for ``measure="arclength"`` (negative
-    for ξ⊥/ξ∥ < 2: the sign of S6 flips), c = ξ⊥ − ξ∥ for ``"projected"`` (S6 as printed).
+    c = (ξ⊥ − ξ∥) − ξ⊥/2 = ξ⊥/2 − ξ∥ for ``measure="arclength"`` (negative for
+    ξ⊥/ξ∥ < 2: the sign of S6 flips), c = ξ⊥ − ξ∥ for ``"projected"`` (S6 as printed).
 
     Returns
     -------
