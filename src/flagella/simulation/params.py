@@ -1,0 +1,463 @@
+"""Parameters of the active elastic filament and of a simulation run.
+
+Two frozen dataclasses, both validated in ``__post_init__``:
+
+* :class:`FilamentParams`: the physics (paper's Fig. 4a values as defaults). The field names
+  are the names used everywhere: the Python API, ``--set name=value`` on the command line
+  and the keys of a TOML configuration file.
+* :class:`SimOptions`: how to integrate (which stepper, its resolution, what to measure).
+
+Presets (``PRESETS``) collect the parameter sets of the paper's figures.
+
+A TOML configuration holds :class:`FilamentParams` keys at the top level and, optionally,
+an ``[options]`` table with :class:`SimOptions` keys::
+
+    preset = "fig4a"        # optional: start from a preset
+    T2 = 0.195              # nN µm
+    psi = 1.0               # rad
+
+    [options]
+    integrator = "reference"
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+from typing import Any, Literal
+
+from flagella.errors import ParameterError
+
+__all__ = [
+    "FilamentParams",
+    "SimOptions",
+    "PRESETS",
+    "preset",
+    "load_config",
+    "parse_set",
+    "apply_overrides",
+    "params_to_toml",
+]
+
+Integrator = Literal["fast", "reference"]
+Stepper = Literal["bdf2", "ros2"]
+Backend = Literal["numba", "numpy"]
+
+
+def _finite(owner: str, name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParameterError(f"{owner}.{name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(f"{owner}.{name} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class FilamentParams:
+    """Physical parameters of the tethered (or free) active filament.
+
+    Defaults are the paper's Fig. 4a simulation (caption) and Supplementary Notes
+    "Sperm model and simulations".
+
+    Parameters
+    ----------
+    kappa : float, nN·µm²
+        Bending rigidity κ (Fig. 4a: 1.9).
+    T1 : float, nN·µm
+        Amplitude of the first-harmonic active bending torque (eq. 5; Fig. 4a: 0.65).
+    T2 : float, nN·µm
+        Amplitude of the second-harmonic torque (Fig. 4a: 0.15 T1 = 0.0975).
+    psi : float, rad
+        Phase ψ of the second harmonic in eq. (5), ``+ψ`` as printed in the main text (eq. S17
+        prints ``−ψ``; we follow eq. 5). Fig. 4a: 2.26.
+    beat_hz : float, Hz
+        Fundamental beat frequency f0, ω0 = 2π f0 (Fig. 4a: "ω0 = 30 Hz" read as f0 = 30 Hz).
+    length_um : float, µm
+        Filament length L, head (tether) to tip (Fig. 4a: 41).
+    wavelength_over_length : float
+        λ/L, with k = 2π/λ (Fig. 4a: 0.65).
+    inactive_um : float, µm
+        Length of the passive head/midpiece part at the tethered end (7.2).
+    bond_um : float, µm
+        Target bond length b (1.8). The number of bonds is ``round(L / b)`` and the actual
+        rest length ``L / n_bonds`` so that the filament has exactly length L.
+    bond_stiffness : float, nN/µm
+        Harmonic bond stiffness k (10).
+    drag_ratio : float
+        ξ⊥/ξ∥ (1.81).
+    xi_par : float, fN·s/µm²
+        Tangential drag per length ξ∥ (0.69 fN·s/µm² = 6.9e-7 nN·s/µm²; converted inside).
+        A bead carries drag ξ·b.
+    bead_mass_pg : float, pg
+        Bead mass used by the inertial reference integrator only (11 pg).
+    tether_stiffness : float, nN/µm
+        Stiffness of the harmonic potential holding bead 0 at the tether point (10, equal to
+        the bond stiffness: stiff against the active forces, ~0.4 nN, and no new time scale
+        for the inertial integrator). Unused for a free swimmer.
+    head_drag_ratio : float
+        Extra isotropic drag on bead 0 (the head), in units of a bead's perpendicular drag
+        ξ⊥·b (10: a Stokes sphere of radius ≈ 1.6 µm in a medium whose viscosity is the one
+        implied by ξ∥; see docs/simulation.md). Matters only for free swimming.
+    psi_rate : float, rad/s
+        Drift of the phase, ψ(t) = psi + psi_rate·t (0; Fig. 4e/Movie 2 steer with it).
+    """
+
+    kappa: float = 1.9
+    T1: float = 0.65
+    T2: float = 0.0975
+    psi: float = 2.26
+    beat_hz: float = 30.0
+    length_um: float = 41.0
+    wavelength_over_length: float = 0.65
+    inactive_um: float = 7.2
+    bond_um: float = 1.8
+    bond_stiffness: float = 10.0
+    drag_ratio: float = 1.81
+    xi_par: float = 0.69
+    bead_mass_pg: float = 11.0
+    tether_stiffness: float = 10.0
+    head_drag_ratio: float = 10.0
+    psi_rate: float = 0.0
+
+    def __post_init__(self) -> None:
+        owner = "FilamentParams"
+        for f in fields(self):
+            object.__setattr__(self, f.name, _finite(owner, f.name, getattr(self, f.name)))
+        positive = {
+            "kappa": "bending rigidity (nN µm²)",
+            "beat_hz": "beat frequency (Hz)",
+            "length_um": "filament length (µm)",
+            "wavelength_over_length": "wavelength λ/L",
+            "bond_um": "bond length (µm)",
+            "bond_stiffness": "bond stiffness (nN/µm)",
+            "drag_ratio": "drag anisotropy ξ⊥/ξ∥",
+            "xi_par": "tangential drag ξ∥ (fN s/µm²)",
+            "bead_mass_pg": "bead mass (pg)",
+            "tether_stiffness": "tether stiffness (nN/µm)",
+        }
+        for name, what in positive.items():
+            v = getattr(self, name)
+            if v <= 0:
+                raise ParameterError(
+                    f"{owner}.{name} ({what}) must be > 0, got {v}; use a positive value"
+                )
+        if self.inactive_um < 0:
+            raise ParameterError(f"{owner}.inactive_um must be >= 0, got {self.inactive_um}")
+        if self.inactive_um >= self.length_um:
+            raise ParameterError(
+                f"{owner}.inactive_um={self.inactive_um} µm reaches beyond the filament "
+                f"(length_um={self.length_um} µm); the inactive head/midpiece must be shorter "
+                "than the filament"
+            )
+        if self.head_drag_ratio < 0:
+            raise ParameterError(
+                f"{owner}.head_drag_ratio must be >= 0, got {self.head_drag_ratio}"
+            )
+        if self.n_bonds < 2:
+            raise ParameterError(
+                f"{owner}: length_um={self.length_um} with bond_um={self.bond_um} gives "
+                f"{self.n_bonds} bond(s); at least 2 are needed (a bending joint). Use a "
+                "shorter bond_um or a longer filament"
+            )
+
+    # ----------------------------------------------------------------- derived quantities
+    @property
+    def n_bonds(self) -> int:
+        """Number of bonds, ``round(L / b)`` (at least 1)."""
+        return max(1, int(round(self.length_um / self.bond_um)))
+
+    @property
+    def n_beads(self) -> int:
+        """Number of beads N = n_bonds + 1 (24 for the defaults)."""
+        return self.n_bonds + 1
+
+    @property
+    def rest_bond_um(self) -> float:
+        """Actual rest bond length L / n_bonds in µm (1.783 for the defaults)."""
+        return self.length_um / self.n_bonds
+
+    @property
+    def wavelength_um(self) -> float:
+        """λ in µm."""
+        return self.wavelength_over_length * self.length_um
+
+    @property
+    def xi_par_nN(self) -> float:
+        """ξ∥ in nN·s/µm² (the input ``xi_par`` is in fN·s/µm²)."""
+        return self.xi_par * 1e-6
+
+    @property
+    def xi_perp_nN(self) -> float:
+        """ξ⊥ = drag_ratio·ξ∥ in nN·s/µm²."""
+        return self.drag_ratio * self.xi_par_nN
+
+    @property
+    def bead_mass(self) -> float:
+        """Bead mass in nN·s²/µm (1 pg = 1e-12 nN·s²/µm)."""
+        return self.bead_mass_pg * 1e-12
+
+    @property
+    def period_s(self) -> float:
+        """Beat period 1/f0 in s."""
+        return 1.0 / self.beat_hz
+
+    @property
+    def torque_ratio(self) -> float:
+        """T* = T2/T1 (NaN when T1 = 0)."""
+        return self.T2 / self.T1 if self.T1 != 0 else math.nan
+
+    def replace(self, **changes: Any) -> FilamentParams:
+        """Return a validated copy with some fields changed."""
+        return replace(self, **changes)
+
+    def mirrored(self) -> FilamentParams:
+        """The mirror-image beat (y → −y): both torque amplitudes change sign."""
+        return replace(self, T1=-self.T1, T2=-self.T2)
+
+    def to_dict(self) -> dict[str, float]:
+        """Plain dict of the fields (for JSON/TOML)."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """How a simulation is integrated and measured.
+
+    Parameters
+    ----------
+    integrator : {"fast", "reference"}
+        ``"fast"``: overdamped (massless) limit, ROS2 linearly implicit (W-method) step with
+        the banded analytic Jacobian of the elastic forces. ``"reference"``: the paper's
+        scheme, adaptive-step velocity-Verlet with bead mass ``bead_mass_pg``.
+    backend : {"numba", "numpy"}
+        Compiled kernels, or the plain NumPy transcription that defines the answer.
+    fast_stepper : {"bdf2", "ros2"}
+        Fast integrator's step: ``"bdf2"`` (default) fully implicit BDF2 solved by simplified
+        Newton; ``"ros2"`` the linearly implicit ROS2 W-method (needs ~10× more steps for the
+        same accuracy here, see docs/simulation.md).
+    steps_per_beat : int
+        Fast integrator: fixed steps per beat period (200).
+    newton_tol_um : float, µm
+        BDF2: Newton converged when the residual, in displacement units, is below this.
+    newton_max : int
+        BDF2: Newton iterations allowed per step.
+    max_step_s : float or None, s
+        Reference integrator: largest step. ``None``: 0.8 × the velocity-Verlet stability
+        limit 2/ω_max of the bead-spring chain (ω_max from the Hessian at rest).
+    displacement_tol_um : float, µm
+        Reference integrator: adaptive step so that no bead moves more than this per step.
+    transient_beats : int
+        Beats discarded before observables are averaged (3).
+    ramp_beats : float
+        The active torques are switched on smoothly over this many beats (1; must not exceed
+        ``transient_beats``). A sudden switch-on from the straight start makes the tip snap
+        to its preferred angle within microseconds.
+    samples_per_beat : int
+        Uniform samples per beat used for mean curvature and free-swimming paths (64).
+    max_strain : float
+        A bond stretched or compressed by more than this fraction stops the run with a
+        :class:`~flagella.errors.SimulationError` (0.5).
+    """
+
+    integrator: Integrator = "fast"
+    backend: Backend = "numba"
+    fast_stepper: Stepper = "bdf2"
+    steps_per_beat: int = 200
+    newton_tol_um: float = 1e-5
+    newton_max: int = 8
+    max_step_s: float | None = None
+    displacement_tol_um: float = 0.005
+    transient_beats: int = 3
+    ramp_beats: float = 1.0
+    samples_per_beat: int = 64
+    max_strain: float = 0.5
+
+    def __post_init__(self) -> None:
+        owner = "SimOptions"
+        if self.integrator not in ("fast", "reference"):
+            raise ParameterError(
+                f"{owner}.integrator must be 'fast' or 'reference', got {self.integrator!r}"
+            )
+        if self.fast_stepper not in ("bdf2", "ros2"):
+            raise ParameterError(
+                f"{owner}.fast_stepper must be 'bdf2' or 'ros2', got {self.fast_stepper!r}"
+            )
+        if self.backend not in ("numba", "numpy"):
+            raise ParameterError(
+                f"{owner}.backend must be 'numba' or 'numpy', got {self.backend!r}"
+            )
+        for name, lo in (("steps_per_beat", 20), ("samples_per_beat", 4), ("transient_beats", 0),
+                         ("newton_max", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or v != int(v):
+                raise ParameterError(f"{owner}.{name} must be an integer, got {v!r}")
+            object.__setattr__(self, name, int(v))
+            if int(v) < lo:
+                extra = (
+                    "; fewer steps per beat make the linearly implicit step inaccurate and "
+                    "let bonds overstretch (the step would be unreliable)"
+                    if name == "steps_per_beat" else ""
+                )
+                raise ParameterError(f"{owner}.{name} must be >= {lo}, got {v}{extra}")
+        if self.max_step_s is not None:
+            v = _finite(owner, "max_step_s", self.max_step_s)
+            if v <= 0:
+                raise ParameterError(f"{owner}.max_step_s must be > 0, got {v}")
+            object.__setattr__(self, "max_step_s", v)
+        ramp = _finite(owner, "ramp_beats", self.ramp_beats)
+        if ramp < 0 or ramp > self.transient_beats:
+            raise ParameterError(
+                f"{owner}.ramp_beats={ramp} must lie in [0, transient_beats="
+                f"{self.transient_beats}] so that the averaged beats are fully driven"
+            )
+        object.__setattr__(self, "ramp_beats", ramp)
+        for name in ("displacement_tol_um", "max_strain", "newton_tol_um"):
+            v = _finite(owner, name, getattr(self, name))
+            if v <= 0:
+                raise ParameterError(f"{owner}.{name} must be > 0, got {v}")
+            object.__setattr__(self, name, v)
+
+    def replace(self, **changes: Any) -> SimOptions:
+        """Return a validated copy with some fields changed."""
+        return replace(self, **changes)
+
+
+_T1_4A = 0.65
+_T1_S7 = 1.38
+
+#: Parameter sets of the paper's figures (values as changes to :class:`FilamentParams`).
+PRESETS: dict[str, dict[str, float]] = {
+    # Fig. 4a caption
+    "fig4a": dict(kappa=1.9, T1=_T1_4A, T2=0.15 * _T1_4A, psi=2.26, beat_hz=30.0,
+                  length_um=41.0, wavelength_over_length=0.65),
+    # Fig. 4b: the same cell with a stronger second harmonic, T2 = 0.3 T1
+    "fig4b": dict(kappa=1.9, T1=_T1_4A, T2=0.3 * _T1_4A, psi=2.26, beat_hz=30.0,
+                  length_um=41.0, wavelength_over_length=0.65),
+    # Suppl. Fig. 7 caption (T2 and psi are swept; T* = 0.15, psi = pi/2 as a single point)
+    "suppfig7": dict(kappa=2.3, T1=_T1_S7, T2=0.15 * _T1_S7, psi=math.pi / 2, beat_hz=28.0,
+                     length_um=41.0, wavelength_over_length=0.6),
+}
+
+
+def preset(name: str) -> FilamentParams:
+    """The :class:`FilamentParams` of a named preset (see ``PRESETS``)."""
+    if name not in PRESETS:
+        raise ParameterError(
+            f"unknown preset {name!r}; choose one of {', '.join(sorted(PRESETS))}"
+        )
+    return FilamentParams(**PRESETS[name])
+
+
+_PARAM_NAMES = tuple(f.name for f in fields(FilamentParams))
+_OPTION_NAMES = tuple(f.name for f in fields(SimOptions))
+
+
+def _coerce(name: str, text: str, target: type | None) -> Any:
+    t = text.strip()
+    if name in ("integrator", "backend", "fast_stepper"):
+        return t.strip("'\"")
+    if t.lower() in ("none", "null") and name == "max_step_s":
+        return None
+    try:
+        v = float(t)
+    except ValueError:
+        raise ParameterError(
+            f"--set {name}={text!r}: {name} needs a number (e.g. {name}=0.5)"
+        ) from None
+    if name in ("steps_per_beat", "samples_per_beat", "transient_beats", "newton_max"):
+        if v != int(v):
+            raise ParameterError(f"--set {name}={text!r}: {name} needs an integer")
+        return int(v)
+    return v
+
+
+def parse_set(items: list[str] | None) -> dict[str, Any]:
+    """Parse ``["name=value", ...]`` from ``--set`` into a dict.
+
+    Names are :class:`FilamentParams` or :class:`SimOptions` fields; anything else is a
+    :class:`~flagella.errors.ParameterError` listing the valid names.
+    """
+    out: dict[str, Any] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ParameterError(f"--set {item!r}: expected name=value (e.g. T2=0.1)")
+        if name not in _PARAM_NAMES and name not in _OPTION_NAMES:
+            raise ParameterError(
+                f"--set {item!r}: unknown parameter {name!r}; valid names are "
+                f"{', '.join(_PARAM_NAMES)} and options {', '.join(_OPTION_NAMES)}"
+            )
+        out[name] = _coerce(name, value, None)
+    return out
+
+
+def apply_overrides(
+    params: FilamentParams, options: SimOptions, overrides: dict[str, Any]
+) -> tuple[FilamentParams, SimOptions]:
+    """Split ``overrides`` into parameter and option changes and apply them (validated)."""
+    p = {k: v for k, v in overrides.items() if k in _PARAM_NAMES}
+    o = {k: v for k, v in overrides.items() if k in _OPTION_NAMES}
+    unknown = set(overrides) - set(p) - set(o)
+    if unknown:
+        raise ParameterError(
+            f"unknown parameter(s) {', '.join(sorted(unknown))}; valid names are "
+            f"{', '.join(_PARAM_NAMES)} and options {', '.join(_OPTION_NAMES)}"
+        )
+    return replace(params, **p), replace(options, **o)
+
+
+def load_config(
+    path: str | os.PathLike, *, params: FilamentParams | None = None,
+    options: SimOptions | None = None,
+) -> tuple[FilamentParams, SimOptions]:
+    """Read a TOML configuration (see module docstring) on top of ``params``/``options``.
+
+    Raises
+    ------
+    ParameterError
+        Unknown keys (named, with the valid ones), wrong types, values out of range.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError(f"config file {path}: no such file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"config file {path}: not valid TOML ({exc})") from None
+    base = params
+    if "preset" in data:
+        base = preset(str(data.pop("preset")))
+    base = base or FilamentParams()
+    opts = options or SimOptions()
+    table = data.pop("options", {})
+    if not isinstance(table, dict):
+        raise ParameterError(f"config file {path}: 'options' must be a table ([options])")
+    unknown = [k for k in data if k not in _PARAM_NAMES]
+    unknown += [f"options.{k}" for k in table if k not in _OPTION_NAMES]
+    if unknown:
+        raise ParameterError(
+            f"config file {path}: unknown key(s) {', '.join(unknown)}; valid top-level keys "
+            f"are preset, {', '.join(_PARAM_NAMES)}; valid [options] keys are "
+            f"{', '.join(_OPTION_NAMES)}"
+        )
+    try:
+        return replace(base, **data), replace(opts, **table)
+    except ParameterError as exc:
+        raise ParameterError(f"config file {path}: {exc}") from None
+
+
+def params_to_toml(params: FilamentParams, options: SimOptions | None = None) -> str:
+    """TOML text that :func:`load_config` reads back to the same values."""
+    lines = [f"{k} = {float(v)!r}" for k, v in params.to_dict().items()]
+    if options is not None:
+        lines.append("\n[options]")
+        for k, v in asdict(options).items():
+            if v is None:
+                continue
+            lines.append(f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"')
+    return "\n".join(lines) + "\n"
