@@ -193,9 +193,12 @@ def test_parts_add_up_and_force_density_integrates_to_force():
         r.torque_nN_um, rel=1e-14)
     np.testing.assert_allclose(r.weights_um @ r.mean_force_density_nN_per_um, r.force_nN,
                                rtol=1e-14)
-    # the isotropic force −ξ⊥ ∂t r averages out exactly; its torque does not
-    iso_force = -DRAG.xi_perp * 0.0
-    assert abs(r.torque_isotropic_nN_um) > 0.01 * abs(r.torque_nN_um) + iso_force
+    # the isotropic force −ξ⊥ ∂t r averages out exactly, its torque does not: with
+    # isotropic drag (ξ⊥ = ξ∥) the mean force vanishes but the mean torque is finite
+    iso = rft_small_curvature(**BEAT, drag=Drag(ratio=1.0))
+    np.testing.assert_allclose(iso.force_nN, 0.0, atol=1e-12 * abs(r.force_nN[0]))
+    assert abs(iso.torque_nN_um) > 0.01 * abs(r.torque_nN_um)
+    assert iso.torque_anisotropic_nN_um == 0.0
 
 
 def test_graph_measure_projected_vs_arclength():

@@ -50,7 +50,8 @@ def test_finite_differences_in_time_converge_at_their_order(time_order):
         ref = rft_midlines(rec.midlines_true_um[: int(fps / 20)], fps=fps, periodic=True)
         r = rft_midlines(rec.midlines_true_um, fps=fps, beat_hz=20, time_order=time_order)
         errs.append(r.torque_nN_um / ref.torque_nN_um - 1)
-        assert r.frames_used == int(fps / 20) * int((len(rec.time_s) - time_order) * 20 / fps)
+        # whole periods: (frames − 1) of the window = k · fps/beat_hz
+        assert (r.frames_used - 1) % int(fps / 20) == 0
         assert r.measured_rotation_hz == pytest.approx(0.0, abs=1e-9)
     order = -np.polyfit(np.log(rates), np.log(np.abs(errs)), 1)[0]
     assert order == pytest.approx(time_order, abs=0.3)
@@ -78,6 +79,24 @@ def test_rotating_cell_in_the_lab_frame(exact):
     near = exact_rotation_from_midlines(clamped(0.5, 500, 0.8).midlines_true_um, fps=500,
                                         beat_hz=20)
     assert near == pytest.approx(exact.rotation_hz, rel=1e-2)
+
+
+@pytest.mark.parametrize("duration_s", [0.3, 2.0])
+def test_incommensurate_frame_rate_and_estimated_beat(duration_s):
+    """19.7 Hz at 500 fps: the window ends between frames; beat_hz may be left out."""
+    kw = {**KW, "beat_hz": 19.7}
+    beat = SyntheticBeat(**kw, c0_per_um=0.0, head_offset_um=0.0, rotation_hz=0.0,
+                         body_angle0_rad=0.0)
+    rec = synthetic_recording(beat, duration_s=duration_s, fps=500, point_spacing_um=0.8,
+                              fine_step_um=0.01)
+    ref = rft_small_curvature(**kw).torque_nN_um
+    given = rft_midlines(rec.midlines_true_um, fps=500, beat_hz=19.7)
+    guessed = rft_midlines(rec.midlines_true_um, fps=500)
+    assert guessed.beat_hz_used == pytest.approx(19.7, rel=1e-3)
+    # 0.8 µm and 500 fps alone cost ≈ 0.5 % (see the convergence tests)
+    assert given.torque_nN_um == pytest.approx(ref, rel=1e-2)
+    assert guessed.torque_nN_um == pytest.approx(ref, rel=1.5e-2)
+    assert abs(given.measured_rotation_hz) < 1e-9
 
 
 def test_gaps_are_filled_and_the_common_prefix_is_used(exact):

@@ -13,14 +13,17 @@ Method (documented in ``docs/theory.md``):
    central differences along the points; arclength quadrature by the trapezoid rule on
    the chord lengths of each frame.
 4. If the cell turns as a whole (lab-frame data of a rotating cell), its rigid rotation
-   Ω_m (from the body angle: the direction tether → first point, or of the first segment
-   when the first point is at the tether) is subtracted from the velocities,
+   Ω_m (least-squares slope of the body angle — the direction tether → first point, or
+   of the first segment when the first point is at the tether — fitted together with
+   six harmonics of the beat) is subtracted from the velocities,
    v ← v − Ω_m ẑ × r, so that the torque is that of the beat alone, as for a clamped
    head. This is exact for a constant Ω_m.
-5. The RFT force (eq. S2) is averaged over the record — over the largest whole number of
-   beat periods when ``beat_hz`` is given — and the torque balanced against a straight
-   rod from the tether (eq. S7 with its sign fixed, generalised to a rod starting at the
-   distance a of the first point from the tether: drag ξ⊥((a + L)³ − a³)/3).
+5. The RFT force (eq. S2) is averaged over the largest whole number of beat periods
+   (trapezoid rule, the window's end interpolated between frames; beat_hz is estimated
+   from the spectrum of the middle segment's direction when not given), and the torque
+   balanced against a straight rod from the tether (eq. S7 with its sign fixed,
+   generalised to a rod starting at the distance a of the first point from the tether:
+   drag ξ⊥((a + L)³ − a³)/3).
 """
 
 from __future__ import annotations
@@ -46,6 +49,8 @@ class MidlineRFTResult(RFTResult):
     ----------
     measured_rotation_hz : float
         Rigid rotation of the cell found in the sequence and removed (0 if none), Hz.
+    beat_hz_used : float or None
+        Beat frequency that set the averaging window (given, estimated, or None), Hz.
     frames_used : int
         Frames over which the torque was averaged.
     points_used : int
@@ -57,6 +62,17 @@ class MidlineRFTResult(RFTResult):
     frames_used: int = 0
     points_used: int = 0
     tether_um: np.ndarray | None = None
+    beat_hz_used: float | None = None
+
+    def as_dict(self) -> dict:
+        """Scalars as a plain dict (JSON-ready)."""
+        out = super().as_dict()
+        out.update(measured_rotation_hz=self.measured_rotation_hz,
+                   frames_used=self.frames_used, points_used=self.points_used,
+                   beat_hz_used=self.beat_hz_used)
+        if self.tether_um is not None:
+            out["tether_um"] = [float(v) for v in self.tether_um]
+        return out
 
 
 def _fill_interior_gaps(m: np.ndarray) -> np.ndarray:
@@ -83,6 +99,77 @@ def _time_derivative(r: np.ndarray, fps: float, order: int) -> np.ndarray:
     else:
         v[2:-2] = (r[:-4] - 8.0 * r[1:-3] + 8.0 * r[3:-1] - r[4:]) * (fps / 12.0)
     return v
+
+
+def _estimate_beat_hz(r: np.ndarray, fps: float) -> float | None:
+    """Beat frequency from the spectrum of the direction of the middle segment, Hz.
+
+    The peak of the Hann-windowed periodogram of the (detrended, unwrapped) angle of the
+    segment in the middle of the flagellum, refined by a parabola through the log power
+    of the three bins around it; None when the record is shorter than 4 frames.
+    """
+    n = r.shape[0]
+    if n < 4:
+        return None
+    j = r.shape[1] // 2
+    d = r[:, j + 1, :] - r[:, j, :]
+    ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    tt = np.arange(n)
+    ang = ang - np.polyval(np.polyfit(tt, ang, 1), tt)
+    pad = 8 * int(2 ** np.ceil(np.log2(n)))
+    power = np.abs(np.fft.rfft(ang * np.hanning(n), n=pad)) ** 2
+    power[0] = 0.0
+    i = int(np.argmax(power))
+    if 0 < i < len(power) - 1:
+        a, b, c = np.log(power[i - 1:i + 2] + 1e-300)
+        den = a - 2 * b + c
+        i = i + (0.5 * (a - c) / den if den != 0 else 0.0)
+    f = float(i) * fps / pad
+    return f if f > 0 else None
+
+
+def _whole_period_weights(frames: np.ndarray, fps: float, beat_hz: float | None,
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """Frames and normalised trapezoid weights integrating over whole beat periods.
+
+    The window starts at the first frame and lasts the largest whole number of periods
+    that fits; its end falls between two frames and is handled by linear interpolation.
+    Without a beat frequency, or when not even one period fits, the whole record is used.
+    """
+    n = len(frames)
+    span = n - 1.0
+    per = fps / beat_hz if beat_hz else np.inf
+    width = np.floor(span / per) * per if span >= per else span
+    m = int(np.floor(width + 1e-9))
+    theta = width - m
+    w = np.zeros(n)
+    if m >= 1:
+        w[0] += 0.5
+        w[1:m] += 1.0
+        w[m] += 0.5
+    if theta > 1e-9:
+        w[m] += theta * (1.0 - 0.5 * theta)
+        w[m + 1] += 0.5 * theta * theta
+    keep = np.flatnonzero(w > 0)
+    sel = slice(0, int(keep[-1]) + 1)
+    return frames[sel], w[sel] / w.sum()
+
+
+def _rotation_rate(alpha: np.ndarray, t: np.ndarray, beat_hz: float | None) -> float:
+    """Rigid rotation rate (rad/s): least-squares slope of the body angle.
+
+    With a beat frequency the fit includes its first six harmonics, so that the slope of
+    a periodic oscillation plus a steady rotation is exact.
+    """
+    cols = [np.ones_like(t), t - t.mean()]
+    if beat_hz:
+        w = 2 * np.pi * beat_hz
+        for h in range(1, 7):
+            if h * beat_hz * 2 < 1.0 / np.median(np.diff(t)):  # below Nyquist only
+                cols += [np.cos(h * w * t), np.sin(h * w * t)]
+    design = np.column_stack(cols)
+    sol, *_ = np.linalg.lstsq(design, alpha, rcond=None)
+    return float(sol[1])
 
 
 def _estimate_tether(first: np.ndarray) -> np.ndarray:
@@ -132,8 +219,8 @@ def rft_midlines(
     fps : float
         Frame rate, Hz.
     beat_hz : float, optional
-        Beat frequency, Hz: the average is taken over whole periods. With ``periodic``
-        it must equal fps/T.
+        Beat frequency, Hz: the average is taken over whole periods. Estimated from the
+        data when not given (less accurate). With ``periodic`` it must equal fps/T.
     tether_um : (float, float), optional
         Tether point, µm; default estimated from the track of the first point (its mean
         if it moves less than 0.5 µm RMS, else the centre of the circle it runs on).
@@ -207,42 +294,32 @@ def rft_midlines(
             )
         v = periodic_derivative(r, period, axis=0)
         frames = np.arange(n_t)
+        tw = np.full(n_t, 1.0 / n_t)  # trapezoid rule over one period
+        beat_hz = 1.0 / period
     else:
         if time_order not in (2, 4):
             raise ParameterError(f"time_order must be 2 or 4, got {time_order!r}")
         edge = time_order // 2
-        if n_t < 2 * edge + 1:
-            raise InputError(f"midlines_um has {n_t} frames; need at least {2 * edge + 1}")
+        if n_t < 2 * edge + 3:
+            raise InputError(f"midlines_um has {n_t} frames; need at least {2 * edge + 3}")
         v = _time_derivative(r, fps, time_order)
         interior = np.arange(edge, n_t - edge)
-        per_frames = fps / beat_hz if beat_hz is not None else None
-        if per_frames is not None and len(interior) >= per_frames:
-            n_per = int(len(interior) // per_frames)
-            frames = interior[: max(1, int(round(n_per * per_frames)))]
-        else:
-            n_per = 0
-            frames = interior
+        if beat_hz is None:
+            beat_hz = _estimate_beat_hz(r[interior], fps)
+        frames, tw = _whole_period_weights(interior, fps, beat_hz)
         if subtract_rotation:
             alpha = _body_angle(r, length)
-            if n_per >= 2:
-                p = int(round(per_frames))
-                first = np.mean(alpha[frames[:p]])
-                last = np.mean(alpha[frames[-p:]])
-                span = (np.mean(frames[-p:]) - np.mean(frames[:p])) / fps
-                rot = float((last - first) / span)
-            else:
-                tt = frames / fps
-                rot = float(np.polyfit(tt, alpha[frames], 1)[0])
+            rot = _rotation_rate(alpha[interior], interior / fps, beat_hz)
             v = v - rot * np.stack([-r[..., 1], r[..., 0]], axis=-1)
     r, v, tan, wq = r[frames], v[frames], tan[frames], wq[frames]
-    wbar = np.mean(wq, axis=0)
-    offset = float(np.mean(np.hypot(r[:, 0, 0], r[:, 0, 1])))
+    wbar = np.average(wq, axis=0, weights=tw)
+    offset = float(np.average(np.hypot(r[:, 0, 0], r[:, 0, 1]), weights=tw))
     res = _aggregate(coord=s_mean, weights=wbar, jac=wq / wbar, r=r, v=v, tan=tan, drag=drag,
-                     length_um=length, offset_um=offset)
+                     length_um=length, offset_um=offset, time_weights=tw)
     fields = {f: getattr(res, f) for f in res.__dataclass_fields__}
     return MidlineRFTResult(**fields, measured_rotation_hz=rot / (2.0 * np.pi),
                             frames_used=int(len(frames)), points_used=n_use,
-                            tether_um=tether)
+                            tether_um=tether, beat_hz_used=beat_hz)
 
 
 def exact_rotation_from_midlines(

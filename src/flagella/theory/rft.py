@@ -224,13 +224,14 @@ def _aggregate(
     drag: Drag,
     length_um: float,
     offset_um: float = 0.0,
+    time_weights: np.ndarray | None = None,
 ) -> RFTResult:
     """Period averages on a grid.
 
     r, v, tan : (T, M, 2) positions relative to the tether, velocities, unit tangents.
     jac : (T, M) or scalar, length element per unit coordinate (ds/dcoord).
     The time average is the plain mean over the T samples (trapezoid rule for periodic
-    samples, or the record average for midlines).
+    samples) or, for midlines, the weighted sum with ``time_weights`` (T,), summing to 1.
     """
     vt = np.einsum("tmi,tmi->tm", v, tan)
     f_iso = -drag.xi_perp * v
@@ -238,13 +239,19 @@ def _aggregate(
     f = f_iso + f_aniso
     jac = np.broadcast_to(np.asarray(jac, dtype=float), vt.shape)
 
+    tw = (np.full(vt.shape[0], 1.0 / vt.shape[0]) if time_weights is None
+          else np.asarray(time_weights, dtype=float))
+
+    def tmean(g: np.ndarray) -> np.ndarray:
+        return np.tensordot(tw, g, axes=(0, 0))
+
     def mean_int(g: np.ndarray) -> float:  # g: (T, M)
-        return float(weights @ np.mean(g * jac, axis=0))
+        return float(weights @ tmean(g * jac))
 
     def cross(a: np.ndarray) -> np.ndarray:
         return r[..., 0] * a[..., 1] - r[..., 1] * a[..., 0]
 
-    density = np.mean(f * jac[..., None], axis=0)
+    density = tmean(f * jac[..., None])
     t_iso = mean_int(cross(f_iso))
     t_aniso = mean_int(cross(f_aniso))
     t_xfy = mean_int(r[..., 0] * f[..., 1])
