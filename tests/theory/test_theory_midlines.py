@@ -99,6 +99,21 @@ def test_incommensurate_frame_rate_and_estimated_beat(duration_s):
     assert abs(given.measured_rotation_hz) < 1e-9
 
 
+def test_tracking_noise_does_not_bias_the_torque():
+    """Noise at t is uncorrelated with the central differences at t: no bias, small scatter."""
+    beat = SyntheticBeat(**{**KW, "beat_hz": 19.7}, c0_per_um=0.0, head_offset_um=5.0,
+                         rotation_hz=0.3)
+    clean = synthetic_recording(beat, duration_s=4.0, fps=500, point_spacing_um=0.8)
+    noisy = synthetic_recording(beat, duration_s=4.0, fps=500, point_spacing_um=0.8,
+                                noise_um=0.2, seed=3)
+    ref = rft_midlines(clean.midlines_true_um, fps=500, beat_hz=19.7)
+    r = rft_midlines(noisy.recording.midlines_um, fps=500)  # tether and beat estimated
+    assert r.beat_hz_used == pytest.approx(19.7, rel=1e-4)
+    assert r.measured_rotation_hz == pytest.approx(0.3, rel=1e-3)
+    np.testing.assert_allclose(r.tether_um, [0.0, 0.0], atol=0.02)
+    assert r.torque_nN_um == pytest.approx(ref.torque_nN_um, rel=1e-2)
+
+
 def test_gaps_are_filled_and_the_common_prefix_is_used(exact):
     rec = clamped(1 / 20, 400, 0.4)
     m = rec.midlines_true_um.copy()

@@ -20,7 +20,7 @@ Method (documented in ``docs/theory.md``):
    head. This is exact for a constant Ω_m.
 5. The RFT force (eq. S2) is averaged over the largest whole number of beat periods
    (trapezoid rule, the window's end interpolated between frames; beat_hz is estimated
-   from the spectrum of the middle segment's direction when not given), and the torque
+   from the spectrum of the direction of a mid-flagellum chord when not given), and the torque
    balanced against a straight rod from the tether (eq. S7 with its sign fixed,
    generalised to a rod starting at the distance a of the first point from the tether:
    drag ξ⊥((a + L)³ − a³)/3).
@@ -102,30 +102,35 @@ def _time_derivative(r: np.ndarray, fps: float, order: int) -> np.ndarray:
 
 
 def _estimate_beat_hz(r: np.ndarray, fps: float) -> float | None:
-    """Beat frequency from the spectrum of the direction of the middle segment, Hz.
+    """Beat frequency from the spectrum of the direction of a mid-flagellum chord, Hz.
 
-    The peak of the Hann-windowed periodogram of the (detrended, unwrapped) angle of the
-    segment in the middle of the flagellum, refined by a parabola through the log power
-    of the three bins around it; None when the record is shorter than 4 frames.
+    The chord spans the middle quarter of the points (long enough that tracking noise
+    does not make its angle jump). The peak of the Hann-windowed periodogram of its
+    detrended, unwrapped angle above 3 cycles per record is refined by a parabola through
+    the log power of the three bins around it. None when the record is too short.
     """
-    n = r.shape[0]
-    if n < 4:
+    n, n_pts = r.shape[:2]
+    if n < 8:
         return None
-    j = r.shape[1] // 2
-    d = r[:, j + 1, :] - r[:, j, :]
+    half = max(1, n_pts // 8)
+    a, b = max(0, n_pts // 2 - half), min(n_pts - 1, n_pts // 2 + half)
+    d = r[:, b, :] - r[:, a, :]
     ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
     tt = np.arange(n)
     ang = ang - np.polyval(np.polyfit(tt, ang, 1), tt)
     pad = 8 * int(2 ** np.ceil(np.log2(n)))
     power = np.abs(np.fft.rfft(ang * np.hanning(n), n=pad)) ** 2
-    power[0] = 0.0
+    power[: int(np.ceil(3.0 * pad / n)) + 1] = 0.0  # below 3 cycles per record
     i = int(np.argmax(power))
-    if 0 < i < len(power) - 1:
-        a, b, c = np.log(power[i - 1:i + 2] + 1e-300)
-        den = a - 2 * b + c
-        i = i + (0.5 * (a - c) / den if den != 0 else 0.0)
-    f = float(i) * fps / pad
-    return f if f > 0 else None
+    if power[i] <= 0:
+        return None
+    x = float(i)
+    if 0 < i < len(power) - 1 and power[i - 1] > 0 and power[i + 1] > 0:
+        lo, mid, hi = np.log(power[i - 1:i + 2])
+        den = lo - 2 * mid + hi
+        if den != 0:
+            x = i + 0.5 * (lo - hi) / den
+    return x * fps / pad
 
 
 def _whole_period_weights(frames: np.ndarray, fps: float, beat_hz: float | None,
