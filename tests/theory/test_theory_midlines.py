@@ -100,18 +100,23 @@ def test_incommensurate_frame_rate_and_estimated_beat(duration_s):
 
 
 def test_tracking_noise_does_not_bias_the_torque():
-    """Noise at t is uncorrelated with the central differences at t: no bias, small scatter."""
+    """Noise at t is uncorrelated with the central differences at t: scatter, no bias."""
     beat = SyntheticBeat(**{**KW, "beat_hz": 19.7}, c0_per_um=0.0, head_offset_um=5.0,
                          rotation_hz=0.3)
     clean = synthetic_recording(beat, duration_s=4.0, fps=500, point_spacing_um=0.8)
-    noisy = synthetic_recording(beat, duration_s=4.0, fps=500, point_spacing_um=0.8,
-                                noise_um=0.2, seed=3)
-    ref = rft_midlines(clean.midlines_true_um, fps=500, beat_hz=19.7)
-    r = rft_midlines(noisy.recording.midlines_um, fps=500)  # tether and beat estimated
-    assert r.beat_hz_used == pytest.approx(19.7, rel=1e-4)
-    assert r.measured_rotation_hz == pytest.approx(0.3, rel=1e-3)
-    np.testing.assert_allclose(r.tether_um, [0.0, 0.0], atol=0.02)
-    assert r.torque_nN_um == pytest.approx(ref.torque_nN_um, rel=1e-2)
+    ref = rft_midlines(clean.midlines_true_um, fps=500, beat_hz=19.7).torque_nN_um
+    errs = []
+    for seed in range(8):
+        noisy = synthetic_recording(beat, duration_s=4.0, fps=500, point_spacing_um=0.8,
+                                    noise_um=0.2, seed=seed)
+        r = rft_midlines(noisy.recording.midlines_um, fps=500)  # tether and beat estimated
+        assert r.beat_hz_used == pytest.approx(19.7, rel=1e-4)
+        assert r.measured_rotation_hz == pytest.approx(0.3, rel=1e-3)
+        np.testing.assert_allclose(r.tether_um, [0.0, 0.0], atol=0.02)
+        errs.append(r.torque_nN_um / ref - 1)
+    # measured: scatter ≈ 1.8 % per 4 s record at 0.2 µm noise, mean ≈ 0.2 %
+    assert np.std(errs) < 0.04
+    assert abs(np.mean(errs)) < 3 * np.std(errs) / np.sqrt(len(errs)) + 0.005
 
 
 def test_gaps_are_filled_and_the_common_prefix_is_used(exact):
