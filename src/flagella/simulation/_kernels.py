@@ -462,6 +462,64 @@ def vv_run(x, v, t0, t_end, h_max, disp_tol, p, zpar, zperp, t1, t2, sks, cks,
 
 
 @njit(cache=True)
+def _newton(xn, psi, bh, tn, p, zpar, zperp, t1, t2, sks, cks, hconst, R, il2, T, F, tg,
+            A, L, D, rhs, dx, newton_tol, newton_max, stats):
+    """Solve Γ(x)(x − ψ) = bh·F(x, tn) for x (``xn``: start in, solution out) by simplified
+    Newton; on return R, il2, T, F, tg hold the values at ``xn``. Returns (converged,
+    largest bond strain at xn)."""
+    n = xn.shape[0]
+    m = 2 * n
+    dprev = 0.0
+    dnorm_prev = 0.0
+    dnorm_last = 0.0
+    smax = 0.0
+    for it in range(newton_max + 1):
+        smax = eval_forces(xn, tn, p, t1, t2, sks, cks, R, il2, T, F)
+        if not math.isfinite(smax):
+            return False, smax
+        eval_tangents(xn, tg)
+        if it > 0 and dprev < newton_tol:
+            return True, smax
+        if it == newton_max:
+            return False, smax
+        # right-hand side −r, r = Γ(x)(x − ψ) − bh F(x)
+        for i in range(n):
+            ux = xn[i, 0] - psi[i, 0]
+            uy = xn[i, 1] - psi[i, 1]
+            ut = tg[i, 0] * ux + tg[i, 1] * uy
+            dz = (zpar[i] - zperp[i]) * ut
+            rhs[2 * i] = bh * F[i, 0] - (zperp[i] * ux + dz * tg[i, 0])
+            rhs[2 * i + 1] = bh * F[i, 1] - (zperp[i] * uy + dz * tg[i, 1])
+        if it == 0:
+            refactor = True
+        elif it == 1:
+            refactor = False
+        else:
+            refactor = dnorm_last > 0.25 * dnorm_prev
+        if refactor:
+            assemble_w(xn, R, il2, T, tg, zpar, zperp, hconst, p, bh, A)
+            if not ldl_banded(A, L, D):
+                return False, smax
+            stats[1] += 1
+        ldl_solve(L, D, rhs, dx)
+        dmax = 0.0
+        for i in range(m):
+            if abs(dx[i]) > dmax:
+                dmax = abs(dx[i])
+        for i in range(n):
+            xn[i, 0] += dx[2 * i]
+            xn[i, 1] += dx[2 * i + 1]
+        stats[0] += 1
+        if it == 0:
+            dnorm_prev = dmax
+        else:
+            dnorm_prev = dnorm_last
+        dnorm_last = dmax
+        dprev = dmax
+    return False, smax
+
+
+@njit(cache=True)
 def bdf2_run(x, xm1, xm2, nprev, i0, nsteps, h, p, zpar, zperp, t1, t2, sks, cks, hconst,
              t_out, x_out, acc, accumulate, max_strain, newton_tol, newton_max, stats):
     """Fast integrator: ``nsteps`` BDF2 steps of size ``h`` from time ``i0·h``.
@@ -471,16 +529,18 @@ def bdf2_run(x, xm1, xm2, nprev, i0, nsteps, h, p, zpar, zperp, t1, t2, sks, cks
         Γ(x_{n+1}) (x_{n+1} − ψ_n) = β h F(x_{n+1}, t_{n+1}),
         ψ_n = (4 x_n − x_{n−1}) / 3,  β = 2/3         (BDF1: ψ_n = x_n, β = 1)
 
-    solved by simplified Newton from the quadratic predictor 3x_n − 3x_{n−1} + x_{n−2} with
+    solved by simplified Newton from the quadratic predictor 3x_n − 3x_{n−1} + x_{n−2}
+    (linear, then constant, while fewer previous states are known) with
     W = Γ(x) + βh H(x, t_{n+1}) (H the exact Hessian of the elastic + active potential, the
     drag's configuration dependence left out), banded LDLᵀ, factored at the predictor and
     renewed when an iteration contracts by less than 0.25 (keeping it from the previous step
     costs more iterations than it saves). Converged when the largest correction is below
-    ``newton_tol`` (µm).
+    ``newton_tol`` (µm). A step whose Newton iteration fails (a violent transient, e.g. a
+    bent start) is redone as 8, then 64, BDF1 substeps, and BDF2 resumes from there.
 
     ``x`` (N, 2) is the state at ``i0·h``; ``xm1``, ``xm2`` the two before it, ``nprev`` how
     many of them are valid (0, 1, 2); all advanced in place. Returns (status, time, step
-    index, nprev). ``stats`` += [Newton iterations, factorizations].
+    index, nprev). ``stats`` += [Newton iterations, factorizations, substepped steps].
     """
     n = x.shape[0]
     m = 2 * n
@@ -524,60 +584,34 @@ def bdf2_run(x, xm1, xm2, nprev, i0, nsteps, h, p, zpar, zperp, t1, t2, sks, cks
                 elif nprev == 1:
                     xn[i, c] = 2.0 * x[i, c] - xm1[i, c]
                 else:
-                    xn[i, c] = x[i, c] + h * v[i, c]
-        bh = beta * h
-        converged = False
-        dprev = 0.0
-        dnorm_prev = 0.0
-        dnorm_last = 0.0
-        for it in range(newton_max + 1):
-            smax = eval_forces(xn, tn, p, t1, t2, sks, cks, R, il2, T, F)
-            if not smax <= max_strain:
-                return (STATUS_STRAIN if math.isfinite(smax) else STATUS_NAN, tn,
-                        i0 + step, nprev)
-            eval_tangents(xn, tg)
-            if it > 0 and dprev < newton_tol:
-                converged = True
-                break
-            if it == newton_max:
-                break
-            # residual r = Γ(x)(x − ψ) − βh F(x)
-            for i in range(n):
-                ux = xn[i, 0] - psi[i, 0]
-                uy = xn[i, 1] - psi[i, 1]
-                ut = tg[i, 0] * ux + tg[i, 1] * uy
-                dz = (zpar[i] - zperp[i]) * ut
-                rhs[2 * i] = bh * F[i, 0] - (zperp[i] * ux + dz * tg[i, 0])
-                rhs[2 * i + 1] = bh * F[i, 1] - (zperp[i] * uy + dz * tg[i, 1])
-            if it == 0:
-                refactor = True
-            elif it == 1:
-                refactor = False
-            else:
-                refactor = dnorm_last > 0.25 * dnorm_prev
-            if refactor:
-                assemble_w(xn, R, il2, T, tg, zpar, zperp, hconst, p, bh, A)
-                if not ldl_banded(A, L, D):
+                    xn[i, c] = x[i, c]
+        ok, smax = _newton(xn, psi, beta * h, tn, p, zpar, zperp, t1, t2, sks, cks, hconst,
+                           R, il2, T, F, tg, A, L, D, rhs, dx, newton_tol, newton_max, stats)
+        if not ok:
+            for nsub in (8, 64):
+                hs = h / nsub
+                for i in range(n):
+                    for c in range(2):
+                        xn[i, c] = x[i, c]
+                for q in range(nsub):
+                    for i in range(n):
+                        for c in range(2):
+                            psi[i, c] = xn[i, c]
+                    ok, smax = _newton(xn, psi, hs, t + (q + 1) * hs, p, zpar, zperp, t1, t2,
+                                       sks, cks, hconst, R, il2, T, F, tg, A, L, D, rhs, dx,
+                                       newton_tol, newton_max, stats)
+                    if not ok:
+                        break
+                if ok:
+                    break
+            if not ok:
+                if not math.isfinite(smax):
                     return STATUS_NAN, tn, i0 + step, nprev
-                stats[1] += 1
-            ldl_solve(L, D, rhs, dx)
-            dmax = 0.0
-            for i in range(m):
-                if abs(dx[i]) > dmax:
-                    dmax = abs(dx[i])
-            for i in range(n):
-                xn[i, 0] += dx[2 * i]
-                xn[i, 1] += dx[2 * i + 1]
-            stats[0] += 1
-            if it == 0:
-                dnorm_prev = dmax
-                dnorm_last = dmax
-            else:
-                dnorm_prev = dnorm_last
-                dnorm_last = dmax
-            dprev = dmax
-        if not converged:
-            return STATUS_NEWTON, tn, i0 + step, nprev
+                return STATUS_NEWTON, tn, i0 + step, nprev
+            stats[2] += 1
+            nprev = 0  # history restarts from x_n (valid at spacing h)
+        if not smax <= max_strain:  # checked on the converged state only
+            return STATUS_STRAIN, tn, i0 + step, nprev
         for i in range(n):
             for c in range(2):
                 xprev[i, c] = x[i, c]

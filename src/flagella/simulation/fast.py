@@ -135,8 +135,8 @@ def bdf2_step(model: Model, x: np.ndarray, history: list[np.ndarray], t: float, 
     """One BDF2 step from ``x`` at ``t`` to ``t + h`` (BDF1 when ``history`` is empty).
 
     Solves ``Γ(x')(x' − ψ) = βh F(x', t + h)`` (ψ = (4x − x₋₁)/3, β = 2/3; BDF1: ψ = x,
-    β = 1) by Newton from the quadratic predictor ``3x − 3x₋₁ + x₋₂`` (linear / explicit
-    Euler with shorter ``history`` = [x₋₁, x₋₂]), with ``W = Γ + βh H`` re-factored only
+    β = 1) by Newton from the quadratic predictor ``3x − 3x₋₁ + x₋₂`` (linear / constant
+    with shorter ``history`` = [x₋₁, x₋₂]), with ``W = Γ + βh H`` re-factored only
     when an iteration contracts by less than 0.25. Returns (x', Newton iterations); x' is
     NaN when Newton fails.
     """
@@ -144,9 +144,7 @@ def bdf2_step(model: Model, x: np.ndarray, history: list[np.ndarray], t: float, 
         psi, beta = (4 * x - history[0]) / 3, 2.0 / 3.0
         xn = (3 * x - 3 * history[0] + history[1]) if len(history) > 1 else 2 * x - history[0]
     else:
-        psi, beta = x, 1.0
-        f0, _, _ = forces(model, x, t)
-        xn = x + h * mobility(model, tangents(x), f0)
+        psi, beta, xn = x, 1.0, x.copy()
     w = None
     norms: list[float] = []
     for it in range(newton_max + 1):
@@ -182,8 +180,21 @@ def _bdf2_run_numpy(model, x, xm1, xm2, nprev, i0, nsteps, h, t_out, x_out, acc,
         xn, its = bdf2_step(model, x, hist, t, h, newton_tol_um=newton_tol,
                             newton_max=newton_max)
         stats[0] += its
-        if not np.isfinite(xn).all():
-            return K.STATUS_NEWTON, tn, i0 + step, nprev
+        if not np.isfinite(xn).all():  # redo as 8, then 64, BDF1 substeps
+            for nsub in (8, 64):
+                xn = x.copy()
+                for q in range(nsub):
+                    xn, its = bdf2_step(model, xn, [], t + q * h / nsub, h / nsub,
+                                        newton_tol_um=newton_tol, newton_max=newton_max)
+                    stats[0] += its
+                    if not np.isfinite(xn).all():
+                        break
+                if np.isfinite(xn).all():
+                    break
+            if not np.isfinite(xn).all():
+                return K.STATUS_NEWTON, tn, i0 + step, nprev
+            stats[2] += 1
+            nprev = 0
         f, T, smax = forces(model, xn, tn)
         if not smax <= max_strain:
             return (K.STATUS_STRAIN if np.isfinite(smax) else K.STATUS_NAN), tn, i0 + step, nprev
@@ -245,8 +256,8 @@ def run_fast(
         BDF2 only: previous states, updated in place (a fresh one starts with BDF1).
     newton_tol_um, newton_max
         BDF2 Newton tolerance (largest correction, µm) and iteration limit.
-    stats : ndarray, shape (2,), optional
-        BDF2: += [Newton iterations, W factorizations].
+    stats : ndarray, shape (3,), optional
+        BDF2: += [Newton iterations, W factorizations, steps redone as substeps].
 
     Returns
     -------
@@ -258,7 +269,7 @@ def run_fast(
         Step index reached.
     """
     if stats is None:
-        stats = np.zeros(2)
+        stats = np.zeros(3)
     if stepper == "bdf2":
         if history is None:
             history = BDF2History(model.n)

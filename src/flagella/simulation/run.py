@@ -255,7 +255,7 @@ def run_simulation(
         )
     v = np.zeros_like(x)
     history = BDF2History(model.n)
-    newton = np.zeros(2)
+    newton = np.zeros(3)
     h_max = None
     if options.integrator == "reference":
         h_max = stable_step(model, options.max_step_s)
@@ -356,6 +356,7 @@ def run_simulation(
     )
     res.extras["newton_iterations"] = float(newton[0])
     res.extras["w_factorizations"] = float(newton[1])
+    res.extras["substepped_steps"] = float(newton[2])
     if status != K.STATUS_OK:
         what = {
             K.STATUS_STRAIN: f"a bond strained beyond max_strain={options.max_strain:g}",
