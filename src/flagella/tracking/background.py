@@ -1,0 +1,206 @@
+"""Background estimation, flat-field correction and the noise level of the foreground.
+
+The background of a tethered-cell recording has three parts: static scatter and
+illumination (smooth, uneven), static debris (small, bright in dark-field), and the cell.
+A temporal median of frames sampled across the recording removes the beating flagellum
+but keeps debris *and* a head that rotates little; a spatial grey opening removes the
+head but also debris. :func:`estimate_background` takes the temporal median everywhere
+except in the zone the cell sweeps, where it takes the spatial estimate.
+
+The flat field is the spatial background normalised to mean 1: in dark-field the scattered
+background light is proportional to the illumination, so ``(frame − B) / flat`` has a
+uniform response to the cell (exact for :mod:`flagella.synthetic.microscope`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage as ndi
+
+from flagella.errors import TrackingError
+
+__all__ = ["Background", "estimate_background", "robust_sigma", "sample_indices"]
+
+
+def robust_sigma(x: np.ndarray) -> float:
+    """Standard deviation from the median absolute deviation (1.4826 · MAD)."""
+    x = np.asarray(x, dtype=np.float64).ravel()
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return float("nan")
+    med = np.median(x)
+    return float(1.4826 * np.median(np.abs(x - med)))
+
+
+def sample_indices(n_frames: int, k: int) -> np.ndarray:
+    """``k`` frame indices spread evenly over ``0..n_frames-1`` (all when fewer)."""
+    k = min(int(k), int(n_frames))
+    return np.unique(np.linspace(0, n_frames - 1, k).round().astype(np.int64))
+
+
+@dataclass(frozen=True)
+class Background:
+    """A recording's background model.
+
+    Attributes
+    ----------
+    image : ndarray, shape (H, W), float32
+        Background in the camera's units.
+    inv_flat : ndarray, shape (H, W), float32, or None
+        Reciprocal of the flat field (mean 1); None when flat-fielding is off.
+    noise_sigma : float
+        Robust σ of the smoothed foreground in background regions (threshold unit).
+    smooth_sigma_px : float
+        Gaussian pre-smoothing used for ``noise_sigma``, px.
+    invert : bool
+        True for dark cells on a bright background (the foreground is negated).
+    saturation_level : float
+        The largest value the pixel type holds (saturation).
+    """
+
+    image: np.ndarray
+    inv_flat: np.ndarray | None
+    noise_sigma: float
+    smooth_sigma_px: float
+    invert: bool
+    saturation_level: float
+
+    def foreground(self, roi: np.ndarray, r0: int = 0, c0: int = 0) -> np.ndarray:
+        """Background-subtracted, flat-fielded frame region, cell positive.
+
+        Parameters
+        ----------
+        roi : ndarray, shape (h, w)
+            Raw pixels of the frame region whose top-left pixel is (r0, c0).
+
+        Returns
+        -------
+        ndarray, shape (h, w), float32
+        """
+        h, w = roi.shape
+        fg = roi.astype(np.float32)
+        fg -= self.image[r0:r0 + h, c0:c0 + w]
+        if self.inv_flat is not None:
+            fg *= self.inv_flat[r0:r0 + h, c0:c0 + w]
+        if self.invert:
+            np.negative(fg, out=fg)
+        return fg
+
+    def smoothed_foreground(self, roi: np.ndarray, r0: int = 0, c0: int = 0) -> np.ndarray:
+        """:meth:`foreground` smoothed with the matched Gaussian (float32)."""
+        return ndi.gaussian_filter(self.foreground(roi, r0, c0), self.smooth_sigma_px,
+                                   truncate=3.0)
+
+
+def _spatial_background(med: np.ndarray, size_px: int, invert: bool) -> np.ndarray:
+    """Smooth background under small objects: grey opening (closing when inverted)."""
+    small = med[::2, ::2]
+    size = max(3, size_px // 2 | 1)
+    op = ndi.grey_closing(small, size=size) if invert else ndi.grey_opening(small, size=size)
+    op = ndi.gaussian_filter(op, size / 2.0)
+    zoom = (med.shape[0] / op.shape[0], med.shape[1] / op.shape[1])
+    up = ndi.zoom(op, zoom, order=1, grid_mode=True, mode="nearest")
+    return up[: med.shape[0], : med.shape[1]].astype(np.float32)
+
+
+def estimate_background(
+    frames: np.ndarray,
+    *,
+    pixel_size_um: float,
+    invert: bool = False,
+    flat_field: bool = True,
+    smooth_sigma_um: float = 0.3,
+    object_size_um: float = 4.0,
+    threshold_sigma: float = 3.0,
+    saturation_level: float | None = None,
+    name: str = "<frames>",
+) -> Background:
+    """Estimate the background model from frames sampled across a recording.
+
+    Parameters
+    ----------
+    frames : ndarray, shape (K, H, W)
+        Sampled raw frames (e.g. 64 spread evenly; see :func:`sample_indices`).
+    pixel_size_um : float
+        µm per pixel.
+    invert : bool
+        Dark cell on a bright background.
+    flat_field : bool
+        Compute the flat field (disabled automatically when the background is too dark
+        to carry the illumination pattern: below 3 noise σ).
+    smooth_sigma_um : float
+        Matched pre-smoothing for the noise estimate, µm.
+    object_size_um : float
+        Size of the structuring element of the spatial estimate (larger than the head's
+        width), µm.
+    threshold_sigma : float
+        Threshold (in noise σ) that outlines the cell in the sampled frames.
+    saturation_level : float, optional
+        Largest pixel value (default: the dtype's maximum).
+
+    Returns
+    -------
+    Background
+
+    Raises
+    ------
+    TrackingError
+        When every sampled frame is constant (empty recording).
+    """
+    f = np.asarray(frames)
+    if f.ndim != 3 or f.shape[0] == 0:
+        raise TrackingError(f"{name}: background needs frames of shape (K, H, W), got {f.shape}")
+    if saturation_level is None:
+        saturation_level = (float(np.iinfo(f.dtype).max) if np.issubdtype(f.dtype, np.integer)
+                            else float(np.nanmax(f)))
+    if all(float(fr.max()) == float(fr.min()) for fr in f):
+        raise TrackingError(
+            f"{name}: every sampled frame is constant (value {float(f.flat[0]):g}); the "
+            "recording is empty or the camera was not exposed"
+        )
+    med = np.median(f.astype(np.float32), axis=0)
+    size_px = int(round(object_size_um / pixel_size_um))
+    spatial = _spatial_background(med, size_px, invert)
+    sig_px = smooth_sigma_um / pixel_size_um
+    sign = -1.0 if invert else 1.0
+
+    # the zone the cell sweeps: union over sampled frames of the thresholded cell
+    zone = np.zeros(med.shape, bool)
+    sigmas = []
+    for fr in f[:: max(1, len(f) // 16)]:
+        g = ndi.gaussian_filter(sign * (fr.astype(np.float32) - spatial), sig_px, truncate=3.0)
+        s = robust_sigma(g[::2, ::2])
+        sigmas.append(s)
+        if s > 0:
+            lab, n = ndi.label(g > threshold_sigma * s)
+            if n:
+                sizes = np.bincount(lab.ravel())
+                sizes[0] = 0
+                zone |= lab == int(np.argmax(sizes))
+    grow = max(1, int(round(2.0 / pixel_size_um)))
+    zone = ndi.binary_dilation(zone, iterations=grow)
+    image = np.where(zone, spatial, med).astype(np.float32)
+
+    inv_flat = None
+    if flat_field:
+        level = float(np.median(spatial))
+        noise_raw = float(np.median(sigmas)) if sigmas else 0.0
+        if abs(level) > 3.0 * max(noise_raw, 1e-12) and level > 0:
+            flat = np.clip(spatial / level, 0.05, None)
+            inv_flat = (1.0 / flat).astype(np.float32)
+    bg = Background(image=image, inv_flat=inv_flat, noise_sigma=1.0, smooth_sigma_px=sig_px,
+                    invert=invert, saturation_level=float(saturation_level))
+    noise = []
+    for fr in f[:: max(1, len(f) // 8)]:
+        g = bg.smoothed_foreground(fr)
+        noise.append(robust_sigma(g[~zone][::3]) if (~zone).any() else robust_sigma(g))
+    sigma = float(np.median(noise))
+    if not np.isfinite(sigma) or sigma <= 0:
+        # noiseless (synthetic) input: a tiny positive unit keeps thresholds meaningful
+        fg = bg.smoothed_foreground(f[0])
+        sigma = max(float(np.abs(fg).max()) * 1e-3, 1e-6)
+    return Background(image=image, inv_flat=inv_flat, noise_sigma=sigma,
+                      smooth_sigma_px=sig_px, invert=invert,
+                      saturation_level=float(saturation_level))

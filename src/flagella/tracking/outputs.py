@@ -1,0 +1,212 @@
+"""Files a tracking run leaves behind (all written atomically).
+
+``midlines.csv``
+    The project's midline CSV (``frame,point,x_um,y_um,head_x_um,head_y_um``, ``# fps=``),
+    read back by :func:`flagella.io.midlines.read_recording`.
+``tracking.nc``
+    xarray Dataset (h5netcdf): ``midline_um (frame, point, xy)``, ``head_um (frame, xy)``,
+    ``tether_um (xy)``, the per-frame quality columns; units in ``attrs``.
+``quality.csv``
+    One row per frame: ``frame, tracked, reason, tracked_length_um, threshold, ...``.
+``tracking_contact_sheet.png``
+    Twelve frames spread over the recording with midline, head and tether drawn.
+``tracking_overlay.gif``
+    The first frames (up to 50) with the midline drawn, played at 50 frames/s (10× slow
+    motion for a 500 frames/s recording: GIF cannot show 2 ms frames).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from flagella.io.atomic import atomic_path, write_text
+from flagella.io.midlines import write_midline_csv
+
+__all__ = ["write_tracking_outputs", "tracking_dataset"]
+
+
+def tracking_dataset(result):
+    """The tracking result as an :class:`xarray.Dataset` (dims frame, point, xy)."""
+    import xarray as xr
+
+    rec = result.recording
+    q = result.quality
+    n_t, n_p, _ = rec.midlines_um.shape
+    fps = float(rec.fps)
+    ds = xr.Dataset(
+        {
+            "midline_um": (("frame", "point", "xy"), rec.midlines_um,
+                           {"units": "um", "long_name": "midline, neck (point 0) to tip"}),
+            "head_um": (("frame", "xy"), rec.head_um, {"units": "um",
+                                                       "long_name": "head centre"}),
+            "tether_um": (("xy",), np.asarray(rec.tether_um, float),
+                          {"units": "um", "long_name": "tether point",
+                           "method": rec.meta.get("tether_method", "")}),
+            "tracked": (("frame",), q["tracked"].to_numpy().astype(np.int8),
+                        {"long_name": "1 if the frame was tracked"}),
+            "reason": (("frame",), q["reason"].astype(str).to_numpy().astype(object),
+                       {"long_name": "why a frame was not tracked"}),
+            "tracked_length_um": (("frame",), q["tracked_length_um"].to_numpy(float),
+                                  {"units": "um"}),
+            "threshold": (("frame",), q["threshold"].to_numpy(float),
+                          {"units": "camera counts above background"}),
+            "snr": (("frame",), q["snr"].to_numpy(float),
+                    {"long_name": "median ridge brightness / noise sigma"}),
+        },
+        coords={
+            "frame": np.arange(n_t),
+            "time_s": (("frame",), np.arange(n_t) / fps, {"units": "s"}),
+            "point": np.arange(n_p),
+            "xy": np.array(["x", "y"], dtype=object),
+        },
+        attrs={
+            "fps": fps,
+            "pixel_size_um": float(rec.meta.get("pixel_size_um", np.nan)),
+            "n_tracked": int(rec.meta.get("n_tracked", 0)),
+            "source": str(rec.source),
+            "coordinates": str(rec.meta.get("coordinates", "")),
+            "software": "flagella.tracking",
+        },
+    )
+    return ds
+
+
+def _display(frame: np.ndarray, invert: bool) -> np.ndarray:
+    f = frame.astype(np.float32)
+    lo, hi = np.percentile(f[::2, ::2], [1, 99.8])
+    img = np.clip((f - lo) / max(hi - lo, 1e-9), 0, 1)
+    return 1 - img if invert else img
+
+
+def _contact_sheet(result, path: Path) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    rec = result.recording
+    p = float(rec.meta["pixel_size_um"])
+    invert = bool(rec.meta.get("invert", False))
+    n_t = rec.n_frames
+    want = np.unique(np.linspace(0, n_t - 1, min(n_t, 12)).round().astype(int))
+    idx = [int(t) for t in want if int(t) in result.snapshots] or sorted(result.snapshots)[:12]
+    h, w = result.snapshots[idx[0]].shape
+    allp = rec.midlines_um[np.isfinite(rec.midlines_um).all(axis=2)] / p
+    if len(allp):
+        pad = 15
+        c0 = int(max(np.floor(allp[:, 0].min()) - pad, 0))
+        c1 = int(min(np.ceil(allp[:, 0].max()) + pad, w))
+        r0 = int(max(np.floor(allp[:, 1].min()) - pad, 0))
+        r1 = int(min(np.ceil(allp[:, 1].max()) + pad, h))
+    else:
+        r0, r1, c0, c1 = 0, h, 0, w
+    n = max(len(idx), 1)
+    cols = min(4, n)
+    rows = int(np.ceil(n / cols))
+    fig = Figure(figsize=(3.2 * cols, 3.0 * rows), dpi=100)
+    FigureCanvasAgg(fig)
+    for k, t in enumerate(idx):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        ax.imshow(_display(result.snapshots[t], invert), cmap="gray", vmin=0, vmax=1,
+                  interpolation="nearest")
+        ax.set_xlim(c0 - 0.5, c1 - 0.5)
+        ax.set_ylim(r1 - 0.5, r0 - 0.5)
+        m = rec.midlines_um[t]
+        ok = np.isfinite(m).all(axis=1)
+        if ok.any():
+            ax.plot(m[ok, 0] / p, m[ok, 1] / p, "-", color="tab:red", lw=0.8)
+            ax.plot(rec.head_um[t, 0] / p, rec.head_um[t, 1] / p, "o", ms=3,
+                    color="tab:cyan")
+        if rec.tether_um is not None and np.isfinite(rec.tether_um).all():
+            ax.plot(rec.tether_um[0] / p, rec.tether_um[1] / p, "x", ms=5, color="gold")
+        row = result.quality.iloc[t]
+        label = f"frame {t}" + ("" if row["tracked"] else f": {row['reason'][:28]}")
+        ax.set_title(label, fontsize=7)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(result.summary(), fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+
+
+def _overlay_gif(result, path: Path) -> None:
+    from PIL import Image, ImageDraw
+
+    rec = result.recording
+    p = float(rec.meta["pixel_size_um"])
+    invert = bool(rec.meta.get("invert", False))
+    idx = sorted(result.snapshots)[:50]
+    idx = [t for t in idx if t < 50] or sorted(result.snapshots)[:1]
+    h, w = result.snapshots[idx[0]].shape
+    pts = [rec.midlines_um[t][np.isfinite(rec.midlines_um[t]).all(axis=1)] / p for t in idx]
+    pts = [q for q in pts if len(q)]
+    if pts:
+        allp = np.concatenate(pts)
+        pad = 20
+        c0 = int(max(np.floor(allp[:, 0].min()) - pad, 0))
+        c1 = int(min(np.ceil(allp[:, 0].max()) + pad, w))
+        r0 = int(max(np.floor(allp[:, 1].min()) - pad, 0))
+        r1 = int(min(np.ceil(allp[:, 1].max()) + pad, h))
+    else:
+        r0, r1, c0, c1 = 0, h, 0, w
+    scale = max(1, int(np.ceil(240 / max(r1 - r0, c1 - c0, 1))))
+    scale = min(scale, 4)
+    images = []
+    for t in idx:
+        img = (_display(result.snapshots[t][r0:r1, c0:c1], invert) * 255).astype(np.uint8)
+        im = Image.fromarray(img).convert("RGB")
+        if scale > 1:
+            im = im.resize((im.width * scale, im.height * scale), Image.NEAREST)
+        draw = ImageDraw.Draw(im)
+        m = rec.midlines_um[t]
+        ok = np.isfinite(m).all(axis=1)
+        if ok.sum() >= 2:
+            xy = [((x / p - c0 + 0.5) * scale, (y / p - r0 + 0.5) * scale)
+                  for x, y in m[ok]]
+            draw.line(xy, fill=(255, 40, 40), width=1)
+            hx, hy = rec.head_um[t] / p
+            hx, hy = (hx - c0 + 0.5) * scale, (hy - r0 + 0.5) * scale
+            draw.ellipse([hx - 2, hy - 2, hx + 2, hy + 2], outline=(0, 220, 255))
+        images.append(im.convert("P", palette=Image.ADAPTIVE))
+    with atomic_path(path) as tmp:
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=20, loop=0)
+
+
+def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path]:
+    """Write every tracking output into ``out_dir`` (created if needed).
+
+    Parameters
+    ----------
+    result : TrackingResult
+    out_dir : path-like
+
+    Returns
+    -------
+    dict of str to Path
+        Keys ``midlines``, ``netcdf``, ``quality``, ``contact_sheet``, ``overlay``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rec = result.recording
+    paths = {
+        "midlines": out / "midlines.csv",
+        "netcdf": out / "tracking.nc",
+        "quality": out / "quality.csv",
+        "contact_sheet": out / "tracking_contact_sheet.png",
+        "overlay": out / "tracking_overlay.gif",
+    }
+    write_midline_csv(paths["midlines"], rec.midlines_um, fps=rec.fps, head_um=rec.head_um)
+    ds = tracking_dataset(result)
+    with atomic_path(paths["netcdf"]) as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+    write_text(paths["quality"], result.quality.to_csv(index=False, float_format="%.6g"))
+    if result.snapshots:
+        _contact_sheet(result, paths["contact_sheet"])
+        _overlay_gif(result, paths["overlay"])
+    else:
+        paths.pop("contact_sheet")
+        paths.pop("overlay")
+    return paths

@@ -1,0 +1,426 @@
+"""Recordings in, midlines out: :func:`track_video` and :func:`track_frames`.
+
+The recording is streamed in chunks (never loaded whole): a background model from frames
+sampled across it, a short initialisation on the first frames (neck radius; the targets
+of the paper's threshold search), then every frame through :class:`FrameTracker`,
+optionally in worker processes over contiguous segments. A last pass flags frames much
+shorter than the median, estimates the tether point and checks that enough frames were
+tracked.
+
+Coordinates: x = column · pixel size, y = row · pixel size, origin at the centre of pixel
+(0, 0) (the image's own frame; see :mod:`flagella.synthetic.microscope`).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from flagella.errors import InputError, ParameterError, TrackingError
+from flagella.io.recording import Recording
+from flagella.io.video import ArraySource, FFmpegSource, VideoSource, open_video
+from flagella.tracking.background import Background, estimate_background, sample_indices
+from flagella.tracking.frame import FrameResult, FrameTracker
+from flagella.tracking.head import estimate_tether
+from flagella.tracking.params import TrackingParams
+
+__all__ = ["TrackingResult", "track_video", "track_frames"]
+
+_INIT_FRAMES = 24
+_SHEET_FRAMES = 12
+_GIF_FRAMES = 50
+
+
+@dataclass
+class TrackingResult:
+    """What tracking a recording produced.
+
+    Attributes
+    ----------
+    recording : Recording
+        ``midlines_um`` (T, N, 2) µm, neck first, NaN-padded (and NaN for untracked frames);
+        ``head_um`` (T, 2); ``tether_um`` (2,); ``fps``; ``meta`` with ``pixel_size_um``,
+        ``n_tracked``, ``n_frames``, ``image_shape``, ``invert``, ``params``.
+    quality : pandas.DataFrame
+        One row per frame: ``frame, tracked, reason, tracked_length_um, threshold`` and
+        ``head_x_um, head_y_um, n_points, snr, tip_extension_um``.
+    params : TrackingParams
+    background : Background
+        The background model (camera units).
+    snapshots : dict of int to ndarray, shape (H, W)
+        Raw frames kept for the QC images (a few spread over the recording + the first
+        ~50).
+    source_name : str
+    """
+
+    recording: Recording
+    quality: pd.DataFrame
+    params: TrackingParams
+    background: Background
+    snapshots: dict = field(default_factory=dict, repr=False)
+    source_name: str = "<array>"
+
+    @property
+    def n_tracked(self) -> int:
+        """Number of tracked frames."""
+        return int(self.quality["tracked"].sum())
+
+    def summary(self) -> str:
+        """One line: frames tracked and mean tracked length."""
+        q = self.quality
+        lengths = q.loc[q["tracked"], "tracked_length_um"]
+        mean_len = float(lengths.mean()) if len(lengths) else float("nan")
+        return (f"{self.source_name}: tracked {self.n_tracked}/{len(q)} frames "
+                f"({100 * self.n_tracked / max(len(q), 1):.1f} %), mean tracked length "
+                f"{mean_len:.1f} µm")
+
+
+# --------------------------------------------------------------------------- workers
+_FORK_SOURCE: VideoSource | None = None
+
+
+def _open_spec(spec) -> VideoSource:
+    if spec[0] == "path":
+        return open_video(spec[1])
+    if _FORK_SOURCE is None:  # pragma: no cover - defensive
+        raise TrackingError("worker has no source")
+    return _FORK_SOURCE
+
+
+def _track_segment(spec, start, stop, bg, params, p, shape, head_side, neck_px, exp_area,
+                   exp_len, axes_px, keep):
+    src = _open_spec(spec)
+    try:
+        tracker = FrameTracker(bg, params, p, shape, head_side=head_side,
+                               neck_radius_px=neck_px, expected_area_px=exp_area,
+                               expected_length_px=exp_len, head_axes_px=axes_px)
+        out, snaps = [], {}
+        i = start
+        for chunk in src.iter_chunks(params.chunk_frames, start=start, stop=stop):
+            for fr in chunk:
+                out.append(tracker.track(fr, i))
+                if i in keep:
+                    snaps[i] = np.array(fr)
+                i += 1
+        return start, out, snaps
+    finally:
+        if spec[0] == "path":
+            src.close()
+
+
+# --------------------------------------------------------------------------- driver
+def _resolve(source: VideoSource, pixel_size_um, fps):
+    p = pixel_size_um if pixel_size_um is not None else source.pixel_size_um
+    f = fps if fps is not None else source.fps
+    if p is None:
+        raise InputError(
+            f"{source.name}: the pixel size is unknown (no OME PhysicalSizeX or TIFF "
+            "resolution in the file); give it with --pixel-size-um (the paper's set-up: 0.34)"
+        )
+    if f is None:
+        raise InputError(
+            f"{source.name}: the frame rate is unknown (not in the file's metadata); give it "
+            "with --fps (the paper recorded at 500 frames/s)"
+        )
+    if not (np.isfinite(p) and p > 0):
+        raise ParameterError(f"{source.name}: pixel_size_um must be > 0, got {p}")
+    if not (np.isfinite(f) and f > 0):
+        raise ParameterError(f"{source.name}: fps must be > 0, got {f}")
+    return float(p), float(f)
+
+
+def _progress_bar(total: int, enabled: bool, name: str):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"tracking {os.path.basename(name)}", unit="frame",
+                file=sys.stderr, leave=False)
+
+
+def track_video(
+    path_or_source: str | os.PathLike | VideoSource,
+    *,
+    pixel_size_um: float | None = None,
+    fps: float | None = None,
+    invert: bool = False,
+    head_side: str | None = None,
+    params: TrackingParams | None = None,
+    progress: bool = True,
+) -> TrackingResult:
+    """Track a tethered cell through a recording.
+
+    Parameters
+    ----------
+    path_or_source : path-like or VideoSource
+        A recording :func:`flagella.io.video.open_video` reads, or an open source.
+    pixel_size_um : float, optional
+        µm per pixel; overrides the file's metadata (required when it has none).
+    fps : float, optional
+        Frames per second; overrides the file's metadata (required when it has none).
+    invert : bool
+        Dark cell on a bright background (phase contrast) instead of dark-field.
+    head_side : {"left", "right", "top", "bottom"}, optional
+        Side of the image the head is on, to pick the head end when it is ambiguous.
+    params : TrackingParams, optional
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    TrackingResult
+
+    Raises
+    ------
+    InputError
+        Unreadable recording, or pixel size / frame rate unknown.
+    TrackingError
+        Fewer than ``params.min_tracked_fraction`` of the frames could be tracked; the
+        message lists the reasons and the first frame of each.
+    """
+    params = params or TrackingParams()
+    if head_side is not None and head_side not in ("left", "right", "top", "bottom"):
+        raise ParameterError(
+            f"head_side must be one of left, right, top, bottom or None, got {head_side!r}"
+        )
+    own = not isinstance(path_or_source, VideoSource)
+    source = open_video(path_or_source) if own else path_or_source
+    try:
+        return _track(source, pixel_size_um, fps, invert, head_side, params, progress)
+    finally:
+        if own:
+            source.close()
+
+
+def track_frames(
+    frames_uint: np.ndarray,
+    *,
+    pixel_size_um: float,
+    fps: float,
+    invert: bool = False,
+    head_side: str | None = None,
+    params: TrackingParams | None = None,
+    progress: bool = False,
+) -> TrackingResult:
+    """:func:`track_video` for an in-memory stack of frames.
+
+    Parameters
+    ----------
+    frames_uint : ndarray, shape (T, H, W)
+        Raw frames (integer or float).
+    pixel_size_um : float
+        µm per pixel.
+    fps : float
+        Frames per second.
+
+    Other parameters are those of :func:`track_video`.
+    """
+    src = ArraySource(frames_uint, fps=fps, pixel_size_um=pixel_size_um)
+    return track_video(src, pixel_size_um=pixel_size_um, fps=fps, invert=invert,
+                       head_side=head_side, params=params, progress=progress)
+
+
+def _track(source, pixel_size_um, fps, invert, head_side, params, progress):
+    p, f = _resolve(source, pixel_size_um, fps)
+    n = source.n_frames
+    if n < 1:
+        raise InputError(f"{source.name}: the recording has no frames")
+    shape = source.shape
+    name = source.name
+    # background from frames sampled across the recording (read in increasing order)
+    idx = sample_indices(n, params.background_frames)
+    if isinstance(source, FFmpegSource):
+        want = set(idx.tolist())
+        samples = []
+        for i, fr in enumerate(source):
+            if i in want:
+                samples.append(np.array(fr))
+            if i >= idx[-1]:
+                break
+        samples = np.stack(samples)
+    else:
+        samples = np.stack([source.read(int(i)) for i in idx])
+    bg = estimate_background(samples, pixel_size_um=p, invert=invert,
+                             flat_field=params.flat_field,
+                             smooth_sigma_um=params.smooth_sigma_um,
+                             threshold_sigma=params.threshold_low_sigma, name=name)
+    del samples
+
+    # initialisation: neck radius and (for the paper's search) the expected size
+    n_init = min(n, _INIT_FRAMES)
+    init = FrameTracker(bg, TrackingParams(**{**params.to_dict(),
+                                              "threshold_method": "adaptive"}),
+                        p, shape, head_side=head_side)
+    first = source.read_range(0, n_init)
+    init_res = [init.track(fr, i) for i, fr in enumerate(first)]
+    del first
+    good = [r for r in init_res if r.tracked]
+    if params.neck_radius_um is not None:
+        neck_px = params.neck_radius_um / p
+    elif good:
+        neck_px = float(np.median([r.head.semi_major_px for r in good])) + 0.3 / p
+    else:
+        neck_px = None
+    axes_px = None
+    if good:
+        axes_px = (float(np.median([r.head.semi_major_px for r in good])),
+                   float(np.median([r.head.semi_minor_px for r in good])))
+    exp_area = exp_len = None
+    if params.threshold_method == "search":
+        exp_area = params.expected_area_um2 / p**2 if params.expected_area_um2 else None
+        exp_len = params.expected_length_um / p if params.expected_length_um else None
+        if good and exp_len is None:
+            # coarse (skeleton) length is shorter than the refined one: ask for 90 % of it
+            exp_len = 0.9 * float(np.median([r.length_px for r in good]))
+        if good and exp_area is None:
+            exp_area = 0.9 * exp_len * 3.0 if exp_len else None
+
+    keep = set(np.linspace(0, n - 1, min(n, _SHEET_FRAMES)).round().astype(int).tolist())
+    keep |= set(range(min(n, _GIF_FRAMES)))
+    results: list[FrameResult] = []
+    snaps: dict[int, np.ndarray] = {}
+    bar = _progress_bar(n, progress, name)
+    workers = int(params.n_workers)
+    try:
+        if workers <= 1 or n < 2 * params.chunk_frames:
+            tracker = FrameTracker(bg, params, p, shape, head_side=head_side,
+                                   neck_radius_px=neck_px, expected_area_px=exp_area,
+                                   expected_length_px=exp_len, head_axes_px=axes_px)
+            i = 0
+            for chunk in source.iter_chunks(params.chunk_frames):
+                for fr in chunk:
+                    results.append(tracker.track(fr, i))
+                    if i in keep:
+                        snaps[i] = np.array(fr)
+                    i += 1
+                if bar is not None:
+                    bar.update(len(chunk))
+        else:
+            results, snaps = _track_parallel(source, bg, params, p, shape, head_side, neck_px,
+                                             exp_area, exp_len, axes_px, keep, workers, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    return _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px)
+
+
+def _track_parallel(source, bg, params, p, shape, head_side, neck_px, exp_area, exp_len,
+                    axes_px, keep, workers, bar):
+    global _FORK_SOURCE
+    n = source.n_frames
+    methods = mp.get_all_start_methods()
+    if source.path is None or isinstance(source, ArraySource):
+        if "fork" not in methods:  # pragma: no cover - platform dependent
+            raise ParameterError("n_workers > 1 for in-memory frames needs the 'fork' start "
+                                 "method; use n_workers=1")
+        spec = ("fork",)
+        _FORK_SOURCE = source
+    else:
+        spec = ("path", str(source.path))
+    n_seg = workers if isinstance(source, FFmpegSource) else workers * 4
+    seg = max(params.chunk_frames, int(np.ceil(n / n_seg)))
+    bounds = [(a, min(n, a + seg)) for a in range(0, n, seg)]
+    ctx = mp.get_context("fork" if "fork" in methods else "spawn")
+    parts: dict[int, list[FrameResult]] = {}
+    snaps: dict[int, np.ndarray] = {}
+    try:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futs = [pool.submit(_track_segment, spec, a, b, bg, params, p, shape, head_side,
+                                neck_px, exp_area, exp_len, axes_px, keep) for a, b in bounds]
+            for fut in as_completed(futs):
+                start, out, sn = fut.result()
+                parts[start] = out
+                snaps.update(sn)
+                if bar is not None:
+                    bar.update(len(out))
+    finally:
+        _FORK_SOURCE = None
+    results = [r for a in sorted(parts) for r in parts[a]]
+    return results, snaps
+
+
+def _reason_summary(results: list[FrameResult]) -> str:
+    by: dict[str, list[int]] = {}
+    for r in results:
+        if not r.tracked:
+            key = r.reason.split(" (")[0]
+            by.setdefault(key, []).append(r.index)
+    parts = [f"{k}: {len(v)} frames (first: frame {v[0]})"
+             for k, v in sorted(by.items(), key=lambda kv: -len(kv[1]))]
+    return "; ".join(parts)
+
+
+def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px):
+    n = len(results)
+    name = source.name
+    lengths = np.array([r.length_px * p if r.tracked else np.nan for r in results])
+    if np.isfinite(lengths).any():
+        med = float(np.nanmedian(lengths))
+        for r, length in zip(results, lengths, strict=True):
+            if r.tracked and length < params.min_length_fraction * med:
+                r.tracked = False
+                r.reason = (f"short ({length:.1f} µm < {params.min_length_fraction:g} × "
+                            f"median {med:.1f} µm)")
+    tracked = np.array([r.tracked for r in results])
+    n_tracked = int(tracked.sum())
+    if n_tracked < params.min_tracked_fraction * n or n_tracked == 0:
+        raise TrackingError(
+            f"{name}: only {n_tracked} of {n} frames could be tracked "
+            f"({100 * n_tracked / max(n, 1):.1f} %, at least "
+            f"{100 * params.min_tracked_fraction:.0f} % needed). {_reason_summary(results)}"
+        )
+    n_pts = max(len(r.midline_px) for r in results if r.tracked)
+    mid = np.full((n, n_pts, 2), np.nan)
+    head = np.full((n, 2), np.nan)
+    axis = np.full((n, 2), np.nan)
+    for r in results:
+        if r.tracked:
+            m = r.midline_px * p
+            mid[r.index, : len(m)] = m
+            head[r.index] = r.head_px * p
+            axis[r.index] = r.axis
+    if params.tether_um is not None:
+        tether = np.asarray(params.tether_um, float)
+        tether_method = "given"
+    else:
+        # when the rotation is too small to identify it, the tether is taken as far behind
+        # the head centre as the midline starts in front of it
+        offset = (neck_px if neck_px is not None else
+                  np.median([r.head.semi_major_px for r in results if r.tracked])) * p
+        tether, _ = estimate_tether(head, axis, default_offset_um=float(offset))
+        tether_method = "least squares (head centres and axes)"
+    q = pd.DataFrame({
+        "frame": np.arange(n),
+        "tracked": tracked,
+        "reason": [r.reason for r in results],
+        "tracked_length_um": [r.length_px * p if r.midline_px is not None else np.nan
+                              for r in results],
+        "threshold": [r.threshold for r in results],
+        "head_x_um": head[:, 0],
+        "head_y_um": head[:, 1],
+        "n_points": [len(r.midline_px) if r.tracked else 0 for r in results],
+        "snr": [r.snr for r in results],
+        "tip_extension_um": [r.tip_extension_px * p for r in results],
+    })
+    meta = {
+        "pixel_size_um": p,
+        "n_tracked": n_tracked,
+        "n_frames": n,
+        "image_shape": tuple(int(s) for s in shape),
+        "invert": bool(invert),
+        "tether_method": tether_method,
+        "noise_sigma": float(bg.noise_sigma),
+        "params": params.to_dict(),
+        "source": name,
+        "coordinates": "x = column * pixel_size_um, y = row * pixel_size_um (image frame)",
+    }
+    rec = Recording(fps=f, midlines_um=mid, head_um=head, tether_um=tether, source=name,
+                    meta=meta)
+    return TrackingResult(recording=rec, quality=q, params=params, background=bg,
+                          snapshots=snaps, source_name=name)

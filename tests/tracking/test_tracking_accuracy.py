@@ -1,0 +1,86 @@
+"""Tracking accuracy against the synthetic microscope's ground truth (paper's set-up:
+0.34 µm/px, 500 frames/s, SNR 10)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from tracking_truth import FPS, PIXEL_UM, make_movie, tracking_metrics
+
+from flagella.tracking import TrackingParams, track_frames
+
+
+def test_reads_pixel_size_and_fps_from_tiff(default_tracked):
+    result, _ = default_tracked
+    assert result.recording.fps == pytest.approx(FPS, rel=1e-9)
+    assert result.recording.meta["pixel_size_um"] == pytest.approx(PIXEL_UM, rel=1e-6)
+
+
+def test_at_least_99_percent_of_frames_tracked(default_tracked):
+    _, m = default_tracked
+    assert m.tracked_fraction >= 0.99
+
+
+def test_midline_rms_error_below_0p1_um(default_tracked):
+    _, m = default_tracked
+    assert m.rms_um <= 0.1
+    assert m.max_um <= 0.6  # no frame goes astray anywhere along the flagellum
+
+
+def test_tracked_length_at_least_95_percent(default_tracked):
+    _, m = default_tracked
+    assert np.min(m.tracked_length) >= 0.95 * m.true_length
+    # the midline starts at the neck (s = 0) in every frame, within half a micrometre
+    np.testing.assert_allclose(m.start_s, 0.0, atol=0.5)
+
+
+def test_curvature_rms_error_below_0p02_per_um(default_tracked):
+    _, m = default_tracked
+    assert m.curvature_rms <= 0.02
+
+
+def test_head_and_tether_position(default_tracked):
+    _, m = default_tracked
+    assert np.sqrt(np.mean(m.head_err**2)) <= 0.1
+    assert np.percentile(m.head_err, 99) <= 0.2
+    assert m.tether_err <= 0.2
+
+
+def test_output_point_spacing(default_tracked):
+    result, _ = default_tracked
+    mid = result.recording.midlines_um
+    gaps = np.hypot(*np.diff(mid, axis=1).T).T
+    gaps = gaps[np.isfinite(gaps)]
+    assert 0.34 <= np.median(gaps) <= 0.9
+    np.testing.assert_allclose(gaps, TrackingParams().output_spacing_um, rtol=0.05)
+
+
+def test_quality_table_columns(default_tracked):
+    result, _ = default_tracked
+    q = result.quality
+    for col in ("frame", "tracked", "reason", "tracked_length_um", "threshold"):
+        assert col in q.columns
+    assert len(q) == result.recording.n_frames
+    assert (q.loc[q.tracked, "reason"] == "").all()
+    assert result.recording.meta["n_tracked"] == int(q.tracked.sum())
+
+
+@pytest.mark.parametrize("invert, bit_depth", [(True, 16), (False, 8), (False, 12)])
+def test_phase_contrast_and_bit_depths(invert, bit_depth):
+    movie = make_movie(0.1, seed=11, invert=invert, bit_depth=bit_depth)
+    res = track_frames(movie.frames, pixel_size_um=PIXEL_UM, fps=FPS, invert=invert)
+    m = tracking_metrics(res, movie)
+    assert m.tracked_fraction >= 0.98
+    assert m.rms_um <= 0.1
+    assert np.min(m.tracked_length) >= 0.95 * m.true_length
+    assert np.percentile(m.head_err, 99) <= 0.25
+
+
+def test_paper_threshold_search_also_tracks():
+    movie = make_movie(0.1, seed=5)
+    res = track_frames(movie.frames, pixel_size_um=PIXEL_UM, fps=FPS,
+                       params=TrackingParams(threshold_method="search"))
+    m = tracking_metrics(res, movie)
+    assert m.tracked_fraction >= 0.98
+    assert m.rms_um <= 0.1
+    assert np.min(m.tracked_length) >= 0.9 * m.true_length
