@@ -15,3 +15,9 @@ __all__ = [
     "shapes_from_curvature",
     "synthetic_recording",
 ]
+from flagella.synthetic.microscope import (  # noqa: E402, F401  (renderer, see its module)
+    default_origin_um,
+    iter_render_frames,
+    render_frames,
+    write_tiff,
+)
