@@ -307,6 +307,7 @@ def analyze(
         },
         "mean_curvature_per_um": mean_c_ref,
         "mean_curvature_profile_per_um": c.mean(axis=0),
+        "mean_curvature_flagellum_per_um": float(np.mean(c)),
         "c0_over_c2": c0_over_c2,
         "curvature_rms_per_um": float(np.sqrt(np.mean(c**2))),
         "wavelength_um": float(2 * np.pi / abs(k)) if k != 0 else None,

@@ -14,8 +14,13 @@ __all__ = ["add_predictions"]
 def add_predictions(result):
     """Return a copy of ``result`` whose summary has ``predicted_rotation_hz``.
 
+    Keys: ``eq4`` (as printed), ``corrected`` (corrected closed form), ``exact`` (exact RFT
+    of the small-curvature waveform rebuilt from the measured harmonics) and, with
+    positions, ``exact_midlines`` (exact RFT on the tracked midlines, about the tether).
+
     Uses the measured C1, C2, φ (reference s0), wavelength, the median tracked flagellar
-    length, ω0 and C0, with the drag of the analysis parameters. Sign: Ω counter-clockwise
+    length, ω0 and C0 (averaged over the whole analysed flagellum: the rotation is about
+    twice as sensitive to C0 as to C2, so its noise matters), with the drag of the analysis parameters. Sign: Ω counter-clockwise
     positive. The theory puts the tether at the first tracked point and treats the
     flagellum as clamped there; a head between tether and flagellum adds drag it ignores.
     """
@@ -33,9 +38,18 @@ def add_predictions(result):
         wavelength_um=s["wavelength_um"],
         length_um=s["flagellum_length_um"],
         beat_hz=s["fundamental_hz"],
-        c0_per_um=s["mean_curvature_per_um"],
+        c0_per_um=s["mean_curvature_flagellum_per_um"],
         drag=drag,
     )
+    pred = dict(pred)
+    if result.kymograph.points_um is not None and result.tether_um is not None:
+        from flagella.theory import exact_rotation_from_midlines
+
+        # the same exact RFT on the tracked midlines themselves (no harmonic model),
+        # torque about the tether, the cell's rigid rotation removed
+        pred["exact_midlines"] = exact_rotation_from_midlines(
+            result.kymograph.points_um, fps=result.recording.fps, beat_hz=s["fundamental_hz"],
+            tether_um=result.tether_um, drag=drag)
     summary = dict(s)
     summary["predicted_rotation_hz"] = {k: float(v) if np.isfinite(v) else None
                                         for k, v in pred.items()}

@@ -67,6 +67,11 @@ def run(args) -> int:
     print("quantity               truth     measured")
     for k, (a, b) in truth.items():
         print(f"{k:<22} {a:9.4f} {b:9.4f}")
-    print(f"R = {s['correlation']['R']:.3f} (rotation built from C2 sin φ)")
+    print(f"R = {s['correlation']['R']:.3f} (the demo turns as resistive-force theory predicts)")
+    pred = s.get("predicted_rotation_hz")
+    if pred:
+        print(f"rotation predicted from the measured harmonics: exact RFT {pred['exact']:.3f} Hz, "
+              f"corrected closed form {pred['corrected']:.3f} Hz, eq. 4 as printed "
+              f"{pred['eq4']:.3f} Hz (measured mean {s['rotation_hz']['mean']:.3f} Hz)")
     print(f"report: {paths['report'].resolve()}")
     return 0

@@ -1,11 +1,20 @@
 """The built-in demonstration recording of ``flagella demo``.
 
-A tethered cell whose second harmonic waxes and wanes (C2(t)) and whose phase drifts
-(φ(t)); it turns about its tether with Ω(t) ∝ C2(t) sin φ(t), the relation the paper
-finds (eq. 4, Fig. 3a). The gain makes Ω ≈ 0.3 Hz on average, as in Fig. 1b.
+A tethered cell whose second harmonic waxes and wanes (C2(t)), whose phase drifts (φ(t))
+and whose mean curvature oscillates slowly (C0(t)). It turns about its tether with the
+rotation velocity that exact resistive-force theory predicts for its instantaneous
+waveform, linearised in C2 and C0 (the regime of eq. 4 and S15):
+
+    Ω(t) = C2(t) [a sin φ(t) + b cos φ(t)] + h C0(t),
+
+with a, b, h from :func:`flagella.theory.rft_small_curvature` at the demo's C1, λ, L and
+beat frequency. So the analysis of the demo should find measured and predicted rotation in
+agreement, and a high correlation R of Ω with C2 sin(φ + φ0).
 """
 
 from __future__ import annotations
+
+from functools import lru_cache
 
 import numpy as np
 
@@ -13,8 +22,22 @@ from flagella.synthetic.waveforms import SyntheticBeat, SyntheticRecording, synt
 
 __all__ = ["demo_beat", "demo_recording"]
 
-#: Ω = DEMO_GAIN · C2 sin φ, in Hz per (1/µm).
-DEMO_GAIN_HZ_UM = 12.0
+_C1, _LAMBDA, _L, _F0 = 0.10, 45.0, 40.0, 19.7
+
+
+@lru_cache(maxsize=1)
+def rotation_coefficients() -> tuple[float, float, float]:
+    """(a, b, h) of Ω = C2 (a sin φ + b cos φ) + h C0, in Hz·µm, from exact RFT."""
+    from flagella.theory import rft_small_curvature
+
+    ref = 0.01
+
+    def om(c2: float, phi: float, c0: float = 0.0) -> float:
+        return rft_small_curvature(c1_per_um=_C1, c2_per_um=c2, phi_rad=phi, c0_per_um=c0,
+                                   wavelength_um=_LAMBDA, length_um=_L,
+                                   beat_hz=_F0).rotation_hz
+
+    return om(ref, np.pi / 2) / ref, om(ref, 0.0) / ref, om(0.0, 0.0, ref) / ref
 
 
 def _c2(t):
@@ -22,17 +45,22 @@ def _c2(t):
 
 
 def _phi(t):
-    return 1.2 + 0.5 * np.sin(2 * np.pi * t / 13.0)
+    return 1.0 + 0.4 * np.sin(2 * np.pi * t / 13.0)
+
+
+def _c0(t):
+    return 0.0015 * np.cos(2 * np.pi * t / 17.0)
 
 
 def _rotation(t):
-    return DEMO_GAIN_HZ_UM * _c2(t) * np.sin(_phi(t))
+    a, b, h = rotation_coefficients()
+    return _c2(t) * (a * np.sin(_phi(t)) + b * np.cos(_phi(t))) + h * _c0(t)
 
 
 def demo_beat() -> SyntheticBeat:
     """The demo's prescribed beat (19.7 Hz, C1 = 0.1 1/µm, λ = 45 µm, L = 40 µm)."""
-    return SyntheticBeat(c2_per_um=_c2, phi_rad=_phi, rotation_hz=_rotation,
-                         c0_per_um=lambda t: 0.004 * np.cos(2 * np.pi * t / 17.0))
+    return SyntheticBeat(beat_hz=_F0, c1_per_um=_C1, wavelength_um=_LAMBDA, length_um=_L,
+                         c2_per_um=_c2, phi_rad=_phi, rotation_hz=_rotation, c0_per_um=_c0)
 
 
 def demo_recording(*, duration_s: float = 20.0, seed: int = 1) -> SyntheticRecording:
