@@ -373,7 +373,7 @@ class TiffSource(VideoSource):
         k = stop - start
         if self._offset is not None:
             nbytes = k * self._frame_bytes
-            buf = bytearray(nbytes)
+            buf = np.empty(nbytes, dtype=np.uint8)
             got = os.preadv(self._fd, [buf], self._offset + start * self._frame_bytes)
             if got != nbytes:
                 bad = start + got // self._frame_bytes

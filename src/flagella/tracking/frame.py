@@ -17,7 +17,7 @@ from scipy import ndimage as ndi
 from flagella.tracking.background import Background
 from flagella.tracking.head import HeadEllipse, distance_transform, fit_head
 from flagella.tracking.params import TrackingParams
-from flagella.tracking.refine import refine_midline
+from flagella.tracking.refine import _median, refine_midline
 from flagella.tracking.skeleton import count_holes, longest_path, path_length, skeleton
 from flagella.tracking.threshold import threshold_search
 
@@ -281,7 +281,7 @@ class FrameTracker:
         # orientation: toward the previous head (or the head side), else the wider end
         dt = distance_transform(cmask)
         dtp = dt[path[:, 0], path[:, 1]]
-        hw = float(np.median(dtp))
+        hw = _median(dtp)
         if near is not None:
             ref = near - (c0, r0)
             flip = np.hypot(*(path_xy[-1] - ref)) < np.hypot(*(path_xy[0] - ref))
@@ -323,7 +323,7 @@ class FrameTracker:
         res.midline_px = mid
         res.length_px = ref.length_px
         res.tip_extension_px = ref.tip_extended_px
-        res.snr = float(np.median(ref.amplitude) / self.bg.noise_sigma)
+        res.snr = _median(ref.amplitude) / self.bg.noise_sigma
         ax = mid[0] - hc
         res.axis = ax / max(np.hypot(*ax), 1e-12)
         if len(mid) >= 3:

@@ -60,7 +60,9 @@ class TrackingParams:
     tip_snr : float
         A ridge point beyond the thresholded tip must exceed this many noise σ (2.5).
     roi_margin_um : float
-        Margin around the previous frame's cell that the next frame searches (10 µm).
+        Margin around the previous frame's cell that the next frame searches (6 µm; a
+        tip moves < 3 µm per 2 ms frame; a cell that outgrows the region is searched again
+        in the whole frame).
     background_frames : int
         Frames sampled (evenly) for the background estimate (64).
     flat_field : bool
@@ -82,7 +84,7 @@ class TrackingParams:
         The tether point if known; default: least squares over frames (see
         :func:`flagella.tracking.head.estimate_tether`).
     chunk_frames : int
-        Frames read per chunk (256).
+        Frames read per chunk (64: 32 MB of 512×512 16-bit frames).
     n_workers : int
         Worker processes (1: in this process).
     """
@@ -102,7 +104,7 @@ class TrackingParams:
     output_spacing_um: float = 0.45
     extend_tip: bool = True
     tip_snr: float = 2.5
-    roi_margin_um: float = 10.0
+    roi_margin_um: float = 6.0
     background_frames: int = 64
     flat_field: bool = True
     min_tracked_fraction: float = 0.9
@@ -111,7 +113,7 @@ class TrackingParams:
     max_turn_deg: float = 45.0
     saturation_fraction: float = 0.2
     tether_um: tuple[float, float] | None = None
-    chunk_frames: int = 256
+    chunk_frames: int = 64
     n_workers: int = 1
 
     def __post_init__(self) -> None:

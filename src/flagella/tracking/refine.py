@@ -162,6 +162,51 @@ def design_matrix(u: np.ndarray, length: float, n_intervals: int) -> np.ndarray:
     return A
 
 
+@numba.njit(cache=True, nogil=True)
+def _normal_nb(u, y, w, length, n_int, penalty):  # pragma: no cover - compiled
+    """Banded normal equations (AᵀWA + λDᵀD) c = AᵀWy of the P-spline, solved."""
+    h = length / n_int
+    m = n_int + 3
+    d = y.shape[1]
+    M = np.zeros((m, m))
+    rhs = np.zeros((m, d))
+    b = np.empty(4)
+    for j in range(u.shape[0]):
+        x = u[j] / h
+        i = int(np.floor(x))
+        if i < 0:
+            i = 0
+        elif i > n_int - 1:
+            i = n_int - 1
+        t = x - i
+        t2 = t * t
+        t3 = t2 * t
+        b[0] = (1 - t) ** 3 / 6.0
+        b[1] = (3 * t3 - 6 * t2 + 4) / 6.0
+        b[2] = (-3 * t3 + 3 * t2 + 3 * t + 1) / 6.0
+        b[3] = t3 / 6.0
+        wj = w[j]
+        for p in range(4):
+            wb = wj * b[p]
+            for q in range(4):
+                M[i + p, i + q] += wb * b[q]
+            for k in range(d):
+                rhs[i + p, k] += wb * y[j, k]
+    tr = 0.0
+    for i in range(m):
+        tr += M[i, i]
+    lam = penalty * max(tr / m, 1e-12)
+    # second-difference penalty DᵀD, rows (1, -2, 1)
+    for r in range(m - 2):
+        coef = (1.0, -2.0, 1.0)
+        for p in range(3):
+            for q in range(3):
+                M[r + p, r + q] += lam * coef[p] * coef[q]
+    for i in range(m):
+        M[i, i] += 1e-12
+    return np.linalg.solve(M, rhs)
+
+
 def fit_pspline(
     u: np.ndarray,
     y: np.ndarray,
@@ -199,15 +244,9 @@ def fit_pspline(
     length = float(u.max()) if length is None else float(length)
     length = max(length, 1e-9)
     n_int = max(1, int(round(length / knot_spacing)))
-    A = _design_nb(np.ascontiguousarray(u), length, n_int)
     w = np.ones(len(u)) if weights is None else np.asarray(weights, dtype=np.float64)
-    Aw = A * w[:, None]
-    M = Aw.T @ A
-    m = M.shape[0]
-    D = np.diff(np.eye(m), n=2, axis=0)
-    lam = penalty * max(np.trace(M) / m, 1e-12)
-    M = M + lam * (D.T @ D) + 1e-12 * np.eye(m)
-    coefs = np.linalg.solve(M, Aw.T @ y)
+    coefs = _normal_nb(np.ascontiguousarray(u), np.ascontiguousarray(y), np.ascontiguousarray(w),
+                       length, n_int, float(penalty))
     return UniformCubicSpline(length=length, n_intervals=n_int, coefs=coefs)
 
 
@@ -387,12 +426,12 @@ def ridge_offsets(
         Image value at the ridge.
     """
     img = np.ascontiguousarray(img, dtype=np.float32)
-    p = np.ascontiguousarray(points_xy, dtype=np.float64)
-    nrm = np.ascontiguousarray(normals_xy, dtype=np.float64)
+    p = np.asarray(points_xy, dtype=np.float64)
+    nrm = np.asarray(normals_xy, dtype=np.float64)
     off = np.empty(len(p))
     amp = np.empty(len(p))
-    _ridge_nb(img, p[:, 0].copy(), p[:, 1].copy(), nrm[:, 0].copy(), nrm[:, 1].copy(),
-              float(halfwidth_px), int(n_iter), off, amp)
+    _ridge_nb(img, p[:, 0], p[:, 1], nrm[:, 0], nrm[:, 1], float(halfwidth_px), int(n_iter),
+              off, amp)
     return off, amp
 
 
@@ -465,8 +504,21 @@ def _frame(spl: UniformCubicSpline, s: np.ndarray):
     return p, t, np.stack([-t[:, 1], t[:, 0]], axis=1)
 
 
+@numba.njit(cache=True, nogil=True)
+def _chord_nb(p):  # pragma: no cover - compiled
+    n = p.shape[0]
+    out = np.empty(n)
+    if n == 0:
+        return out
+    out[0] = 0.0
+    for i in range(1, n):
+        out[i] = out[i - 1] + np.hypot(p[i, 0] - p[i - 1, 0], p[i, 1] - p[i - 1, 1])
+    return out
+
+
 def _chord(p: np.ndarray) -> np.ndarray:
-    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+    """Cumulative chord length of a polyline (n, 2)."""
+    return _chord_nb(np.ascontiguousarray(p, dtype=np.float64))
 
 
 def _tukey(r: np.ndarray, c: float) -> np.ndarray:
@@ -554,7 +606,7 @@ def refine_midline(
             uu = uq * (prev.length / max(uq[-1], 1e-12))
             res = q - prev(uu)
             dist = np.hypot(res[:, 0], res[:, 1])
-            scale = max(1.4826 * float(np.median(dist)), 0.05)
+            scale = max(1.4826 * _median(dist), 0.05)
             w = _tukey(dist, 4.685 * scale) + 1e-6
         prev = spl
         spl = fit_pspline(uq, q, knot_spacing=knot_spacing_px, weights=w)
@@ -613,24 +665,53 @@ def refine_midline(
                           amplitude=amp_out, tip_extended_px=extended)
 
 
-def _half_brightness_end(s: np.ndarray, amp: np.ndarray, s0: float, s_ref: float) -> float:
-    """First arclength past ``s_ref − 3 px`` where the ridge brightness falls to half of its
-    median over the 12 px before that (the image of a blurred line's end is at half its
-    brightness)."""
-    k = 5  # smooth over ~1 px to tame noise
-    a = np.convolve(np.pad(amp, (k // 2, k // 2), mode="edge"), np.ones(k) / k, mode="valid")
+@numba.njit(cache=True, nogil=True)
+def _half_end_nb(s, amp, s0, s_ref):  # pragma: no cover - compiled
+    n = s.shape[0]
+    a = np.empty(n)
+    for i in range(n):  # running mean over 5 samples (~1 px), edges clamped
+        acc = 0.0
+        for k in range(-2, 3):
+            j = min(max(i + k, 0), n - 1)
+            acc += amp[j]
+        a[i] = acc / 5.0
     start = max(s_ref - 3.0, s0)
-    ref_win = (s >= start - 12.0) & (s <= start) & (s >= s0)
-    if ref_win.sum() < 3:
-        return float(s[-1])
-    half = 0.5 * float(np.median(a[ref_win]))
+    vals = np.empty(n)
+    m = 0
+    for i in range(n):
+        if s[i] >= start - 12.0 and s[i] <= start and s[i] >= s0:
+            vals[m] = a[i]
+            m += 1
+    if m < 3:
+        return s[n - 1]
+    half = 0.5 * np.median(vals[:m])
     if half <= 0:
-        return float(s[-1])
-    after = np.flatnonzero((s >= start) & (a < half))
-    if len(after) == 0:
-        return float(s[-1])
-    j = int(after[0])
-    if j == 0:
-        return float(s[0])
-    f = (a[j - 1] - half) / max(a[j - 1] - a[j], 1e-12)
-    return float(s[j - 1] + np.clip(f, 0, 1) * (s[j] - s[j - 1]))
+        return s[n - 1]
+    for j in range(n):
+        if s[j] >= start and a[j] < half:
+            if j == 0:
+                return s[0]
+            f = (a[j - 1] - half) / max(a[j - 1] - a[j], 1e-12)
+            f = min(max(f, 0.0), 1.0)
+            return s[j - 1] + f * (s[j] - s[j - 1])
+    return s[n - 1]
+
+
+def _half_brightness_end(s: np.ndarray, amp: np.ndarray, s0: float, s_ref: float) -> float:
+    """First arclength past ``s_ref − 3 px`` where the ridge brightness (averaged over
+    ~1 px) falls to half of its median over the 12 px before that: the image of a blurred
+    line's end is at half its brightness."""
+    return float(_half_end_nb(np.ascontiguousarray(s, dtype=np.float64),
+                              np.ascontiguousarray(amp, dtype=np.float64), float(s0),
+                              float(s_ref)))
+
+
+def _median(x: np.ndarray) -> float:
+    """Median of a 1-D array (np.partition: no np.median overhead)."""
+    x = np.asarray(x, dtype=np.float64)
+    n = len(x)
+    if n == 0:
+        return float("nan")
+    k = n // 2
+    part = np.partition(x, [k - 1, k] if n % 2 == 0 and n > 1 else k)
+    return float(part[k] if n % 2 else 0.5 * (part[k - 1] + part[k]))

@@ -30,17 +30,51 @@ def skeleton(mask: np.ndarray) -> np.ndarray:
     return skeletonize(np.asarray(mask, dtype=bool))
 
 
+@numba.njit(cache=True, nogil=True)
+def _holes_nb(mask, min_area):  # pragma: no cover - compiled
+    """Enclosed 4-connected background regions of ≥ min_area pixels (flood fills)."""
+    h, w = mask.shape
+    seen = np.zeros((h, w), np.bool_)
+    stack = np.empty((h * w, 2), np.int64)
+    holes = 0
+    for r0 in range(h):
+        for c0 in range(w):
+            if mask[r0, c0] or seen[r0, c0]:
+                continue
+            top = 0
+            stack[0, 0] = r0
+            stack[0, 1] = c0
+            top = 1
+            seen[r0, c0] = True
+            size = 0
+            border = False
+            while top > 0:
+                top -= 1
+                r = stack[top, 0]
+                c = stack[top, 1]
+                size += 1
+                if r == 0 or c == 0 or r == h - 1 or c == w - 1:
+                    border = True
+                for k in range(4):
+                    rr = r + (1 if k == 0 else (-1 if k == 1 else 0))
+                    cc = c + (1 if k == 2 else (-1 if k == 3 else 0))
+                    if 0 <= rr < h and 0 <= cc < w and not mask[rr, cc] and not seen[rr, cc]:
+                        seen[rr, cc] = True
+                        stack[top, 0] = rr
+                        stack[top, 1] = cc
+                        top += 1
+            if not border and size >= min_area:
+                holes += 1
+    return holes
+
+
 def count_holes(mask: np.ndarray, *, min_area_px: int = 3) -> int:
-    """Number of enclosed background regions (≥ ``min_area_px``) in a mask: loops/crossings."""
-    m = np.pad(np.asarray(mask, bool), 1)
-    lab, n = ndi.label(~m)  # 4-connected background, the dual of 8-connected foreground
-    if n <= 1:
-        return 0
-    sizes = np.bincount(lab.ravel())
-    outside = lab[0, 0]
-    sizes[0] = 0
-    sizes[outside] = 0
-    return int(np.count_nonzero(sizes >= min_area_px))
+    """Number of enclosed background regions (≥ ``min_area_px``) in a mask: loops/crossings.
+
+    Background is 4-connected (the dual of the 8-connected foreground); regions touching
+    the array's edge are outside, not holes.
+    """
+    return int(_holes_nb(np.ascontiguousarray(mask, dtype=np.bool_), int(min_area_px)))
 
 
 def path_length(path: np.ndarray) -> float:
