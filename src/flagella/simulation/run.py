@@ -23,6 +23,7 @@ from flagella.simulation.model import (
     build_model,
     elastic_energy,
     straight_state,
+    turning_angles,
 )
 from flagella.simulation.observables import Observables, compute_observables
 from flagella.simulation.params import FilamentParams, SimOptions
@@ -57,6 +58,10 @@ class SimulationResult:
         Integrator steps taken.
     simulated_beats : float
         Beats actually simulated.
+    extras : dict
+        Integrator statistics (Newton iterations, ...) and ``max_turning_angle_rad``.
+    warnings : list of str
+        Conditions a user should know about (e.g. a folded chain).
     """
 
     params: FilamentParams
@@ -73,6 +78,7 @@ class SimulationResult:
     n_steps: int = 0
     simulated_beats: float = 0.0
     extras: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
 
     @property
     def anchor_um(self) -> np.ndarray:
@@ -100,6 +106,8 @@ class SimulationResult:
             "n_frames": self.frames_done,
             "n_beads": self.model.n,
             "bond_rest_um": self.model.b0,
+            "warnings": list(self.warnings),
+            "max_turning_angle_rad": self.extras.get("max_turning_angle_rad"),
         }
         keys = ("rotation_hz", "mean_curvature_per_um", "beat_frequency_hz",
                 "power_generated_fw", "power_dissipated_fw", "elastic_power_fw",
@@ -354,6 +362,20 @@ def run_simulation(
         beads_um=beads, fps=float(fps), wall_time_s=wall, n_steps=steps,
         simulated_beats=(t_fail if status != K.STATUS_OK else t_end) * f0,
     )
+    seen = np.concatenate([beads[np.isfinite(beads).all(axis=(1, 2))],
+                           samp[np.isfinite(samp).all(axis=(1, 2))], x[None]])
+    theta_max = float(np.abs(turning_angles(seen)).max())
+    res.extras["max_turning_angle_rad"] = theta_max
+    fold_note = ""
+    if theta_max > np.pi / 2:
+        fold_note = (
+            f" Joint angles reached {theta_max:.2f} rad (> π/2): the discrete bending "
+            "potential (κ/b)(1 − cos θ) resists a joint moment of at most κ/b = "
+            f"{params.kappa / model.b0:.3g} nN·µm, and the active moment (up to |T1| + |T2| "
+            f"= {abs(params.T1) + abs(params.T2):.3g} nN·µm) folds the chain; this is outside "
+            "the model's continuum range (lower T1/T2 or raise kappa)."
+        )
+        res.warnings.append(fold_note.strip())
     res.extras["newton_iterations"] = float(newton[0])
     res.extras["w_factorizations"] = float(newton[1])
     res.extras["substepped_steps"] = float(newton[2])
@@ -370,7 +392,7 @@ def run_simulation(
             f"Reduce the torques (T1={params.T1}, T2={params.T2}), stiffen the bonds "
             f"(bond_stiffness={params.bond_stiffness}) or refine the step "
             + (f"(steps_per_beat={options.steps_per_beat})" if options.integrator == "fast"
-               else f"(max_step_s={h_max:.3g})")
+               else f"(max_step_s={h_max:.3g})") + "." + fold_note
         )
         return res
     res.observables = compute_observables(

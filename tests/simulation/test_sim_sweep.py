@@ -1,0 +1,82 @@
+"""Sweeps on dask.distributed: the grids, one table and figure, resume after interruption,
+an existing scheduler, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from flagella.cli.main import main
+from flagella.errors import ParameterError
+from flagella.simulation.sweep import plot_sweep, run_point, run_sweep, sweep_spec
+
+
+def test_sweep_grids():
+    c = sweep_spec("fig4c", points=5)
+    lam = sorted({p["wavelength_over_length"] for p in c.points})
+    assert lam[0] == 0.3 and lam[-1] == 1.5 and 0.65 in lam
+    assert len(c.points) == 2 * 5 + 7
+    d = sweep_spec("fig4d", points=4)
+    assert len(d.points) == 8 and {round(p["T2"] / d.base.T1, 6) for p in d.points} == {0.15, 0.3}
+    s = sweep_spec("suppfig7", points=3, overrides={"T1": 0.69})
+    assert len(s.points) == 9 and s.base.T1 == 0.69 and s.base.beat_hz == 28.0
+    with pytest.raises(ParameterError, match="fig9"):
+        sweep_spec("fig9")
+    with pytest.raises(ParameterError, match="points"):
+        sweep_spec("fig4d", points=1)
+
+
+def test_a_failed_point_is_a_row_not_a_crash():
+    row = run_point({"T1": 1.38, "kappa": 2.3, "beat_hz": 28.0, "T2": 0.3 * 1.38,
+                     "wavelength_over_length": 0.6}, 5, {})
+    assert row["complete"] is False and "folds the chain" in row["error"]
+    assert np.isnan(row["rotation_hz"])
+
+
+def test_sweep_on_a_local_cluster_resumes(tmp_path):
+    out = tmp_path / "sw"
+    t = run_sweep("fig4d", out, points=2, beats=5, n_workers=2, progress=False)
+    assert len(t) == 4 and t["complete"].all()
+    assert (out / "fig4d.csv").exists() and (out / "fig4d.png").stat().st_size > 0
+    # ψ = 0 and ψ = π: reversed rotation (the mirror image half a beat later)
+    g = t[np.isclose(t["T_star"], 0.15)].sort_values("psi")
+    assert g["rotation_hz"].iloc[1] == pytest.approx(-g["rotation_hz"].iloc[0], rel=2e-3)
+    # interrupt: lose one point, rerun: only that point is computed
+    files = sorted((out / "points").glob("*.json"))
+    assert len(files) == 4
+    files[0].unlink()
+    t2 = run_sweep("fig4d", out, points=2, beats=5, n_workers=1, progress=False)
+    meta = json.loads((out / "sweep.json").read_text(encoding="utf-8"))
+    assert meta["n_computed_now"] == 1 and meta["n_resumed"] == 3
+    np.testing.assert_allclose(t2["rotation_hz"], t["rotation_hz"], rtol=1e-12)
+
+
+def test_sweep_cli_with_an_existing_scheduler(tmp_path, capsys):
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        rc = main(["sweep", "fig4c", "--out", str(tmp_path / "c"), "--points", "2",
+                   "--beats", "5", "--scheduler", cluster.scheduler_address,
+                   "--set", "steps_per_beat=100", "--no-progress"])
+    assert rc == 0
+    assert "complete" in capsys.readouterr().out
+    meta = json.loads((tmp_path / "c" / "sweep.json").read_text(encoding="utf-8"))
+    assert meta["scheduler"].startswith(("tcp://", "inproc://"))
+    assert meta["options"]["steps_per_beat"] == 100 and meta["n_points"] == 2 * 2 + 7
+
+
+def test_sweep_cli_bad_input(tmp_path, capsys):
+    assert main(["sweep", "fig4d", "--out", str(tmp_path), "--beats", "2"]) == 2
+    assert "beats" in capsys.readouterr().err
+    assert main(["sweep", "fig4d", "--out", str(tmp_path), "--set", "T9=1"]) == 2
+
+
+def test_plot_marks_failed_points(tmp_path):
+    import pandas as pd
+
+    t = pd.DataFrame({"complete": [True, False], "T_star": [0.15, 0.15], "psi": [0.0, 1.0],
+                      "rotation_hz": [0.1, np.nan], "mean_curvature_per_um": [0.01, np.nan]})
+    assert plot_sweep("fig4d", t, tmp_path / "f.png").stat().st_size > 0
