@@ -82,9 +82,9 @@ def test_bad_options_are_rejected_by_name(change, name):
 def test_an_unstable_verlet_step_is_refused():
     model = build_model(FilamentParams())
     h = stable_step(model)
-    assert 0 < h < 1.1e-6  # 0.8 x 2/omega_max for 11 pg beads and 10 nN/µm bonds
+    assert 0 < h < 1.1e-6  # 0.9 x 2/omega_max for 11 pg beads and 10 nN/µm bonds
     with pytest.raises(ParameterError, match="max_step_s"):
-        stable_step(model, 2.0 * h / 0.8)
+        stable_step(model, 2.0 * h / 0.9)
 
 
 def test_too_short_a_run_is_refused():

@@ -49,7 +49,9 @@ def test_inertial_relaxation_loses_mechanical_energy_monotonically():
         energies.append(elastic_energy(model, x) + 0.5 * model.mass * np.sum(v * v))
     e = np.array(energies)
     assert np.all(np.diff(e) < 0)
-    # the energy lost is exactly what the drag dissipated (trapezoid sum over the steps)
+    # the energy lost is what the drag dissipated (trapezoid sum over the steps), up to the
+    # O(h²) energy error of velocity-Verlet on the bond vibrations (ω h ≈ 1.8 at the default
+    # step, 0.9 of the stability limit): measured 1.0e-3
     dissipated = acc[0].sum()
-    assert abs((e[0] - e[-1]) - dissipated) < 1e-3 * (e[0] - e[-1])
+    assert abs((e[0] - e[-1]) - dissipated) < 3e-3 * (e[0] - e[-1])
     assert e[-1] < 0.5 * e[0]

@@ -61,8 +61,9 @@ def eval_forces(x, t, p, t1, t2, sks, cks, R, il2, T, F):
         R[j, 1] = ry
         l2 = rx * rx + ry * ry
         ln = math.sqrt(l2)
-        il2[j] = 1.0 / l2
-        f = k * (ln - b0) / ln
+        il = 1.0 / ln
+        il2[j] = il * il
+        f = k * (ln - b0) * il
         F[j, 0] += f * rx
         F[j, 1] += f * ry
         F[j + 1, 0] -= f * rx
@@ -202,8 +203,10 @@ def assemble_w(x, R, il2, T, tg, zpar, zperp, hconst, p, gh, A):
 @njit(cache=True)
 def ldl_banded(A, L, D):
     """W = L D Lᵀ (unit lower L) of a symmetric band matrix in row storage (see
-    :func:`assemble_w`), without pivoting. ``D`` receives the reciprocal pivots 1/d_i and
-    ``L[i, d]`` the multiplier L[i, i − d]. Returns False on a (near) zero pivot."""
+    :func:`assemble_w`), without pivoting. ``D`` receives the reciprocal pivots 1/d_i,
+    ``L[i, d]`` (d ≤ BW) the multiplier L[i, i − d] and ``L[i, BW + d]`` the multiplier
+    L[i + d, i] (a row-wise copy for the back substitution); L has 2·BW + 1 columns.
+    Returns False on a (near) zero pivot."""
     m = A.shape[0]
     wd = np.empty(BW + 1)
     for i in range(m):
@@ -224,6 +227,11 @@ def ldl_banded(A, L, D):
             return False
         D[i] = 1.0 / dsum
         L[i, 0] = 1.0
+    # row-wise copy of Lᵀ for the back substitution: U[i, d] = L[i + d, i]
+    U = L[:, BW + 1:]
+    for i in range(m):
+        for d in range(1, BW + 1):
+            U[i, d - 1] = L[i + d, d] if i + d < m else 0.0
     return True
 
 
@@ -243,7 +251,7 @@ def ldl_solve(L, D, b, out):
         s = out[i]
         dmax = m - 1 - i if m - 1 - i < BW else BW
         for d in range(dmax, 0, -1):
-            s -= L[i + d, d] * out[i + d]
+            s -= L[i, BW + d] * out[i + d]
         out[i] = s
 
 
@@ -310,7 +318,7 @@ def ros2_run(x, i0, nsteps, h, p, zpar, zperp, t1, t2, sks, cks, hconst,
     xprev = np.empty((n, 2))
     vprev = np.empty((n, 2))
     A = np.empty((m, BW + 1))
-    L = np.empty((m, BW + 1))
+    L = np.empty((m, 2 * BW + 1))
     D = np.empty(m)
     k1 = np.empty(m)
     k2 = np.empty(m)
@@ -406,6 +414,7 @@ def vv_run(x, v, t0, t_end, h_max, disp_tol, p, zpar, zperp, t1, t2, sks, cks,
     jo = 0
     nout = t_out.shape[0]
     nst = 0
+    wpend = 0.0
     span = t_end - t0
     while t < t_end - 1e-12 * span:
         vmax2 = 0.0
@@ -419,8 +428,9 @@ def vv_run(x, v, t0, t_end, h_max, disp_tol, p, zpar, zperp, t1, t2, sks, cks,
         if t + h >= t_end - 1e-9 * h:
             h = t_end - t
         if accumulate:
-            # trapezoid: the start point of this step gets h/2 (plus h_prev/2 already added)
-            accumulate_power(v, tg, zpar, zperp, R, il2, T, 0.5 * h, acc)
+            # trapezoid: this point's weight is (h_prev + h)/2
+            accumulate_power(v, tg, zpar, zperp, R, il2, T, wpend + 0.5 * h, acc)
+            wpend = 0.5 * h
         hm = 0.5 * h / m
         for i in range(n):
             vt = tg[i, 0] * v[i, 0] + tg[i, 1] * v[i, 1]
@@ -448,8 +458,6 @@ def vv_run(x, v, t0, t_end, h_max, disp_tol, p, zpar, zperp, t1, t2, sks, cks,
             bt = (1.0 / (1.0 + hm * zpar[i]) - ap) * rt
             v[i, 0] = ap * rx + bt * tg[i, 0]
             v[i, 1] = ap * ry + bt * tg[i, 1]
-        if accumulate:
-            accumulate_power(v, tg, zpar, zperp, R, il2, T, 0.5 * h, acc)
         j1 = jo
         while j1 < nout and t_out[j1] <= tn + 1e-9 * h:
             j1 += 1
@@ -458,6 +466,8 @@ def vv_run(x, v, t0, t_end, h_max, disp_tol, p, zpar, zperp, t1, t2, sks, cks,
             jo = j1
         t = tn
         nst += 1
+    if accumulate:
+        accumulate_power(v, tg, zpar, zperp, R, il2, T, wpend, acc)
     return STATUS_OK, t, nst
 
 
@@ -555,7 +565,7 @@ def bdf2_run(x, xm1, xm2, nprev, i0, nsteps, h, p, zpar, zperp, t1, t2, sks, cks
     xprev = np.empty((n, 2))
     vprev = np.empty((n, 2))
     A = np.empty((m, BW + 1))
-    L = np.empty((m, BW + 1))
+    L = np.empty((m, 2 * BW + 1))
     D = np.empty(m)
     rhs = np.empty(m)
     dx = np.empty(m)

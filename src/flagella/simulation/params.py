@@ -246,7 +246,7 @@ class SimOptions:
     newton_max : int
         BDF2: Newton iterations allowed per step.
     max_step_s : float or None, s
-        Reference integrator: largest step. ``None``: 0.8 × the velocity-Verlet stability
+        Reference integrator: largest step. ``None``: 0.9 × the velocity-Verlet stability
         limit 2/ω_max of the bead-spring chain (ω_max from the Hessian at rest).
     displacement_tol_um : float, µm
         Reference integrator: adaptive step so that no bead moves more than this per step.

@@ -10,7 +10,7 @@ Velocity-Verlet method". Each bead obeys ``m ẍ = F(x, t) − Γ(x) ẋ``. One 
 
 The drag in the second half-kick is implicit (a 2 × 2 solve per bead), so that the pair of
 half-kicks is the trapezoidal rule for the damping (A-stable) and the scheme is second order.
-The step adapts, ``h = min(h_max, displacement_tol / max|v|)``; ``h_max`` defaults to 0.8 ×
+The step adapts, ``h = min(h_max, displacement_tol / max|v|)``; ``h_max`` defaults to 0.9 ×
 the stability limit ``2/ω_max`` of the bead-spring chain (ω_max from the stiffness matrix at
 rest, :func:`flagella.simulation.model.max_frequency`). With the paper's values the
 stability limit (≈ 1 µs) is what binds.
@@ -31,11 +31,14 @@ from flagella.simulation.model import Model, drag_apply, forces, max_frequency, 
 __all__ = ["vv_step", "run_reference", "stable_step", "SAFETY"]
 
 #: fraction of the stability limit 2/ω_max used as the default largest step
-SAFETY = 0.8
+SAFETY = 0.9
 
 
 def stable_step(model: Model, max_step_s: float | None = None) -> float:
-    """Largest velocity-Verlet step (s): ``max_step_s`` checked, or 0.8 × 2/ω_max.
+    """Largest velocity-Verlet step (s): ``max_step_s`` checked, or 0.9 × 2/ω_max.
+
+    ω_max is the chain's highest frequency at rest; during a beat the tension adds a
+    geometric stiffness of order tension/b (< 1 % of the bond term 4k), hence the margin.
 
     Raises
     ------
@@ -81,7 +84,7 @@ def _vv_run_numpy(model, x, v, t0, t_end, h_max, disp_tol, t_out, x_out, acc, ac
     f, T, smax = forces(model, x, t)
     if not smax <= max_strain:
         return (K.STATUS_STRAIN if np.isfinite(smax) else K.STATUS_NAN), t, 0
-    jo, nst = 0, 0
+    jo, nst, wpend = 0, 0, 0.0
     span = t_end - t0
     while t < t_end - 1e-12 * span:
         vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v))))
@@ -89,7 +92,8 @@ def _vv_run_numpy(model, x, v, t0, t_end, h_max, disp_tol, t_out, x_out, acc, ac
         if t + h >= t_end - 1e-9 * h:
             h = t_end - t
         if accumulate:
-            _power_numpy(model, x, v, T, 0.5 * h, acc)
+            _power_numpy(model, x, v, T, wpend + 0.5 * h, acc)
+            wpend = 0.5 * h
         x0, v0 = x.copy(), v.copy()
         xn, vn, f = vv_step(model, x, v, t, h, f)
         x[:], v[:] = xn, vn
@@ -97,8 +101,6 @@ def _vv_run_numpy(model, x, v, t0, t_end, h_max, disp_tol, t_out, x_out, acc, ac
         _, T, smax = forces(model, x, tn)
         if not smax <= max_strain:
             return (K.STATUS_STRAIN if np.isfinite(smax) else K.STATUS_NAN), tn, nst
-        if accumulate:
-            _power_numpy(model, x, v, T, 0.5 * h, acc)
         j1 = jo
         while j1 < len(t_out) and t_out[j1] <= tn + 1e-9 * h:
             j1 += 1
@@ -107,6 +109,8 @@ def _vv_run_numpy(model, x, v, t0, t_end, h_max, disp_tol, t_out, x_out, acc, ac
             jo = j1
         t = tn
         nst += 1
+    if accumulate:
+        _power_numpy(model, x, v, T, wpend, acc)
     return K.STATUS_OK, t, nst
 
 
