@@ -75,7 +75,7 @@ def natural_sort_key(name: str) -> list:
 
 def _to_gray(a: np.ndarray) -> np.ndarray:
     """Average colour channels (last axis of size 3 or 4) into one, keeping the dtype."""
-    if a.ndim == 3 and a.shape[-1] in (3, 4):
+    if a.ndim >= 3 and a.shape[-1] in (3, 4):
         g = a[..., :3].mean(axis=-1)
         if np.issubdtype(a.dtype, np.integer):
             g = np.rint(g).astype(a.dtype)
@@ -315,7 +315,9 @@ class TiffSource(VideoSource):
         self.n_frames = int(np.prod(lead)) if lead else 1
         self.shape = (int(shape[-core]), int(shape[-core + 1]))
         self.dtype = dtype.newbyteorder("=") if dtype.byteorder not in ("=", "|") else dtype
-        self._file_dtype = dtype
+        # the bytes on disk follow the file's byte order (tifffile reports native dtypes)
+        self._file_dtype = (dtype.newbyteorder(self._tif.byteorder) if dtype.itemsize > 1
+                            else dtype)
         if self.n_frames == 0 or 0 in self.shape:
             raise InputError(f"{self.path}: the TIFF holds no image data (shape {shape})")
         self._frame_shape = tuple(shape[-core:])

@@ -8,7 +8,8 @@ set-up records (Methods, "Sperm motility": dark-field, 32× magnification, 500 f
   width (scattered light ∝ width);
 * an elliptical head centred on ``head_um`` with its long axis pointing at the first
   midline point;
-* both blurred by a Gaussian point-spread function of standard deviation ``psf_sigma_um``;
+* both blurred by a Gaussian point-spread function of standard deviation ``psf_sigma_um``
+  and integrated over the camera pixels;
 * an uneven, static background (gradient + vignetting) that also scales the illumination
   of the cell (so that a flat-field correction is exact), an optional slow flicker and
   optional static debris;
@@ -49,7 +50,7 @@ __all__ = [
 
 _SUBSAMPLE_PX = 0.25  # spacing of the flagellum sample points, px
 _ACROSS = 5  # sub-lines across the flagellar width
-_HEAD_SS = 4  # head supersampling per pixel side
+_HEAD_SS = 4  # head supersampling per pixel side (the code below assumes 4)
 
 
 def default_origin_um(
@@ -233,10 +234,14 @@ def iter_render_frames(
     full = float(2**bit_depth - 1)
     dtype = np.uint8 if bit_depth == 8 else np.uint16
 
-    sig_px = psf_sigma_um / p
+    # The camera integrates over its pixels (variance p²/12 on top of the PSF's); the
+    # bilinear splat below already blurs by a triangle of variance p²/6, so the Gaussian
+    # filter supplies the rest.
+    sig_eff_um = float(np.hypot(psf_sigma_um, p / np.sqrt(12.0)))
+    sig_px = float(np.sqrt(max((psf_sigma_um / p) ** 2 - 1.0 / 12.0, 1e-4)))
     w0, w1 = (float(v) for v in flagellum_width_um)
     # ribbon density such that the blurred peak across a ribbon of width w0 equals `contrast`
-    rho_flag = contrast / float(erf(w0 / (2 * np.sqrt(2) * psf_sigma_um)))
+    rho_flag = contrast / float(erf(w0 / (2 * np.sqrt(2) * sig_eff_um)))
     rho_head = head_brightness * contrast
     a_ax, b_ax = (float(v) / p for v in head_axes_um)
     pad = int(np.ceil(4 * sig_px)) + 2
@@ -278,8 +283,10 @@ def iter_render_frames(
             ext = int(np.ceil(max(a_ax, b_ax))) + 1
             cr, cc_ = int(round(hc[1])), int(round(hc[0]))
             gr, gc = np.mgrid[cr - ext:cr + ext + 1, cc_ - ext:cc_ + ext + 1]
-            sr = (gr[..., None, None] + ss[:, None]).reshape(-1)
-            sc = (gc[..., None, None] + ss[None, :]).reshape(-1)
+            sr = np.broadcast_to(gr[..., None, None] + ss[:, None], gr.shape + (4, 4))
+            sc = np.broadcast_to(gc[..., None, None] + ss[None, :], gc.shape + (4, 4))
+            sr = sr.reshape(-1)
+            sc = sc.reshape(-1)
             dx, dy = sc - hc[0], sr - hc[1]
             along = dx * ux + dy * uy
             perp = -dx * uy + dy * ux

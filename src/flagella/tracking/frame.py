@@ -157,12 +157,10 @@ class FrameTracker:
         if frame.shape != self.shape:
             return FrameResult(index, False, f"frame shape {frame.shape} != {self.shape}")
         sub = frame[::4, ::4]
-        if sub.max() == sub.min() and frame.max() == frame.min():
-            res = FrameResult(index, False, "empty frame (constant)")
-            return self._after(res)
-        sat = self.bg.saturation_level
-        if np.count_nonzero(sub >= sat) > 0.5 * sub.size:
+        if np.count_nonzero(sub >= self.bg.saturation_level) > 0.5 * sub.size:
             return self._after(FrameResult(index, False, "saturated frame"))
+        if sub.max() == sub.min() and frame.max() == frame.min():
+            return self._after(FrameResult(index, False, "empty frame (constant)"))
         roi = self._roi()
         res = self._track_roi(frame, roi, index)
         full = (0, self.shape[0], 0, self.shape[1])

@@ -1,0 +1,64 @@
+"""``flagella track``: a microscopy recording in, sub-pixel midlines and QC images out."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from flagella.cli._common import parse_xy
+
+__all__ = ["register", "run"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``track`` parser."""
+    p = sub.add_parser(
+        "track",
+        help="track a tethered cell in a video: midlines, head, tether, quality flags",
+        description="Track the flagellum and head of a tethered cell through a recording "
+        "(TIFF/OME-TIFF stack, AVI/MP4/..., folder of numbered images, ND2) and write "
+        "midlines.csv, tracking.nc, quality.csv, tracking_contact_sheet.png and "
+        "tracking_overlay.gif into --out. Pixel size and frame rate come from the file's "
+        "metadata unless given.",
+    )
+    p.add_argument("video", metavar="VIDEO", help="recording (file or folder of images)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--pixel-size-um", type=float, help="µm per pixel (overrides metadata)")
+    p.add_argument("--fps", type=float, help="frames per second, Hz (overrides metadata)")
+    p.add_argument("--invert", action="store_true",
+                   help="dark cell on a bright background (phase contrast); default dark-field")
+    p.add_argument("--head-side", choices=("left", "right", "top", "bottom"),
+                   help="side of the image the head is on, if the head end is ambiguous")
+    p.add_argument("--tether", help="tether point X,Y in µm (default: least squares)")
+    p.add_argument("--threshold", choices=("adaptive", "search"),
+                   help="binarisation: noise-based hysteresis (default) or the paper's search")
+    p.add_argument("--workers", type=int, help="worker processes (default 1)")
+    p.add_argument("--params", help="TOML file with [tracking] parameters")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Track, write the outputs, print a one-line summary; return 0."""
+    from dataclasses import replace
+
+    from flagella.tracking import TrackingParams, track_video, write_tracking_outputs
+
+    params = TrackingParams.from_toml(args.params) if args.params else TrackingParams()
+    changes = {}
+    tether = parse_xy(args.tether, flag="--tether")
+    if tether is not None:
+        changes["tether_um"] = tether
+    if args.threshold:
+        changes["threshold_method"] = args.threshold
+    if args.workers:
+        changes["n_workers"] = args.workers
+    if changes:
+        params = replace(params, **changes)
+    result = track_video(args.video, pixel_size_um=args.pixel_size_um, fps=args.fps,
+                         invert=args.invert, head_side=args.head_side, params=params,
+                         progress=not args.quiet)
+    paths = write_tracking_outputs(result, Path(args.out))
+    print(result.summary())
+    print(f"outputs in {args.out}/ ({', '.join(p.name for p in paths.values())})")
+    return 0
