@@ -80,3 +80,7 @@ def test_plot_marks_failed_points(tmp_path):
     t = pd.DataFrame({"complete": [True, False], "T_star": [0.15, 0.15], "psi": [0.0, 1.0],
                       "rotation_hz": [0.1, np.nan], "mean_curvature_per_um": [0.01, np.nan]})
     assert plot_sweep("fig4d", t, tmp_path / "f.png").stat().st_size > 0
+    t["complete"] = False  # nothing to draw: still a figure, no warning
+    for name in ("fig4c", "fig4d", "suppfig7"):
+        t["wavelength_over_length"] = 0.65
+        assert plot_sweep(name, t, tmp_path / f"{name}.png").stat().st_size > 0

@@ -367,13 +367,15 @@ def run_simulation(
     theta_max = float(np.abs(turning_angles(seen)).max())
     res.extras["max_turning_angle_rad"] = theta_max
     fold_note = ""
-    if theta_max > np.pi / 2:
+    t_max = abs(params.T1) + abs(params.T2)
+    m_max = params.kappa / model.b0
+    if theta_max > np.pi / 2 or t_max > m_max:
         fold_note = (
-            f" Joint angles reached {theta_max:.2f} rad (> π/2): the discrete bending "
-            "potential (κ/b)(1 − cos θ) resists a joint moment of at most κ/b = "
-            f"{params.kappa / model.b0:.3g} nN·µm, and the active moment (up to |T1| + |T2| "
-            f"= {abs(params.T1) + abs(params.T2):.3g} nN·µm) folds the chain; this is outside "
-            "the model's continuum range (lower T1/T2 or raise kappa)."
+            f" Joint angles reached {theta_max:.2f} rad; the discrete bending potential "
+            f"(κ/b)(1 − cos θ) resists a joint moment of at most κ/b = {m_max:.3g} nN·µm "
+            f"(at θ = π/2), and an active moment of up to |T1| + |T2| = {t_max:.3g} nN·µm "
+            + ("exceeds it and folds the chain" if t_max > m_max else "folds the chain")
+            + "; this is outside the model's continuum range (lower T1/T2 or raise kappa)."
         )
         res.warnings.append(fold_note.strip())
     res.extras["newton_iterations"] = float(newton[0])

@@ -277,6 +277,11 @@ def _compute(todo, rows, pdir: Path, *, scheduler, n_workers, progress, label) -
 
 
 # ------------------------------------------------------------------------------- figures
+def _legend(ax, size: int) -> None:
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=size)
+
+
 def _subset(values: np.ndarray, k: int) -> set[float]:
     """At most ``k`` evenly spread members of ``values`` (for readable legends)."""
     if len(values) <= k:
@@ -305,7 +310,7 @@ def plot_sweep(name: str, table, path: str | os.PathLike) -> Path:
         ax.set_xlabel("λ / L")
         ax.set_ylabel("Ω / T* (Hz)")
         ax.set_title("Fig. 4c: rotation velocity / T* against wavelength")
-        ax.legend(fontsize=8)
+        _legend(ax, 8)
         ax = axes[1]
         g = ok[np.isclose(ok["wavelength_over_length"], 0.65)].sort_values("T_star")
         ax.plot(g["T_star"], g["rotation_hz"], "o", label="simulation")
@@ -315,7 +320,7 @@ def plot_sweep(name: str, table, path: str | os.PathLike) -> Path:
         ax.set_xlabel("T* = T2/T1")
         ax.set_ylabel("Ω (Hz)")
         ax.set_title("inset: Ω against T* (λ/L = 0.65)")
-        ax.legend(fontsize=8)
+        _legend(ax, 8)
     elif name == "fig4d":
         for ax, col, lab in ((axes[0], "mean_curvature_per_um", "⟨C⟩ / T* (1/µm)"),
                              (axes[1], "rotation_hz", "Ω / T* (Hz)")):
@@ -324,7 +329,7 @@ def plot_sweep(name: str, table, path: str | os.PathLike) -> Path:
                 ax.plot(g["psi"], g[col] / ts, "o-", label=f"T* = {ts:g}")
             ax.set_xlabel("ψ (rad)")
             ax.set_ylabel(lab)
-            ax.legend(fontsize=8)
+            _legend(ax, 8)
         axes[0].set_title("Fig. 4d: mean curvature / T* against ψ")
         axes[1].set_title("rotation velocity / T* against ψ")
     else:
@@ -339,7 +344,7 @@ def plot_sweep(name: str, table, path: str | os.PathLike) -> Path:
         ax.set_xlabel("T* = T2/T1")
         ax.set_ylabel("Ω (Hz)")
         ax.set_title("Suppl. Fig. 7: Ω against T*")
-        ax.legend(fontsize=7)
+        _legend(ax, 7)
         ax = axes[1]
         for ts, g in ok.groupby(ok["T_star"].round(4)):
             if ts == 0 or ts not in tss:
@@ -354,7 +359,7 @@ def plot_sweep(name: str, table, path: str | os.PathLike) -> Path:
         ax.set_xlabel("ψ (rad)")
         ax.set_ylabel("Ω (Hz)")
         ax.set_title("Ω against ψ (lines: a + b sin ψ + c cos ψ)")
-        ax.legend(fontsize=7)
+        _legend(ax, 7)
     n_fail = len(table) - len(ok)
     if n_fail:
         fig.suptitle(f"{n_fail} of {len(table)} points failed (see the 'error' column)",
