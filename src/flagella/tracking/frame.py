@@ -18,7 +18,7 @@ from flagella.tracking.background import Background
 from flagella.tracking.head import HeadEllipse, distance_transform, fit_head
 from flagella.tracking.params import TrackingParams
 from flagella.tracking.refine import _median, refine_midline
-from flagella.tracking.skeleton import count_holes, longest_path, path_length, skeleton
+from flagella.tracking.skeleton import fill_small_holes, longest_path, path_length, skeleton
 from flagella.tracking.threshold import threshold_search
 
 __all__ = ["FrameResult", "FrameTracker"]
@@ -121,6 +121,8 @@ class FrameTracker:
         # a component must be at least this large to be a cell (a 5 µm stub, 2 px wide)
         self.min_area_px = max(10, int(2 * 5.0 * px))
         self.head_margin = max(params.head_margin_um * px, 1.0)
+        # noise pinholes in the mask are filled; a real loop encloses more than 1 µm²
+        self.min_hole_px = max(3, int(round(1.0 * px * px)))
         self.blur_px = float(np.hypot(background.smooth_sigma_px, 0.3 * px))
         self.knot_px = params.knot_spacing_um * px
         self.halfwidth_px = max(params.ridge_halfwidth_um * px, 1.5)
@@ -261,7 +263,8 @@ class FrameTracker:
         if sat_frac > self.params.saturation_fraction:
             res.reason = f"saturated cell ({100 * sat_frac:.0f} % of its pixels)"
             return res
-        if count_holes(cmask) > 0:
+        cmask, n_holes = fill_small_holes(cmask, max_area_px=self.min_hole_px)
+        if n_holes > 0:
             res.reason = "loop (the flagellum crosses itself or touches the head)"
             return res
         path = longest_path(skeleton(cmask))
@@ -310,7 +313,7 @@ class FrameTracker:
             g, path_xy, head_xy=hc_roi, neck_radius_px=neck, knot_spacing_px=self.knot_px,
             halfwidth_px=self.halfwidth_px, noise_sigma=self.bg.noise_sigma,
             spacing_px=self.spacing_px, extend_tip=self.params.extend_tip,
-            tip_snr=self.params.tip_snr,
+            tip_snr=self.params.tip_snr, end_cap_px=max(2.0, hw + 1.0),
         )
         res.head = head
         res.head_px = hc
@@ -327,9 +330,17 @@ class FrameTracker:
         if len(mid) >= 3:
             tang = np.diff(mid, axis=0)
             ang = np.unwrap(np.arctan2(tang[:, 1], tang[:, 0]))
-            turn = np.degrees(np.abs(np.diff(ang))).max() if len(ang) > 1 else 0.0
-            if turn > self.params.max_turn_deg:
-                res.reason = f"kink ({turn:.0f}° between neighbouring points: crossing or spur)"
+            turns = np.degrees(np.abs(np.diff(ang)))
+            bad = np.flatnonzero(turns > self.params.max_turn_deg)
+            tip_zone = len(mid) - 1 - int(np.ceil(1.0 / self.params.output_spacing_um))
+            if len(bad) and bad[0] >= tip_zone:
+                # a hook in the last micrometre is a tip artefact: cut it off
+                mid = mid[: bad[0] + 1]
+                res.midline_px = mid
+                res.length_px = float(len(mid) - 1) * self.spacing_px
+            elif len(bad):
+                res.reason = (f"kink ({turns.max():.0f}° between neighbouring points: crossing "
+                              "or spur)")
                 return res
         if self.prev_head is not None and np.hypot(*(hc - self.prev_head)) > self.jump_px:
             res.reason = (f"head jump ({np.hypot(*(hc - self.prev_head)) * self.p:.1f} µm "

@@ -539,6 +539,7 @@ def refine_midline(
     extend_tip: bool = True,
     tip_snr: float = 2.5,
     n_passes: int = 2,
+    end_cap_px: float = 2.0,
 ) -> RefinedMidline | None:
     """Refine an ordered pixel path (head → tip) into a sub-pixel midline.
 
@@ -566,6 +567,9 @@ def refine_midline(
         Ridge points of the walk must exceed ``tip_snr * noise_sigma``.
     n_passes : int
         Ridge/fit passes.
+    end_cap_px : float
+        The last ``end_cap_px`` of the path (the mask's rounded end, where the
+        cross-profile is no ridge) are left to the tip walk.
 
     Returns
     -------
@@ -593,9 +597,9 @@ def refine_midline(
     for it in range(n_passes):
         q_all, amp = _ridge_pass_nb(g32, spl.coefs, float(spl.length), int(spl.n_intervals),
                                     0.5, float(halfwidth_px), 4)
-        # the last 2 px are the mask's end cap, where the cross-profile is no ridge
+        # the mask's end cap, where the cross-profile is no ridge, is left to the tip walk
         ok = np.isfinite(amp) & (amp > 0.5 * noise_sigma)
-        ok[np.arange(len(ok)) * 0.5 > spl.length - 2.0] = False
+        ok[np.arange(len(ok)) * 0.5 > spl.length - end_cap_px] = False
         if ok.sum() < 4:
             return None
         q = q_all[ok]
@@ -642,7 +646,7 @@ def refine_midline(
             f = (neck_radius_px - r_d[j - 1]) / max(r_d[j] - r_d[j - 1], 1e-12)
             s0 = s_d[j - 1] + f * (s_d[j] - s_d[j - 1])
         _, _, nrm_d = _frame(spl, u_d)
-        _, amp_d = ridge_offsets(g32, p_d, nrm_d, halfwidth_px=1.0, n_iter=0)
+        _, amp_d = ridge_offsets(g32, p_d, nrm_d, halfwidth_px=1.5, n_iter=2)
         amp_d = np.where(np.isfinite(amp_d), amp_d, 0.0)
         s_end = s_d[-1]
         if extend_tip:
@@ -687,20 +691,28 @@ def _half_end_nb(s, amp, s0, s_ref):  # pragma: no cover - compiled
     half = 0.5 * np.median(vals[:m])
     if half <= 0:
         return s[n - 1]
-    for j in range(n):
-        if s[j] >= start and a[j] < half:
-            if j == 0:
-                return s[0]
-            f = (a[j - 1] - half) / max(a[j - 1] - a[j], 1e-12)
-            f = min(max(f, 0.0), 1.0)
-            return s[j - 1] + f * (s[j] - s[j - 1])
-    return s[n - 1]
+    # the last sample at or above half brightness (a dip before it is noise or a bend
+    # off the ridge, not the end), then the crossing just after it
+    last = -1
+    for j in range(n - 1, -1, -1):
+        if s[j] < start:
+            break
+        if a[j] >= half:
+            last = j
+            break
+    if last < 0:
+        return max(start, s0)
+    if last == n - 1:
+        return s[n - 1]
+    f = (a[last] - half) / max(a[last] - a[last + 1], 1e-12)
+    f = min(max(f, 0.0), 1.0)
+    return s[last] + f * (s[last + 1] - s[last])
 
 
 def _half_brightness_end(s: np.ndarray, amp: np.ndarray, s0: float, s_ref: float) -> float:
-    """First arclength past ``s_ref − 3 px`` where the ridge brightness (averaged over
-    ~1 px) falls to half of its median over the 12 px before that: the image of a blurred
-    line's end is at half its brightness."""
+    """Arclength where the ridge brightness (averaged over ~1 px) falls for the last time
+    to half of its median over the 12 px before ``s_ref − 3 px`` (the skeleton's end): the
+    image of a blurred line's end is at half its brightness."""
     return float(_half_end_nb(np.ascontiguousarray(s, dtype=np.float64),
                               np.ascontiguousarray(amp, dtype=np.float64), float(s0),
                               float(s_ref)))

@@ -18,7 +18,8 @@ import numpy as np
 from scipy import ndimage as ndi
 from skimage.morphology import skeletonize
 
-__all__ = ["skeleton", "longest_path", "longest_path_numpy", "count_holes", "path_length"]
+__all__ = ["skeleton", "longest_path", "longest_path_numpy", "count_holes", "fill_small_holes",
+           "path_length"]
 
 _OFFS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)],
                  dtype=np.int64)
@@ -31,17 +32,18 @@ def skeleton(mask: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
-def _holes_nb(mask, min_area):  # pragma: no cover - compiled
-    """Enclosed 4-connected background regions of ≥ min_area pixels (flood fills)."""
+def _holes_nb(mask, min_area, fill):  # pragma: no cover - compiled
+    """Enclosed 4-connected background regions: count those ≥ min_area, fill the smaller
+    ones into ``mask`` when ``fill`` (flood fills)."""
     h, w = mask.shape
     seen = np.zeros((h, w), np.bool_)
     stack = np.empty((h * w, 2), np.int64)
+    region = np.empty((h * w, 2), np.int64)
     holes = 0
     for r0 in range(h):
         for c0 in range(w):
             if mask[r0, c0] or seen[r0, c0]:
                 continue
-            top = 0
             stack[0, 0] = r0
             stack[0, 1] = c0
             top = 1
@@ -52,6 +54,8 @@ def _holes_nb(mask, min_area):  # pragma: no cover - compiled
                 top -= 1
                 r = stack[top, 0]
                 c = stack[top, 1]
+                region[size, 0] = r
+                region[size, 1] = c
                 size += 1
                 if r == 0 or c == 0 or r == h - 1 or c == w - 1:
                     border = True
@@ -63,8 +67,13 @@ def _holes_nb(mask, min_area):  # pragma: no cover - compiled
                         stack[top, 0] = rr
                         stack[top, 1] = cc
                         top += 1
-            if not border and size >= min_area:
+            if border:
+                continue
+            if size >= min_area:
                 holes += 1
+            elif fill:
+                for i in range(size):
+                    mask[region[i, 0], region[i, 1]] = True
     return holes
 
 
@@ -74,7 +83,23 @@ def count_holes(mask: np.ndarray, *, min_area_px: int = 3) -> int:
     Background is 4-connected (the dual of the 8-connected foreground); regions touching
     the array's edge are outside, not holes.
     """
-    return int(_holes_nb(np.ascontiguousarray(mask, dtype=np.bool_), int(min_area_px)))
+    m = np.array(mask, dtype=np.bool_)
+    return int(_holes_nb(m, int(min_area_px), False))
+
+
+def fill_small_holes(mask: np.ndarray, *, max_area_px: int) -> tuple[np.ndarray, int]:
+    """Fill enclosed holes smaller than ``max_area_px`` (noise pinholes); count the others.
+
+    Returns
+    -------
+    filled : ndarray of bool
+        A copy of the mask with the small holes filled.
+    n_holes : int
+        Holes of at least ``max_area_px`` pixels (loops of the flagellum).
+    """
+    m = np.array(mask, dtype=np.bool_)
+    n = _holes_nb(m, int(max_area_px), True)
+    return m, int(n)
 
 
 def path_length(path: np.ndarray) -> float:
