@@ -41,9 +41,9 @@ def _linear_system(model):
     w = model.omega
     k = 2 * np.pi / model.params.wavelength_um
     s = model.joint_s_um
-    act = model.t1[1:-1] != 0
-    a = np.where(act, model.params.T1, 0.0) * np.exp(1j * k * s)  # T = Im(a e^{-iωt} + ...)
-    b = np.where(act, model.params.T2, 0.0) * np.exp(1j * (k * s + model.params.psi))
+    # the model's torque amplitude per joint (T1, T2 times the active fraction of the joint)
+    a = model.t1[1:-1] * np.exp(1j * k * s)  # T = Im(a e^{-iωt} + ...)
+    b = model.t2[1:-1] * np.exp(1j * (k * s + model.params.psi))
     return Kmat, Z, B, ((a, w), (b, 2 * w))
 
 

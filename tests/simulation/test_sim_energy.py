@@ -46,8 +46,9 @@ def test_power_profiles_are_consistent():
     assert np.all(o.p_dissipated >= 0)
     np.testing.assert_allclose(o.p_dissipated_normal + o.p_dissipated_tangential,
                                o.p_dissipated, rtol=1e-10, atol=1e-15)
-    # no torque, no generated power, on the inactive head/midpiece and at the ends
-    assert np.all(o.p_generated[o.s_bead_um < P.inactive_um] == 0)
+    # no torque, no generated power, on joints whose whole interval [s − b/2, s + b/2] lies
+    # in the inactive head/midpiece, and at the ends
+    assert np.all(o.p_generated[o.s_bead_um + b0 / 2 <= P.inactive_um] == 0)
     assert o.p_generated[-1] == 0
     # the generated power is positive overall (the motors drive the beat)
     assert o.power_generated_fw > 0

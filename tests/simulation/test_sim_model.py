@@ -62,8 +62,12 @@ def test_active_forces_are_internal_couples_with_power_t_dtheta():
     for c in ([0.0, 0.0], [3.0, -7.0]):
         r = x - np.asarray(c)
         assert abs(np.sum(r[:, 0] * fa[:, 1] - r[:, 1] * fa[:, 0])) < 1e-11
-    # the first 7.2 µm carry no torque, nor do the end beads
-    assert np.all(T[model.s_um < 7.2] == 0) and T[-1] == 0
+    # joints wholly inside the first 7.2 µm carry no torque, nor do the end beads; the
+    # joint straddling 7.2 µm carries the active fraction of its interval
+    assert np.all(T[model.s_um + model.b0 / 2 <= 7.2] == 0) and T[-1] == 0
+    j = int(np.argmax((model.s_um + model.b0 / 2 > 7.2) & (model.s_um - model.b0 / 2 < 7.2)))
+    frac = (model.s_um[j] + model.b0 / 2 - 7.2) / model.b0
+    np.testing.assert_allclose(model.t1[j], frac * model.params.T1, rtol=1e-12)
 
 
 def test_the_analytic_hessian_is_minus_the_force_jacobian():

@@ -14,7 +14,8 @@ Forces (all in nN)
 * Bending (Supplementary Notes): ``U_b = κ/(2 b³) Σ_j (R_j − R_{j−1})²``, i.e. κ/(2b) Σ θ² for
   small angles, the discrete κ/2 ∫ C² ds. Quadratic in the positions (constant Hessian).
 * Active bending torques (eq. 5): ``T_j(t) = T1 sin(k s_j − ω0 t) + T2 sin(k s_j − 2ω0 t + ψ)``
-  at every joint with ``s_j ≥ inactive_um`` (zero on the head/midpiece). Joint j applies the
+  at every joint beyond ``inactive_um`` (zero on the head/midpiece; the joint that straddles
+  the boundary gets the active fraction of its bond-length interval). Joint j applies the
   moment ``T_j`` to bond j and ``−T_j`` to bond j−1: on each bond a couple of forces ±T_j/|R|
   perpendicular to it (``F = T_j ∇θ_j``). No net force, no net torque on the filament (the
   moment is internal); the power of these forces is exactly ``Σ_j T_j dθ_j/dt`` =
@@ -152,16 +153,21 @@ def build_model(
     head = params.head_drag_ratio * params.xi_perp_nN * b0
     zpar[0] += head
     zperp[0] += head
-    active = s >= params.inactive_um - 1e-9
-    active[0] = active[-1] = False  # torques live on joints 1..N-2
+    # joint j stands for the arclength [s_j − b/2, s_j + b/2]; its torque is weighted by the
+    # fraction of that interval beyond inactive_um, so the active part starts at
+    # inactive_um whatever the bond length (a hard cut would switch a whole joint on or off
+    # when L or b changes by a hair, changing Ω by tens of per cent)
+    weight = np.clip((s + 0.5 * b0 - params.inactive_um) / b0, 0.0, 1.0)
+    weight[0] = weight[-1] = 0.0  # torques live on joints 1..N-2
+    active = weight > 0
     if not active.any():
         raise ParameterError(
             f"FilamentParams: no active joint: inactive_um={params.inactive_um} µm leaves no "
             f"bead between it and the tip (L={params.length_um} µm, b={b0:.3f} µm); reduce "
             "inactive_um or bond_um"
         )
-    t1 = np.where(active, params.T1, 0.0)
-    t2 = np.where(active, params.T2, 0.0)
+    t1 = weight * params.T1
+    t2 = weight * params.T2
     k = 2 * np.pi / params.wavelength_um
     p = np.zeros(N_P)
     p[P_KBOND] = params.bond_stiffness
