@@ -21,8 +21,8 @@ def add_predictions(result):
     Uses the measured C1, C2, φ (reference s0), wavelength, the median tracked flagellar
     length, ω0 and C0 (averaged over the whole analysed flagellum: the rotation is about
     twice as sensitive to C0 as to C2, so its noise matters), with the drag of the analysis
-    parameters. Sign: Ω counter-clockwise positive. The theory puts the tether at the first tracked point and treats the
-    flagellum as clamped there; a head between tether and flagellum adds drag it ignores.
+    parameters. Sign: Ω counter-clockwise positive. The theory puts the tether at the first
+    tracked point and treats the flagellum as clamped there; a head between tether and flagellum adds drag it ignores.
     """
     from flagella.theory import Drag, predict_rotation
 
