@@ -22,7 +22,8 @@ def add_predictions(result):
     length, ω0 and C0 (averaged over the whole analysed flagellum: the rotation is about
     twice as sensitive to C0 as to C2, so its noise matters), with the drag of the analysis
     parameters. Sign: Ω counter-clockwise positive. The theory puts the tether at the first
-    tracked point and treats the flagellum as clamped there; a head between tether and flagellum adds drag it ignores.
+    tracked point and treats the flagellum as clamped there; a head between tether and
+    flagellum adds drag it ignores.
     """
     from flagella.theory import Drag, predict_rotation
 
