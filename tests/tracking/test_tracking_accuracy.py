@@ -84,3 +84,46 @@ def test_paper_threshold_search_also_tracks():
     assert m.tracked_fraction >= 0.98
     assert m.rms_um <= 0.1
     assert np.min(m.tracked_length) >= 0.9 * m.true_length
+
+
+def test_video_formats_and_workers_give_the_same_midlines(default_movie, default_tracked,
+                                                          tmp_path):
+    import av
+    from PIL import Image
+
+    from flagella.tracking import track_video
+
+    frames = default_movie.frames[:140]
+    ref = track_frames(frames, pixel_size_um=PIXEL_UM, fps=FPS).recording
+    # lossless FFV1 video (16 bit) read through PyAV
+    path = tmp_path / "cell.mkv"
+    with av.open(str(path), "w") as c:
+        s = c.add_stream("ffv1", rate=500)
+        s.height, s.width = frames.shape[1:]
+        s.pix_fmt = "gray16le"
+        for fr in frames:
+            for pkt in s.encode(av.VideoFrame.from_ndarray(fr, format="gray16le")):
+                c.mux(pkt)
+        for pkt in s.encode():
+            c.mux(pkt)
+    vid = track_video(path, pixel_size_um=PIXEL_UM, progress=False).recording
+    np.testing.assert_allclose(vid.midlines_um, ref.midlines_um, atol=1e-9, equal_nan=True)
+    assert vid.fps == FPS
+    # a folder of 16-bit PNG images
+    d = tmp_path / "pngs"
+    d.mkdir()
+    for i, fr in enumerate(frames[:20]):
+        Image.fromarray(fr).save(d / f"frame_{i}.png")
+    folder = track_video(d, pixel_size_um=PIXEL_UM, fps=FPS, progress=False).recording
+    ref20 = track_frames(frames[:20], pixel_size_um=PIXEL_UM, fps=FPS).recording
+    np.testing.assert_allclose(folder.midlines_um, ref20.midlines_um, atol=1e-9,
+                               equal_nan=True)
+    # two worker processes over segments of the file
+    res2 = track_video(default_movie.path, progress=False,
+                       params=TrackingParams(n_workers=2, chunk_frames=32))
+    one = default_tracked[0].recording
+    # a segment's first frame is searched in the whole frame, not in the previous frame's
+    # region: the same answer to within rounding of the smoothing at the region's edge
+    np.testing.assert_allclose(res2.recording.midlines_um, one.midlines_um, atol=0.01,
+                               equal_nan=True)
+    np.testing.assert_allclose(res2.recording.tether_um, one.tether_um, atol=0.01)

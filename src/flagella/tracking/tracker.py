@@ -81,6 +81,22 @@ class TrackingResult:
                 f"{mean_len:.1f} µm")
 
 
+def _prefetch(chunks):
+    """Iterate ``chunks`` with the next chunk read in a thread meanwhile (reads release the
+    GIL, so I/O overlaps with tracking; two chunks are in memory at a time)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    it = iter(chunks)
+    with ThreadPoolExecutor(max_workers=1) as ex:
+        fut = ex.submit(next, it, None)
+        while True:
+            chunk = fut.result()
+            if chunk is None:
+                return
+            fut = ex.submit(next, it, None)
+            yield chunk
+
+
 # --------------------------------------------------------------------------- workers
 _FORK_SOURCE: VideoSource | None = None
 
@@ -102,7 +118,7 @@ def _track_segment(spec, start, stop, bg, params, p, shape, head_side, neck_px, 
                                expected_length_px=exp_len, head_axes_px=axes_px)
         out, snaps = [], {}
         i = start
-        for chunk in src.iter_chunks(params.chunk_frames, start=start, stop=stop):
+        for chunk in _prefetch(src.iter_chunks(params.chunk_frames, start=start, stop=stop)):
             for fr in chunk:
                 out.append(tracker.track(fr, i))
                 if i in keep:
@@ -293,7 +309,7 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress):
                                    neck_radius_px=neck_px, expected_area_px=exp_area,
                                    expected_length_px=exp_len, head_axes_px=axes_px)
             i = 0
-            for chunk in source.iter_chunks(params.chunk_frames):
+            for chunk in _prefetch(source.iter_chunks(params.chunk_frames)):
                 for fr in chunk:
                     results.append(tracker.track(fr, i))
                     if i in keep:
