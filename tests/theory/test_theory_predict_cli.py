@@ -19,7 +19,7 @@ PAR = dict(c1_per_um=0.1, c2_per_um=0.03, phi_rad=1.0, wavelength_um=45.0, lengt
 
 def test_predict_rotation_values():
     out = predict_rotation(**PAR, c0_per_um=0.002)
-    assert set(out) == {"eq4", "corrected", "exact"}
+    assert set(out) == {"eq4", "corrected", "exact", "balance"}
     assert out["exact"] == pytest.approx(
         rft_small_curvature(**PAR, c0_per_um=0.002).rotation_hz, rel=1e-12)
     kw = {k: v for k, v in PAR.items() if k != "wavelength_um"}

@@ -15,8 +15,10 @@ def add_predictions(result):
     """Return a copy of ``result`` whose summary has ``predicted_rotation_hz``.
 
     Keys: ``eq4`` (as printed), ``corrected`` (corrected closed form), ``exact`` (exact RFT
-    of the small-curvature waveform rebuilt from the measured harmonics) and, with
-    positions, ``exact_midlines`` (exact RFT on the tracked midlines, about the tether).
+    of the small-curvature waveform rebuilt from the measured harmonics, balanced against a
+    straight rod as eq. S7), ``balance`` (the same waveform, instantaneous torque balance on
+    its shape) and, with positions, ``exact_midlines`` and ``balance_midlines`` (the same
+    two on the tracked midlines, about the tether).
 
     Uses the measured C1, C2, φ (reference s0), wavelength, the median tracked flagellar
     length, ω0 and C0 (averaged over the whole analysed flagellum: the rotation is about
@@ -51,6 +53,12 @@ def add_predictions(result):
         pred["exact_midlines"] = exact_rotation_from_midlines(
             result.kymograph.points_um, fps=result.recording.fps, beat_hz=s["fundamental_hz"],
             tether_um=result.tether_um, drag=drag)
+        from flagella.theory import torque_balance_midlines
+
+        # the instantaneous torque balance on the tracked shapes (no rod approximation)
+        pred["balance_midlines"] = torque_balance_midlines(
+            result.kymograph.points_um, fps=result.recording.fps, tether_um=result.tether_um,
+            drag=drag).rotation_hz
     summary = dict(s)
     summary["predicted_rotation_hz"] = {k: float(v) if np.isfinite(v) else None
                                         for k, v in pred.items()}

@@ -70,8 +70,10 @@ def run(args) -> int:
     print(f"R = {s['correlation']['R']:.3f} (the demo turns as resistive-force theory predicts)")
     pred = s.get("predicted_rotation_hz")
     if pred:
-        print(f"rotation predicted from the measured harmonics: exact RFT {pred['exact']:.3f} Hz, "
-              f"corrected closed form {pred['corrected']:.3f} Hz, eq. 4 as printed "
-              f"{pred['eq4']:.3f} Hz (measured mean {s['rotation_hz']['mean']:.3f} Hz)")
+        print(f"rotation predicted from the measured harmonics (Hz): torque balance on the "
+              f"shape {pred['balance']:.3f}, on the tracked midlines "
+              f"{pred.get('balance_midlines', float('nan')):.3f}; straight-rod balance (S7) "
+              f"{pred['exact']:.3f}; corrected closed form {pred['corrected']:.3f}; eq. 4 as "
+              f"printed {pred['eq4']:.3f}; measured mean {s['rotation_hz']['mean']:.3f}")
     print(f"report: {paths['report'].resolve()}")
     return 0

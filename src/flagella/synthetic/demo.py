@@ -2,14 +2,16 @@
 
 A tethered cell whose second harmonic waxes and wanes (C2(t)), whose phase drifts (φ(t))
 and whose mean curvature oscillates slowly (C0(t)). It turns about its tether with the
-rotation velocity that exact resistive-force theory predicts for its instantaneous
-waveform, linearised in C2 and C0 (the regime of eq. 4 and S15):
+rotation velocity that resistive-force theory predicts for its waveform, linearised in C2
+and C0 (the regime of eq. 4 and S15):
 
     Ω(t) = C2(t) [a sin φ(t) + b cos φ(t)] + h C0(t),
 
-with a, b, h from :func:`flagella.theory.rft_small_curvature` at the demo's C1, λ, L and
-beat frequency. So the analysis of the demo should find measured and predicted rotation in
-agreement, and a high correlation R of Ω with C2 sin(φ + φ0).
+with a, b, h from the instantaneous torque balance of the head-clamped beat
+(:func:`flagella.theory.torque_balance_small_curvature`, the estimate the filament
+simulation confirms) at the demo's C1, λ, L and beat frequency. So the analysis of the
+demo should find measured and predicted (``balance``) rotation in agreement, and a high
+correlation R of Ω with C2 sin(φ + φ0).
 """
 
 from __future__ import annotations
@@ -27,15 +29,15 @@ _C1, _LAMBDA, _L, _F0 = 0.10, 45.0, 40.0, 19.7
 
 @lru_cache(maxsize=1)
 def rotation_coefficients() -> tuple[float, float, float]:
-    """(a, b, h) of Ω = C2 (a sin φ + b cos φ) + h C0, in Hz·µm, from exact RFT."""
-    from flagella.theory import rft_small_curvature
+    """(a, b, h) of Ω = C2 (a sin φ + b cos φ) + h C0, in Hz·µm, from the torque balance."""
+    from flagella.theory import torque_balance_small_curvature
 
     ref = 0.01
 
     def om(c2: float, phi: float, c0: float = 0.0) -> float:
-        return rft_small_curvature(c1_per_um=_C1, c2_per_um=c2, phi_rad=phi, c0_per_um=c0,
-                                   wavelength_um=_LAMBDA, length_um=_L,
-                                   beat_hz=_F0).rotation_hz
+        return torque_balance_small_curvature(
+            c1_per_um=_C1, c2_per_um=c2, phi_rad=phi, c0_per_um=c0, wavelength_um=_LAMBDA,
+            length_um=_L, beat_hz=_F0).rotation_hz
 
     return om(ref, np.pi / 2) / ref, om(ref, 0.0) / ref, om(0.0, 0.0, ref) / ref
 
@@ -45,7 +47,7 @@ def _c2(t):
 
 
 def _phi(t):
-    return 1.0 + 0.4 * np.sin(2 * np.pi * t / 13.0)
+    return 0.3 + 0.8 * np.sin(2 * np.pi * t / 13.0)
 
 
 def _c0(t):

@@ -8,6 +8,9 @@
 * :mod:`~flagella.theory.corrected` — the same results derived again; they agree with
   the exact RFT to O(amplitude²).
 * :mod:`~flagella.theory.predict` — rotation velocity predicted from fitted harmonics.
+* :mod:`~flagella.theory.balance` — rotation from the instantaneous torque balance on the
+  actual shape, Ω(t) = T(t)/D(t) (eq. S7's straight rod replaced; checked against the
+  filament simulation).
 
 Units: µm, s, nN (torque nN·µm, drag nN·s/µm²); frequencies in Hz at the surface,
 rotation velocities in Hz, counter-clockwise positive. ω0 = 2π·beat_hz inside formulas.
@@ -15,6 +18,11 @@ rotation velocities in Hz, counter-clockwise positive. ω0 = 2π·beat_hz inside
 
 from __future__ import annotations
 
+from flagella.theory.balance import (
+    BalanceResult,
+    torque_balance_midlines,
+    torque_balance_small_curvature,
+)
 from flagella.theory.drag import Drag
 from flagella.theory.midlines import MidlineRFTResult, exact_rotation_from_midlines, rft_midlines
 from flagella.theory.predict import predict_rotation, theory_table
@@ -30,6 +38,9 @@ from flagella.theory.rft import (
 )
 
 __all__ = [
+    "BalanceResult",
+    "torque_balance_midlines",
+    "torque_balance_small_curvature",
     "Drag",
     "MidlineRFTResult",
     "RFTResult",

@@ -13,6 +13,7 @@ import numpy as np
 
 from flagella.theory import closed_forms as cf
 from flagella.theory import corrected as cr
+from flagella.theory.balance import torque_balance_small_curvature
 from flagella.theory.drag import DEFAULT_DRAG, Drag
 from flagella.theory.rft import N_SPACE, N_TIME, _finite, _positive, rft_small_curvature
 
@@ -60,17 +61,22 @@ def predict_rotation(
         eq. 4 as printed (λ → L, no C0), the corrected closed form
         (:func:`flagella.theory.corrected.rotation_small_curvature_hz`, general λ, with
         C0) and the exact RFT (:func:`flagella.theory.rft.rft_small_curvature`), all with
-        the torque balance Ω = 3T/(ξ⊥L³).
+        the torque balance Ω = 3T/(ξ⊥L³); and ``"balance"``, the instantaneous torque
+        balance on the actual shape (:func:`flagella.theory.balance.
+        torque_balance_small_curvature`), which the filament simulation confirms and
+        eq. S7's straight-rod balance does not.
     """
     c1, c2, phi, lam, length, f0, c0 = _check(c1_per_um, c2_per_um, phi_rad, wavelength_um,
                                               length_um, beat_hz, c0_per_um)
     kw = dict(c1_per_um=c1, c2_per_um=c2, phi_rad=phi, length_um=length, beat_hz=f0,
               drag=drag)
     exact = rft_small_curvature(wavelength_um=lam, c0_per_um=c0, **kw)
+    bal = torque_balance_small_curvature(wavelength_um=lam, c0_per_um=c0, **kw)
     return {
         "eq4": cf.eq4_rotation_hz(**kw),
         "corrected": cr.rotation_small_curvature_hz(wavelength_um=lam, c0_per_um=c0, **kw),
         "exact": exact.rotation_hz,
+        "balance": bal.rotation_hz,
     }
 
 
@@ -100,7 +106,8 @@ def theory_table(
         ``torque_s13_nN_um``, ``torque_s14_nN_um``, ``torque_s15_nN_um``,
         ``torque_corrected_nN_um``, ``torque_corrected_lambda_eq_L_nN_um``,
         ``rotation_hz_exact``, ``rotation_hz_closed_form``, ``rotation_hz_eq4``,
-        ``rotation_hz_corrected``, ``rotation_hz_corrected_lambda_eq_L``, and the inputs.
+        ``rotation_hz_corrected``, ``rotation_hz_corrected_lambda_eq_L``,
+        ``rotation_hz_balance`` (instantaneous torque balance on the shape), and the inputs.
     """
     c1, c2, phi, lam, length, f0, c0 = _check(c1_per_um, c2_per_um, phi_rad, wavelength_um,
                                               length_um, beat_hz, c0_per_um)
@@ -132,4 +139,6 @@ def theory_table(
         "rotation_hz_eq4": cf.eq4_rotation_hz(**kw),
         "rotation_hz_corrected": corr * to_hz,
         "rotation_hz_corrected_lambda_eq_L": corr_l * to_hz,
+        "rotation_hz_balance": torque_balance_small_curvature(
+            wavelength_um=lam, c0_per_um=c0, **kw).rotation_hz,
     }

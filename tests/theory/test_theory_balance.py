@@ -1,0 +1,55 @@
+"""The instantaneous torque balance against the active-filament simulation (which solves
+the full elastic + viscous force balance) and against symmetry."""
+
+import numpy as np
+import pytest
+
+from flagella.simulation import FilamentParams, simulate
+from flagella.theory import torque_balance_midlines, torque_balance_small_curvature
+
+WAVE = dict(c1_per_um=0.1, c2_per_um=0.03, wavelength_um=45.0, length_um=40.0, beat_hz=20.0)
+
+
+@pytest.mark.parametrize(("T2", "psi"), [(0.1, 0.0), (0.1, 2.26), (0.1, 4.0), (0.2, 1.57)])
+def test_balance_on_simulated_shapes_predicts_the_simulated_rotation(T2, psi):
+    fps = 3000
+    sim = simulate(FilamentParams(T2=T2, psi=psi), duration_s=1.2, fps=fps)
+    beads = sim.beads_um[int(0.2 * fps):]  # whole beats after the start-up
+    bal = torque_balance_midlines(beads, fps=fps, quadrature="lumped")
+    om = sim.observables.rotation_hz
+    assert np.sign(bal.rotation_hz) == np.sign(om)
+    assert bal.rotation_hz == pytest.approx(om, rel=0.15)
+    # eq. S7's straight-rod balance of the mean torque, on the very same kinematics, is
+    # not a usable estimate here (it is off by more than 50 %, often in sign)
+    assert abs(bal.rotation_rod_hz - om) > 0.5 * abs(om)
+
+
+def test_single_harmonic_does_not_turn_and_mirror_flips_the_sign():
+    zero = torque_balance_small_curvature(phi_rad=1.0, **{**WAVE, "c2_per_um": 0.0})
+    assert abs(zero.rotation_hz) < 1e-12
+    a = torque_balance_small_curvature(phi_rad=1.0, c0_per_um=0.002, **WAVE)
+    # y → −y: every curvature changes sign, i.e. C1 → −C1 (a half-period shift), C2 → −C2
+    b = torque_balance_small_curvature(phi_rad=1.0, c0_per_um=-0.002,
+                                       **{**WAVE, "c2_per_um": -0.03, "c1_per_um": -0.1})
+    assert b.rotation_hz == pytest.approx(-a.rotation_hz, rel=1e-9)
+
+
+def test_spectral_convergence_in_arclength_and_time():
+    fine = torque_balance_small_curvature(phi_rad=1.0, n_space=96, n_time=256, **WAVE)
+    for ns, nt in ((32, 64), (48, 96)):
+        r = torque_balance_small_curvature(phi_rad=1.0, n_space=ns, n_time=nt, **WAVE)
+        assert r.rotation_hz == pytest.approx(fine.rotation_hz, rel=1e-8)
+
+
+def test_small_amplitude_limit_differs_from_the_rod_balance_at_the_same_order():
+    # both scale as ε³, but their ratio tends to a constant that is not 1: the O(ε) wobble
+    # of the torque correlates with the O(ε²) wobble of the rotational drag
+    ratios = []
+    for eps in (0.005, 0.0025, 0.00125):
+        w = {**WAVE, "c1_per_um": 0.1 * eps / 0.02, "c2_per_um": 0.03 * eps / 0.02}
+        r = torque_balance_small_curvature(phi_rad=1.0, **w)
+        ratios.append(r.rotation_hz / r.rotation_rod_hz)
+    d1, d2 = ratios[0] - ratios[1], ratios[1] - ratios[2]
+    assert d1 / d2 == pytest.approx(4.0, rel=0.05)  # converges at second order ...
+    limit = ratios[2] - d2 / 3  # Richardson
+    assert abs(limit - 1) > 0.5  # ... to a ratio far from 1 (≈ 0.28 here)
