@@ -5,7 +5,8 @@ Targets: ≥ 500 frames/s for 512×512 frames on one core (aim: 1,000 on two), a
 
 The recording is rendered on the fly (streaming, :func:`iter_render_frames`) into an
 ImageJ TIFF in a temporary folder, tracked in a fresh subprocess (so that its peak
-resident memory is the tracker's alone) with 1 and 2 workers, and deleted. The midline
+resident memory is the tracker's alone: ``ru_maxrss``) with 1 and 2 workers, and deleted.
+The midline
 error against the renderer's truth is reported on every 10th frame.
 
 Run: ``python benchmarks/bench_tracking.py`` (``FLAGELLA_BENCH_FRAMES=2000`` for a quick
@@ -32,7 +33,7 @@ FPS = 500.0
 SHAPE = (512, 512)
 
 _CHILD = r"""
-import json, resource, sys, time, tracemalloc
+import json, resource, sys, time
 import numpy as np
 from flagella.tracking import TrackingParams, track_video
 path, workers, out = sys.argv[1], int(sys.argv[2]), sys.argv[3]
@@ -43,17 +44,18 @@ from flagella.tracking import track_frames
 track_frames(src.read_range(0, 40), pixel_size_um=src.pixel_size_um, fps=src.fps,
              progress=False)
 src.close()
-tracemalloc.start()
+# (no tracemalloc while timing: it slows every allocation down severalfold)
 t0, c0 = time.perf_counter(), time.process_time()
 res = track_video(path, params=TrackingParams(n_workers=workers), progress=False)
 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-peak_py = tracemalloc.get_traced_memory()[1]
 self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+ch = resource.getrusage(resource.RUSAGE_CHILDREN)
+child_kb = ch.ru_maxrss
+child_cpu = ch.ru_utime + ch.ru_stime
 np.savez(out + ".npz", midlines_um=res.recording.midlines_um, head_um=res.recording.head_um)
-json.dump({"wall_s": wall, "cpu_s": cpu, "n_frames": res.recording.n_frames,
+json.dump({"wall_s": wall, "cpu_s": cpu + child_cpu, "n_frames": res.recording.n_frames,
            "n_tracked": res.n_tracked, "peak_rss_mb": self_kb / 1024,
-           "peak_rss_worker_mb": child_kb / 1024, "peak_python_mb": peak_py / 2**20},
+           "peak_rss_worker_mb": child_kb / 1024},
           open(out, "w"))
 """
 
@@ -122,11 +124,10 @@ def main() -> dict:
             total_rss = r["peak_rss_mb"] + (workers * r["peak_rss_worker_mb"]
                                             if workers > 1 else 0.0)
             print(f"tracking {workers} worker(s): {fps:.0f} frames/s wall (target {target}), "
-                  f"{r['n_frames'] / r['cpu_s']:.0f} frames/s per CPU-second of the main "
-                  "process" + (" (workers not counted)" if workers > 1 else ""))
+                  f"{r['n_frames'] / r['cpu_s']:.0f} frames/s per CPU-second (all processes)")
             print(f"peak memory {workers} worker(s): {total_rss:.0f} MB resident "
                   f"(main {r['peak_rss_mb']:.0f} MB + workers {r['peak_rss_worker_mb']:.0f} MB"
-                  f" each; target < 2048 MB), Python allocations {r['peak_python_mb']:.0f} MB")
+                  " each; target < 2048 MB)")
             rms = _rms_error(mid, syn, origin)
             print(f"tracked {workers} worker(s): {r['n_tracked']}/{r['n_frames']} frames, "
                   f"midline RMS error {rms:.3f} um (target <= 0.1)")

@@ -321,7 +321,29 @@ def iter_render_frames(
         yield out
 
 
-def render_frames(midlines_um: np.ndarray, head_um: np.ndarray, **kwargs) -> np.ndarray:
+def render_frames(
+    midlines_um: np.ndarray,
+    head_um: np.ndarray,
+    *,
+    pixel_size_um: float = 0.34,
+    shape: tuple[int, int] = (256, 320),
+    origin_um: tuple[float, float] | np.ndarray | None = None,
+    psf_sigma_um: float = 0.3,
+    flagellum_width_um: tuple[float, float] = (0.8, 0.25),
+    head_axes_um: tuple[float, float] = (2.25, 1.4),
+    head_brightness: float = 2.5,
+    contrast: float = 0.2,
+    background_level: float = 0.1,
+    background_unevenness: float = 0.3,
+    flicker: float = 0.0,
+    n_debris: int = 0,
+    snr: float = 10.0,
+    read_noise_fraction: float = 0.5,
+    bit_depth: int = 16,
+    invert: bool = False,
+    chunk_frames: int = 64,
+    seed: int | None = 0,
+) -> np.ndarray:
     """Render a tethered cell into dark-field camera frames with known ground truth.
 
     Parameters
@@ -382,12 +404,16 @@ def render_frames(midlines_um: np.ndarray, head_um: np.ndarray, **kwargs) -> np.
     >>> render_frames(syn.midlines_true_um, syn.head_um, shape=(300, 320)).shape
     (5, 300, 320)
     """
-    mid = np.asarray(midlines_um)
-    chunks = list(iter_render_frames(mid, head_um, **kwargs))
+    kwargs = dict(pixel_size_um=pixel_size_um, shape=shape, origin_um=origin_um,
+                  psf_sigma_um=psf_sigma_um, flagellum_width_um=flagellum_width_um,
+                  head_axes_um=head_axes_um, head_brightness=head_brightness,
+                  contrast=contrast, background_level=background_level,
+                  background_unevenness=background_unevenness, flicker=flicker,
+                  n_debris=n_debris, snr=snr, read_noise_fraction=read_noise_fraction,
+                  bit_depth=bit_depth, invert=invert, chunk_frames=chunk_frames, seed=seed)
+    chunks = list(iter_render_frames(np.asarray(midlines_um), head_um, **kwargs))
     if not chunks:
-        shape = kwargs.get("shape", (256, 320))
-        dtype = np.uint8 if kwargs.get("bit_depth", 16) == 8 else np.uint16
-        return np.empty((0, *shape), dtype)
+        return np.empty((0, *shape), np.uint8 if bit_depth == 8 else np.uint16)
     return np.concatenate(chunks, axis=0)
 
 
@@ -459,7 +485,10 @@ def write_tiff(
         else:
             meta = {"axes": "TYX", "unit": "um", "finterval": 1.0 / float(fps),
                     "fps": float(fps)}
+            # beyond 4 GB an ImageJ hyperstack keeps only its first IFD (ImageJ's own
+            # convention; the frames follow contiguously)
             with tifffile.TiffWriter(tmp, imagej=True) as tif:
                 tif.write(data, shape=shape, dtype=dtype, resolution=(res, res),
-                          metadata=meta, contiguous=True)
+                          metadata=meta, contiguous=True,
+                          truncate=nbytes > 2**32 - 2**25)
     return path

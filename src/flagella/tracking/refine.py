@@ -496,6 +496,23 @@ class RefinedMidline:
     tip_extended_px: float
 
 
+def _dense(spl: UniformCubicSpline, hc: np.ndarray, neck_radius_px: float):
+    """Curve every 0.5 px of parameter: (u, points, arclength, arclength at the neck)."""
+    u_d = np.linspace(0.0, spl.length, max(int(spl.length / 0.5), 8))
+    p_d = spl(u_d)
+    s_d = _chord(p_d)
+    r_d = np.hypot(p_d[:, 0] - hc[0], p_d[:, 1] - hc[1])
+    first_out = np.flatnonzero(r_d >= neck_radius_px)
+    if len(first_out) == 0:
+        return None, None, None, None
+    j = int(first_out[0])
+    s0 = 0.0
+    if j > 0:
+        f = (neck_radius_px - r_d[j - 1]) / max(r_d[j] - r_d[j - 1], 1e-12)
+        s0 = s_d[j - 1] + f * (s_d[j] - s_d[j - 1])
+    return u_d, p_d, s_d, float(s0)
+
+
 def _frame(spl: UniformCubicSpline, s: np.ndarray):
     p = spl(s)
     d = spl(s, 1)
@@ -631,34 +648,29 @@ def refine_midline(
             uq = _chord(q)
             spl = fit_pspline(uq, q, knot_spacing=knot_spacing_px)
 
-    for final in (False, True):
-        # dense evaluation, arclength, neck crossing and the half-brightness tip
-        u_d = np.linspace(0.0, spl.length, max(int(spl.length / 0.5), 8))
-        p_d = spl(u_d)
-        s_d = _chord(p_d)
-        r_d = np.hypot(p_d[:, 0] - hc[0], p_d[:, 1] - hc[1])
-        first_out = np.flatnonzero(r_d >= neck_radius_px)
-        if len(first_out) == 0:
-            return None
-        j = int(first_out[0])
-        s0 = 0.0
-        if j > 0:
-            f = (neck_radius_px - r_d[j - 1]) / max(r_d[j] - r_d[j - 1], 1e-12)
-            s0 = s_d[j - 1] + f * (s_d[j] - s_d[j - 1])
-        _, _, nrm_d = _frame(spl, u_d)
-        _, amp_d = ridge_offsets(g32, p_d, nrm_d, halfwidth_px=1.5, n_iter=2)
-        amp_d = np.where(np.isfinite(amp_d), amp_d, 0.0)
-        s_end = s_d[-1]
-        if extend_tip:
-            s_end = _half_brightness_end(s_d, amp_d, s0, s_skel)
-        if final or not extend_tip:
-            break
-        # refit without the walk's points past the end (noise there bends the spline)
-        keep = _chord(q) <= np.interp(s_end, s_d, u_d) + 1.0
-        if keep.sum() < 4 or keep.all():
-            break
-        q = q[keep]
-        spl = fit_pspline(_chord(q), q, knot_spacing=knot_spacing_px)
+    # dense evaluation, arclength, neck crossing and the half-brightness tip
+    u_d, p_d, s_d, s0 = _dense(spl, hc, neck_radius_px)
+    if u_d is None:
+        return None
+    _, _, nrm_d = _frame(spl, u_d)
+    _, amp_d = ridge_offsets(g32, p_d, nrm_d, halfwidth_px=1.5, n_iter=2)
+    amp_d = np.where(np.isfinite(amp_d), amp_d, 0.0)
+    s_end = s_d[-1]
+    if extend_tip:
+        s_end = _half_brightness_end(s_d, amp_d, s0, s_skel)
+        # refit without the walk's points past the end (noise there bends the spline),
+        # keeping the end at the same curve parameter
+        u_end = float(np.interp(s_end, s_d, u_d))
+        keep = _chord(q) <= u_end + 1.0
+        if 4 <= keep.sum() < len(q):
+            s_amp, a_amp = s_d, amp_d
+            q = q[keep]
+            spl = fit_pspline(_chord(q), q, knot_spacing=knot_spacing_px)
+            u_d, p_d, s_d, s0 = _dense(spl, hc, neck_radius_px)
+            if u_d is None:
+                return None
+            s_end = float(np.interp(min(u_end, u_d[-1]), u_d, s_d))
+            amp_d = np.interp(s_d, s_amp, a_amp)
     if s_end - s0 < 3 * spacing_px:
         return None
     s_out = np.arange(s0, s_end + 1e-9, spacing_px)
