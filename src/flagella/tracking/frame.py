@@ -65,6 +65,11 @@ class FrameResult:
         Median ridge brightness / noise σ.
     tip_extension_px : float
         How far the tip walk went past the thresholded mask, px.
+    area_px : int
+        Pixels of the cell's mask.
+    bbox : (int, int, int, int) or None
+        The cell's box (row0, row1, col0, col1) in the frame, which bounds the next
+        frame's region of interest.
     """
 
     index: int
@@ -78,6 +83,7 @@ class FrameResult:
     threshold: float = float("nan")
     snr: float = float("nan")
     tip_extension_px: float = 0.0
+    area_px: int = 0
     bbox: tuple[int, int, int, int] | None = None
 
 
@@ -258,7 +264,7 @@ class FrameTracker:
         hh, ww = g.shape
         if sl[0].start == 0 or sl[1].start == 0 or sl[0].stop == hh or sl[1].stop == ww:
             return FrameResult(index, False, "_roi", threshold=float(thr))
-        res = FrameResult(index, False, "", threshold=float(thr))
+        res = FrameResult(index, False, "", threshold=float(thr), area_px=int(cmask.sum()))
         sat_frac = np.count_nonzero(raw[sl][cmask] >= self.bg.saturation_level) / cmask.sum()
         if sat_frac > self.params.saturation_fraction:
             res.reason = f"saturated cell ({100 * sat_frac:.0f} % of its pixels)"

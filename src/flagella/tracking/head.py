@@ -1,10 +1,10 @@
 """The head: an ellipse fitted to the wide part of the cell, and the tether point.
 
 The paper locates the head "by fitting an ellipse around the tethering point" (Methods).
-Here the head is what survives a morphological opening of the cell mask with a disk wider
-than the flagellum; its ellipse comes from the intensity-weighted second moments of the
-smoothed foreground over that region (a uniform ellipse with semi-axes a, b has moments
-a²/4, b²/4; the blur's variance is subtracted).
+Here the head is the part of the cell mask wider than the flagellum (distance transform);
+its ellipse comes from intensity-weighted second moments of the smoothed foreground in
+boxes aligned with the head's axis (a uniform ellipse with semi-axes a, b has moments
+a²/4, b²/4; the blur's variance is subtracted), see :func:`fit_head`.
 
 The tether point is the fixed point the head turns about. With the head centre h_t and
 the unit body axis u_t (head → neck) of every tracked frame, a tethered head obeys
@@ -20,14 +20,7 @@ import numba
 import numpy as np
 from scipy import ndimage as ndi
 
-__all__ = ["HeadEllipse", "fit_head", "estimate_tether", "disk", "distance_transform"]
-
-
-def disk(radius_px: float) -> np.ndarray:
-    """Boolean disk structuring element of the given radius (px)."""
-    r = int(np.floor(radius_px))
-    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
-    return (xx**2 + yy**2) <= radius_px**2 + 1e-9
+__all__ = ["HeadEllipse", "fit_head", "estimate_tether", "distance_transform"]
 
 
 @dataclass(frozen=True)

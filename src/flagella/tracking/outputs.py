@@ -75,10 +75,13 @@ def tracking_dataset(result):
 
 
 def _display(frame: np.ndarray, invert: bool) -> np.ndarray:
+    """Frame scaled to [0, 1] for display (square-root stretch: the flagellum is much
+    dimmer than the head)."""
     f = frame.astype(np.float32)
-    lo, hi = np.percentile(f[::2, ::2], [1, 99.8])
-    img = np.clip((f - lo) / max(hi - lo, 1e-9), 0, 1)
-    return 1 - img if invert else img
+    if invert:
+        f = -f
+    lo, hi = np.percentile(f[::2, ::2], [1, 99.9])
+    return np.sqrt(np.clip((f - lo) / max(hi - lo, 1e-9), 0, 1))
 
 
 def _contact_sheet(result, path: Path) -> None:
@@ -136,7 +139,7 @@ def _overlay_gif(result, path: Path) -> None:
 
     rec = result.recording
     p = float(rec.meta["pixel_size_um"])
-    invert = bool(rec.meta.get("invert", False))
+    invert = bool(rec.meta.get("invert", False))  # dark cells are shown bright
     idx = sorted(result.snapshots)[:50]
     idx = [t for t in idx if t < 50] or sorted(result.snapshots)[:1]
     h, w = result.snapshots[idx[0]].shape

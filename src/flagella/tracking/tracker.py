@@ -291,11 +291,12 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress):
     if params.threshold_method == "search":
         exp_area = params.expected_area_um2 / p**2 if params.expected_area_um2 else None
         exp_len = params.expected_length_um / p if params.expected_length_um else None
+        # targets: 90 % of what the adaptive threshold finds on the first frames (the
+        # skeleton of the mask is shorter than the refined midline)
         if good and exp_len is None:
-            # coarse (skeleton) length is shorter than the refined one: ask for 90 % of it
             exp_len = 0.9 * float(np.median([r.length_px for r in good]))
         if good and exp_area is None:
-            exp_area = 0.9 * exp_len * 3.0 if exp_len else None
+            exp_area = 0.9 * float(np.median([r.area_px for r in good]))
 
     keep = set(np.linspace(0, n - 1, min(n, _SHEET_FRAMES)).round().astype(int).tolist())
     keep |= set(range(min(n, _GIF_FRAMES)))
