@@ -5,7 +5,8 @@ illumination (smooth, uneven), static debris (small, bright in dark-field), and 
 A temporal median of frames sampled across the recording removes the beating flagellum
 but keeps debris *and* a head that rotates little; a spatial grey opening removes the
 head but also debris. :func:`estimate_background` takes the temporal median everywhere
-except in the zone the cell sweeps, where it takes the spatial estimate.
+except where the cell is present in more than 30 % of the sampled frames, where it takes
+the spatial estimate.
 
 The flat field is the spatial background normalised to mean 1: in dark-field the scattered
 background light is proportional to the illumination, so ``(frame − B) / flat`` has a
@@ -166,10 +167,15 @@ def estimate_background(
     sig_px = smooth_sigma_um / pixel_size_um
     sign = -1.0 if invert else 1.0
 
-    # the zone the cell sweeps: union over sampled frames of the thresholded cell
-    zone = np.zeros(med.shape, bool)
+    # where the cell is: its thresholded mask in every sampled frame. Where it is present
+    # in more than 30 % of them the temporal median is contaminated (a head that hardly
+    # rotates), so the spatial estimate is used there; elsewhere the median, which keeps
+    # static debris in the background.
+    presence = np.zeros(med.shape, np.float32)
+    swept = np.zeros(med.shape, bool)
     sigmas = []
-    for fr in f[:: max(1, len(f) // 16)]:
+    grow1 = max(1, int(round(1.0 / pixel_size_um)))
+    for fr in f:
         g = ndi.gaussian_filter(sign * (fr.astype(np.float32) - spatial), sig_px, truncate=3.0)
         s = robust_sigma(g[::2, ::2])
         sigmas.append(s)
@@ -178,10 +184,12 @@ def estimate_background(
             if n:
                 sizes = np.bincount(lab.ravel())
                 sizes[0] = 0
-                zone |= lab == int(np.argmax(sizes))
-    grow = max(1, int(round(2.0 / pixel_size_um)))
-    zone = ndi.binary_dilation(zone, iterations=grow)
+                cell = ndi.binary_dilation(lab == int(np.argmax(sizes)), iterations=grow1)
+                presence += cell
+                swept |= cell
+    zone = ndi.binary_dilation(presence >= 0.3 * len(f), iterations=grow1)
     image = np.where(zone, spatial, med).astype(np.float32)
+    zone = ndi.binary_dilation(swept, iterations=grow1)  # excluded from the noise estimate
 
     inv_flat = None
     if flat_field:
