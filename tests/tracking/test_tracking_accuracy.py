@@ -127,3 +127,19 @@ def test_video_formats_and_workers_give_the_same_midlines(default_movie, default
     np.testing.assert_allclose(res2.recording.midlines_um, one.midlines_um, atol=0.01,
                                equal_nan=True)
     np.testing.assert_allclose(res2.recording.tether_um, one.tether_um, atol=0.01)
+
+
+@pytest.mark.parametrize("case", ["debris", "flicker", "still", "fast"])
+def test_robust_to_debris_flicker_and_rotation(case):
+    from flagella.synthetic import SyntheticBeat
+
+    kw = {"debris": dict(n_debris=30), "flicker": dict(flicker=0.02),
+          "still": dict(beat=SyntheticBeat(rotation_hz=0.0)),
+          "fast": dict(beat=SyntheticBeat(rotation_hz=2.0))}[case]
+    movie = make_movie(0.2, seed=4, **kw)
+    res = track_frames(movie.frames, pixel_size_um=PIXEL_UM, fps=FPS)
+    m = tracking_metrics(res, movie)
+    assert m.tracked_fraction >= 0.98
+    assert m.rms_um <= 0.1
+    assert m.curvature_rms <= 0.025
+    assert np.percentile(m.head_err, 99) <= 0.2
