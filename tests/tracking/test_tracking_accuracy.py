@@ -136,7 +136,7 @@ def test_robust_to_debris_flicker_and_rotation(case):
     kw = {"debris": dict(n_debris=30), "flicker": dict(flicker=0.02),
           "still": dict(beat=SyntheticBeat(rotation_hz=0.0)),
           "fast": dict(beat=SyntheticBeat(rotation_hz=2.0))}[case]
-    movie = make_movie(0.2, seed=4, **kw)
+    movie = make_movie(0.3, seed=4, **kw)
     res = track_frames(movie.frames, pixel_size_um=PIXEL_UM, fps=FPS)
     m = tracking_metrics(res, movie)
     assert m.tracked_fraction >= 0.98
