@@ -277,19 +277,32 @@ def fig_snapshots(res):
     return fig
 
 
+_PRED_LABELS = {
+    "eq4": "eq. 4 as printed",
+    "corrected": "corrected closed form, rod (S7)",
+    "exact": "exact RFT of harmonics, rod (S7)",
+    "balance": "exact RFT of harmonics, torque balance",
+    "exact_midlines": "exact RFT of midlines, rod (S7)",
+    "balance_midlines": "exact RFT of midlines, torque balance",
+}
+
+
 def fig_theory(res):
-    """Measured rotation against the theory's predictions (eq. 4, corrected, exact)."""
+    """Measured rotation against the theory's predictions (eq. 4, corrected, exact, balance)."""
     pred = res.summary.get("predicted_rotation_hz")
     if not pred or res.rotation_hz is None:
         return None
-    labels = ["measured"] + list(pred)
+    labels = ["measured"] + [_PRED_LABELS.get(k, k) for k in pred]
     values = [res.summary["rotation_hz"]["mean"]] + [pred[k] for k in pred]
-    fig, ax = plt.subplots(figsize=(6, 3), constrained_layout=True)
-    ax.bar(labels, [np.nan if v is None else v for v in values],
-           color=[_BLUE] + [_GREY] * len(pred))
-    ax.axhline(0, color="k", lw=0.5)
-    ax.set_ylabel("Ω (Hz)")
-    ax.set_title("Rotation: measured vs resistive-force predictions", fontsize=10)
+    fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(labels) + 1.2), constrained_layout=True)
+    y = np.arange(len(labels))[::-1]
+    ax.barh(y, [np.nan if v is None else v for v in values],
+            color=[_BLUE] + [_GREEN if "balance" in k else _GREY for k in pred])
+    ax.set_yticks(y, labels, fontsize=8)
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("Ω (Hz, counter-clockwise +)")
+    ax.set_title("Rotation: measured vs resistive-force predictions (docs/theory.md)",
+                 fontsize=10)
     return fig
 
 

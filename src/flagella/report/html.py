@@ -61,7 +61,9 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
     ]
     pred = s.get("predicted_rotation_hz")
     if pred:
-        rows.append(("predicted Ω (eq. 4 / corrected / exact)",
+        rows.append(("predicted Ω: torque balance (harmonics / midlines)",
+                     f"{_fmt(pred.get('balance'))} / {_fmt(pred.get('balance_midlines'))} Hz"))
+        rows.append(("predicted Ω: eq. 4 / corrected / exact RFT with rod (S7)",
                      " / ".join(_fmt(pred.get(k)) for k in ("eq4", "corrected", "exact"))
                      + " Hz"))
     return [(k, html.escape(v) if isinstance(v, str) else _fmt(v)) for k, v in rows]
