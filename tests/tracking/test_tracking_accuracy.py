@@ -50,9 +50,14 @@ def test_output_point_spacing(default_tracked):
     result, _ = default_tracked
     mid = result.recording.midlines_um
     gaps = np.hypot(*np.diff(mid, axis=1).T).T
-    gaps = gaps[np.isfinite(gaps)]
-    assert 0.34 <= np.median(gaps) <= 0.9
-    np.testing.assert_allclose(gaps, TrackingParams().output_spacing_um, rtol=0.05)
+    n_pts = np.isfinite(mid).all(axis=2).sum(axis=1)
+    last = gaps[np.arange(len(gaps)), np.maximum(n_pts - 2, 0)]  # the step onto the tip
+    inner = np.where(np.arange(gaps.shape[1])[None] < (n_pts - 2)[:, None], gaps, np.nan)
+    inner = inner[np.isfinite(inner)]
+    assert 0.34 <= np.median(inner) <= 0.9
+    h = TrackingParams().output_spacing_um
+    np.testing.assert_allclose(inner, h, rtol=0.05)
+    assert np.all((last >= 0.2 * h) & (last <= 1.05 * h))
 
 
 def test_quality_table_columns(default_tracked):

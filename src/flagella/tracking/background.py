@@ -4,8 +4,9 @@ The background of a tethered-cell recording has three parts: static scatter and
 illumination (smooth, uneven), static debris (small, bright in dark-field), and the cell.
 A temporal median of frames sampled across the recording removes the beating flagellum
 but keeps debris *and* a head that rotates little; a spatial grey opening removes the
-head but also debris. :func:`estimate_background` takes the temporal median everywhere
-except where the cell is present in more than 30 % of the sampled frames, where it takes
+head but also debris. :func:`estimate_background` outlines the cell in every sampled
+frame and takes, per pixel, the median over the frames in which the cell is not there;
+only where it is nearly always there (fewer than max(8, 15 %) clean frames) does it take
 the spatial estimate.
 
 The flat field is the spatial background normalised to mean 1: in dark-field the scattered
@@ -167,29 +168,38 @@ def estimate_background(
     sig_px = smooth_sigma_um / pixel_size_um
     sign = -1.0 if invert else 1.0
 
-    # where the cell is: its thresholded mask in every sampled frame. Where it is present
-    # in more than 30 % of them the temporal median is contaminated (a head that hardly
-    # rotates), so the spatial estimate is used there; elsewhere the median, which keeps
-    # static debris in the background.
-    presence = np.zeros(med.shape, np.float32)
-    swept = np.zeros(med.shape, bool)
+    # where the cell is: its thresholded mask (grown) in every sampled frame. The
+    # background is the median of each pixel over the frames in which the cell is not
+    # there (static debris stays background); where the cell is nearly always present
+    # (a head that hardly rotates) the spatial estimate is used instead.
+    stack = f.astype(np.float32)
+    masks = np.zeros(stack.shape, bool)
     sigmas = []
-    grow1 = max(1, int(round(1.0 / pixel_size_um)))
-    for fr in f:
-        g = ndi.gaussian_filter(sign * (fr.astype(np.float32) - spatial), sig_px, truncate=3.0)
+    grow15 = max(1, int(round(1.5 / pixel_size_um)))
+    for k, fr in enumerate(stack):
+        g = ndi.gaussian_filter(sign * (fr - spatial), sig_px, truncate=3.0)
         s = robust_sigma(g[::2, ::2])
         sigmas.append(s)
         if s > 0:
-            lab, n = ndi.label(g > threshold_sigma * s)
+            # a low threshold (2σ) and a wide margin (1.5 µm): the dim tip must not leak
+            # into the median where it often passes
+            lab, n = ndi.label(g > 2.0 * s)
             if n:
                 sizes = np.bincount(lab.ravel())
                 sizes[0] = 0
-                cell = ndi.binary_dilation(lab == int(np.argmax(sizes)), iterations=grow1)
-                presence += cell
-                swept |= cell
-    zone = ndi.binary_dilation(presence >= 0.3 * len(f), iterations=grow1)
-    image = np.where(zone, spatial, med).astype(np.float32)
-    zone = ndi.binary_dilation(swept, iterations=grow1)  # excluded from the noise estimate
+                masks[k] = ndi.binary_dilation(lab == int(np.argmax(sizes)), iterations=grow15)
+    n_clean = (~masks).sum(axis=0)
+    stack[masks] = np.nan
+    stack.sort(axis=0)  # NaN last
+    lo = np.clip((n_clean - 1) // 2, 0, None)[None]
+    hi = np.clip(n_clean // 2, 0, None)[None]
+    clean_median = 0.5 * (np.take_along_axis(stack, lo, 0)[0]
+                          + np.take_along_axis(stack, hi, 0)[0])
+    del stack
+    few = n_clean < max(8, int(0.15 * len(f)))
+    image = np.where(few, spatial, clean_median).astype(np.float32)
+    zone = masks.any(axis=0)  # excluded from the noise estimate
+    del masks
 
     inv_flat = None
     if flat_field:

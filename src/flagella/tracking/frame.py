@@ -343,7 +343,7 @@ class FrameTracker:
                 # a hook in the last micrometre is a tip artefact: cut it off
                 mid = mid[: bad[0] + 1]
                 res.midline_px = mid
-                res.length_px = float(len(mid) - 1) * self.spacing_px
+                res.length_px = float(np.hypot(*np.diff(mid, axis=0).T).sum())
             elif len(bad):
                 res.reason = (f"kink ({turns.max():.0f}° between neighbouring points: crossing "
                               "or spur)")

@@ -481,7 +481,8 @@ class RefinedMidline:
     Attributes
     ----------
     points_xy : ndarray, shape (M, 2), px
-        Points every ``spacing_px`` of arclength from the neck to the tip (x, y).
+        Points every ``spacing_px`` of arclength from the neck, and the tip itself (the
+        last step is between a quarter and one spacing long) (x, y).
     length_px : float
         Arclength from neck to tip, px.
     amplitude : ndarray, shape (M,)
@@ -674,6 +675,8 @@ def refine_midline(
     if s_end - s0 < 3 * spacing_px:
         return None
     s_out = np.arange(s0, s_end + 1e-9, spacing_px)
+    if s_end - s_out[-1] >= 0.25 * spacing_px:
+        s_out = np.append(s_out, s_end)  # the tip itself (a shorter last step)
     u_out = np.interp(s_out, s_d, u_d)
     pts_out = spl(u_out)
     amp_out = np.interp(s_out, s_d, amp_d)

@@ -250,7 +250,9 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress):
     shape = source.shape
     name = source.name
     # background from frames sampled across the recording (read in increasing order)
-    idx = sample_indices(n, params.background_frames)
+    # at most ~30 M sampled pixels (64 frames of 512×512; fewer for larger frames)
+    k_bg = min(params.background_frames, max(8, int(3e7 / (shape[0] * shape[1]))))
+    idx = sample_indices(n, k_bg)
     if isinstance(source, FFmpegSource):
         want = set(idx.tolist())
         samples = []
