@@ -613,8 +613,10 @@ def refine_midline(
     q = pts
     prev = None
     for it in range(n_passes):
+        # after the first pass the curve lies on the ridge: a narrower search suffices
+        hw = float(halfwidth_px) if it == 0 else min(float(halfwidth_px), 1.5)
         q_all, amp = _ridge_pass_nb(g32, spl.coefs, float(spl.length), int(spl.n_intervals),
-                                    0.5, float(halfwidth_px), 4)
+                                    0.5, hw, 4)
         # the mask's end cap, where the cross-profile is no ridge, is left to the tip walk
         ok = np.isfinite(amp) & (amp > 0.5 * noise_sigma)
         ok[np.arange(len(ok)) * 0.5 > spl.length - end_cap_px] = False
