@@ -17,11 +17,25 @@ from scipy import ndimage as ndi
 from flagella.tracking.background import Background
 from flagella.tracking.head import HeadEllipse, distance_transform, fit_head
 from flagella.tracking.params import TrackingParams
-from flagella.tracking.refine import _median, refine_midline
+from flagella.tracking.refine import _chord, _median, refine_midline
 from flagella.tracking.skeleton import fill_small_holes, longest_path, path_length, skeleton
 from flagella.tracking.threshold import threshold_search
 
 __all__ = ["FrameResult", "FrameTracker"]
+
+
+@numba.njit(cache=True, nogil=True)
+def _turns_deg(mid):  # pragma: no cover - compiled
+    """Change of direction (degrees, 0..180) at each interior point of a polyline."""
+    n = mid.shape[0]
+    out = np.zeros(max(n - 2, 0))
+    for i in range(1, n - 1):
+        ax = mid[i, 0] - mid[i - 1, 0]
+        ay = mid[i, 1] - mid[i - 1, 1]
+        bx = mid[i + 1, 0] - mid[i, 0]
+        by = mid[i + 1, 1] - mid[i, 1]
+        out[i - 1] = np.degrees(abs(np.arctan2(ax * by - ay * bx, ax * bx + ay * by)))
+    return out
 
 
 @numba.njit(cache=True, nogil=True)
@@ -274,8 +288,9 @@ class FrameTracker:
             res.reason = "loop (the flagellum crosses itself or touches the head)"
             return res
         path = longest_path(skeleton(cmask))
-        if len(path) < 4 or path_length(path) < self.min_length_px:
-            res.reason = (f"no flagellum (skeleton {path_length(path) * self.p:.1f} µm < "
+        plen = path_length(path) if len(path) >= 4 else 0.0
+        if plen < self.min_length_px:
+            res.reason = (f"no flagellum (skeleton {plen * self.p:.1f} µm < "
                           f"{self.params.min_length_um} µm)")
             return res
         # path in region (g) coordinates, (x, y)
@@ -297,7 +312,7 @@ class FrameTracker:
             flip = dtp[-k:].max() > dtp[:k].max()
         if flip:
             path_xy = path_xy[::-1]
-        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path_xy, axis=0).T))])
+        cum = _chord(path_xy)
         front = path_xy[min(int(np.searchsorted(cum, 4.0 / self.p)), len(cum) - 1)] + (c0, r0)
         head = fit_head(g[sl], cmask, flagellum_halfwidth_px=hw, margin_px=self.head_margin,
                         blur_sigma_px=self.blur_px,
@@ -334,9 +349,7 @@ class FrameTracker:
         ax = mid[0] - hc
         res.axis = ax / max(np.hypot(*ax), 1e-12)
         if len(mid) >= 3:
-            tang = np.diff(mid, axis=0)
-            ang = np.unwrap(np.arctan2(tang[:, 1], tang[:, 0]))
-            turns = np.degrees(np.abs(np.diff(ang)))
+            turns = _turns_deg(np.ascontiguousarray(mid))
             bad = np.flatnonzero(turns > self.params.max_turn_deg)
             tip_zone = len(mid) - 1 - int(np.ceil(1.0 / self.params.output_spacing_um))
             if len(bad) and bad[0] >= tip_zone:
