@@ -31,3 +31,13 @@ def test_stimulus_comparison_sees_a_step_in_the_second_harmonic():
         st.before["second_harmonic_intensity_per_um"]["mean"], rel=0.3)
     assert res.summary["stimulus"]["before"]["fundamental_hz"]["mean"] == pytest.approx(
         19.7, rel=0.01)
+
+
+def test_stimulus_figure_is_drawn_only_with_a_stimulus():
+    from flagella.report.figures import fig_stimulus
+
+    beat = SyntheticBeat(c2_per_um=lambda t: np.where(t < 1.5, 0.02, 0.04), rotation_hz=0.1)
+    syn = synthetic_recording(beat, duration_s=3, seed=0)
+    assert fig_stimulus(analyze(syn.recording)) is None
+    fig = fig_stimulus(analyze(syn.recording, stimulus_time_s=1.5))
+    assert len(fig.axes) == 3

@@ -277,6 +277,47 @@ def fig_snapshots(res):
     return fig
 
 
+def fig_stimulus(res):
+    """Fig. 3c,d: one beat before and after the stimulus, and the before/after means."""
+    st = res.stimulus
+    if st is None:
+        return None
+    fps = res.recording.fps
+    n_beat = int(round(fps / max(res.fundamental_hz, 1e-3))) + 1
+    step = max(1, int(round(0.004 * fps)))
+    pts = res.kymograph.points_um
+    qs = [q for q in ("fundamental_hz", "rotation_hz", "second_harmonic_intensity_per_um",
+                      "mean_curvature_per_um") if q in st.before]
+    ncol = (2 if pts is not None else 0) + 1
+    fig, axes = plt.subplots(1, ncol, figsize=(4 * ncol, 3.6), constrained_layout=True)
+    axes = np.atleast_1d(axes)
+    if pts is not None:
+        t_s = int(round(st.stimulus_time_s * fps))
+        for ax, (a, title) in zip(axes[:2], ((max(0, t_s - n_beat), "before"),
+                                             (min(len(pts) - n_beat, t_s), "after")),
+                                  strict=True):
+            for i, t in enumerate(range(a, a + n_beat, step)):
+                ax.plot(pts[t, :, 0], pts[t, :, 1], lw=0.8,
+                        color=plt.cm.viridis(i * step / n_beat))
+            ax.set_aspect("equal")
+            ax.set_title(f"one beat {title} the stimulus (Fig. 3d)", fontsize=9)
+            ax.set_xlabel("x (µm)")
+    ax = axes[-1]
+    x = np.arange(len(qs))
+    b = [st.before[q]["mean"] for q in qs]
+    a = [st.after[q]["mean"] for q in qs]
+    scale = np.array([max(abs(u), abs(v)) or 1.0 for u, v in zip(b, a, strict=True)])
+    ax.bar(x - 0.2, np.array(b) / scale, 0.4, label="before", color=_GREY)
+    ax.bar(x + 0.2, np.array(a) / scale, 0.4, label="after", color=_RED)
+    ax.set_xticks(x, [q.replace("_per_um", "").replace("_hz", " (Hz)").replace("_", " ")
+                      for q in qs], rotation=20, fontsize=7)
+    ax.set_ylabel("mean, scaled to the larger")
+    ax.set_title(f"{st.window_s:g} s before/after t = {st.stimulus_time_s:g} s (Fig. 3e–g)",
+                 fontsize=9)
+    ax.legend(fontsize=8)
+    return fig
+
+
 _PRED_LABELS = {
     "eq4": "eq. 4 as printed",
     "corrected": "corrected closed form, rod (S7)",
@@ -326,4 +367,5 @@ FIGURES: list[tuple[str, str, Callable]] = [
     ("c0_ratio", "|C0|/|C2| (Suppl. Fig. 5).", fig_c0_ratio),
     ("power", "Dissipated power along the flagellum (Suppl. Figs. 8, 9).", fig_power),
     ("theory", "Measured rotation and resistive-force predictions.", fig_theory),
+    ("stimulus", "Before and after the stimulus (Fig. 3c–g).", fig_stimulus),
 ]
