@@ -108,6 +108,17 @@ def _circmean(a: np.ndarray, w: np.ndarray | None = None) -> tuple[float, float]
     return float(np.angle(m)), float(np.sqrt(max(-2 * np.log(max(abs(m), 1e-12)), 0.0)))
 
 
+def _pearson(a: np.ndarray, b: np.ndarray) -> float | None:
+    """Pearson correlation; None when either series is constant to 1e-4 of its size."""
+    out = []
+    for x in (np.asarray(a, dtype=float), np.asarray(b, dtype=float)):
+        d = x - np.mean(x)
+        if np.sqrt(np.mean(d**2)) <= 1e-4 * (np.sqrt(np.mean(x**2)) + 1e-300):
+            return None
+        out.append(d)
+    return float(np.mean(out[0] * out[1]) / np.sqrt(np.mean(out[0] ** 2) * np.mean(out[1] ** 2)))
+
+
 def _f(x) -> float | None:
     x = float(x)
     return x if np.isfinite(x) else None
@@ -323,10 +334,8 @@ def analyze(
                 "R": _f(corr.R), "phi0_rad": _f(corr.phi0_rad), "s0_um": ref,
                 "R_other_s0": {f"{s0:g}": _f(r) for s0, r in corr_other.items()},
                 "R_mean_curvature": _f(corr_c0),
-                "R_centred": _f(np.corrcoef(
-                    omega_win / sref.fundamental_hz,
-                    sref.c2 * np.sin(sref.phase_rad + corr.phi0_rad))[0, 1])
-                if np.std(omega_win) > 0 else None,
+                "R_centred": _pearson(omega_win / sref.fundamental_hz,
+                                      sref.c2 * np.sin(sref.phase_rad + corr.phi0_rad)),
                 "definition": "cosine similarity <a b>/sqrt(<a^2><b^2>), a = Omega/omega0, "
                               "b = C2 sin(phi + phi0) (eq. 6 with its denominator corrected)",
             } if corr is not None else None
