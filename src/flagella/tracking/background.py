@@ -17,11 +17,14 @@ uniform response to the cell (exact for :mod:`flagella.synthetic.microscope`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
+import numba
 import numpy as np
 from scipy import ndimage as ndi
 
 from flagella.errors import TrackingError
+from flagella.tracking.threshold import label_regions
 
 __all__ = ["Background", "estimate_background", "robust_sigma", "sample_indices"]
 
@@ -40,6 +43,84 @@ def sample_indices(n_frames: int, k: int) -> np.ndarray:
     """``k`` frame indices spread evenly over ``0..n_frames-1`` (all when fewer)."""
     k = min(int(k), int(n_frames))
     return np.unique(np.linspace(0, n_frames - 1, k).round().astype(np.int64))
+
+
+@lru_cache(maxsize=16)
+def _gaussian_weights(sigma_px: float, truncate: float) -> np.ndarray:
+    """``scipy.ndimage.gaussian_filter``'s kernel: radius round(truncate·σ), sum 1."""
+    radius = int(truncate * float(sigma_px) + 0.5)
+    x = np.arange(-radius, radius + 1)
+    phi = np.exp(-0.5 / (sigma_px * sigma_px) * x**2)
+    w = phi / phi.sum()
+    w.setflags(write=False)
+    return w
+
+
+@numba.njit(cache=True, nogil=True)
+def _reflect_index(n, radius):  # pragma: no cover - compiled
+    """Source index of positions -radius..n-1+radius under 'reflect' (d c b a | a b c d)."""
+    out = np.empty(n + 2 * radius, np.int64)
+    for k in range(n + 2 * radius):
+        m = (k - radius) % (2 * n)
+        out[k] = 2 * n - 1 - m if m >= n else m
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _smoothed_fg_nb(raw, image, inv_flat, use_flat, negate, r0, c0, w):  # pragma: no cover
+    """Compiled twin of :meth:`Background.smoothed_foreground_reference`.
+
+    The foreground in float32 as NumPy computes it, then the separable Gaussian along
+    axis 0 and along axis 1, each pass summed in float64 and rounded to float32 as
+    ``scipy.ndimage.correlate1d`` does (symmetric kernel, 'reflect' edges): the result is
+    the reference's to the bit. Both passes run row by row (the axis-1 pass of row i
+    needs only row i of the axis-0 pass), with the tap loop outside the pixel loop.
+    """
+    h, wd = raw.shape
+    rad = w.shape[0] // 2
+    fg = np.empty((h, wd))  # float32 values, held as float64 (correlate1d's line buffer)
+    for i in range(h):
+        src = raw[i]
+        im = image[r0 + i, c0:c0 + wd]
+        fl = inv_flat[r0 + i, c0:c0 + wd] if use_flat else im
+        row = fg[i]
+        for j in range(wd):
+            v = np.float32(src[j]) - im[j]
+            if use_flat:
+                v = v * fl[j]
+            if negate:
+                v = -v
+            row[j] = v
+    ri = _reflect_index(h, rad)
+    ci = _reflect_index(wd, rad)
+    out = np.empty((h, wd), np.float32)
+    line = np.empty(wd + 2 * rad)
+    acc = np.empty(wd)
+    w0 = w[rad]
+    for i in range(h):
+        f0 = fg[i]
+        for j in range(wd):
+            acc[j] = f0[j] * w0
+        for k in range(rad, 0, -1):
+            fa = fg[ri[i + rad - k]]
+            fb = fg[ri[i + rad + k]]
+            wk = w[rad - k]
+            for j in range(wd):
+                acc[j] += (fa[j] + fb[j]) * wk
+        for k in range(wd + 2 * rad):  # axis-0 result rounded to float32, reflected
+            line[k] = np.float32(acc[ci[k]])
+        for j in range(wd):
+            acc[j] = line[j + rad] * w0
+        for k in range(rad, 0, -1):
+            wk = w[rad - k]
+            la = line[rad - k:rad - k + wd]
+            lb = line[rad + k:rad + k + wd]
+            for j in range(wd):
+                acc[j] += (la[j] + lb[j]) * wk
+        o = out[i]
+        for j in range(wd):
+            o[j] = acc[j]
+    return out
 
 
 @dataclass(frozen=True)
@@ -91,9 +172,36 @@ class Background:
         return fg
 
     def smoothed_foreground(self, roi: np.ndarray, r0: int = 0, c0: int = 0) -> np.ndarray:
-        """:meth:`foreground` smoothed with the matched Gaussian (float32)."""
+        """:meth:`foreground` smoothed with the matched Gaussian (float32), compiled: one
+        pass over the region, no float copy of anything larger (equal to
+        :meth:`smoothed_foreground_reference` to float32 rounding)."""
+        if (roi.ndim != 2 or roi.size == 0 or not self.smooth_sigma_px > 0
+                or self.image.dtype != np.float32
+                or (self.inv_flat is not None and self.inv_flat.dtype != np.float32)):
+            return self.smoothed_foreground_reference(roi, r0, c0)
+        w = _gaussian_weights(float(self.smooth_sigma_px), 3.0)
+        flat = self.inv_flat if self.inv_flat is not None else self.image
+        return _smoothed_fg_nb(np.ascontiguousarray(roi), self.image, flat,
+                               self.inv_flat is not None, bool(self.invert), int(r0), int(c0),
+                               w)
+
+    def smoothed_foreground_reference(self, roi: np.ndarray, r0: int = 0,
+                                      c0: int = 0) -> np.ndarray:
+        """Readable reference of :meth:`smoothed_foreground` (``scipy.ndimage``)."""
         return ndi.gaussian_filter(self.foreground(roi, r0, c0), self.smooth_sigma_px,
                                    truncate=3.0)
+
+
+def _median_axis0(f: np.ndarray) -> np.ndarray:
+    """``np.median(f.astype(np.float32), axis=0)`` by one sort (faster than its partition
+    along a strided axis; the same values)."""
+    a = np.sort(f, axis=0)  # in the frames' type: float32 conversion keeps the order
+    if np.issubdtype(a.dtype, np.floating) and np.isnan(a[-1]).any():
+        return np.median(a.astype(np.float32), axis=0)  # NaN propagation
+    k = a.shape[0]
+    if k % 2:
+        return a[k // 2].astype(np.float32)
+    return (a[k // 2 - 1].astype(np.float32) + a[k // 2].astype(np.float32)) / np.float32(2.0)
 
 
 def _spatial_background(med: np.ndarray, size_px: int, invert: bool) -> np.ndarray:
@@ -162,11 +270,10 @@ def estimate_background(
             f"{name}: every sampled frame is constant (value {float(f.flat[0]):g}); the "
             "recording is empty or the camera was not exposed"
         )
-    med = np.median(f.astype(np.float32), axis=0)
+    med = _median_axis0(f)
     size_px = int(round(object_size_um / pixel_size_um))
     spatial = _spatial_background(med, size_px, invert)
     sig_px = smooth_sigma_um / pixel_size_um
-    sign = -1.0 if invert else 1.0
 
     # where the cell is: its thresholded mask (grown) in every sampled frame. The
     # background is the median of each pixel over the frames in which the cell is not
@@ -176,18 +283,30 @@ def estimate_background(
     masks = np.zeros(stack.shape, bool)
     sigmas = []
     grow15 = max(1, int(round(1.5 / pixel_size_um)))
-    for k, fr in enumerate(stack):
-        g = ndi.gaussian_filter(sign * (fr - spatial), sig_px, truncate=3.0)
+    raw_bg = Background(image=spatial, inv_flat=None, noise_sigma=1.0, smooth_sigma_px=sig_px,
+                        invert=invert, saturation_level=0.0)
+    cross = ndi.generate_binary_structure(2, 1)
+    h, w = f.shape[1:]
+    for k, fr in enumerate(f):
+        # ±(frame − spatial) in float32, smoothed (compiled; equal to the scipy reference)
+        g = raw_bg.smoothed_foreground(fr)
         s = robust_sigma(g[::2, ::2])
         sigmas.append(s)
         if s > 0:
             # a low threshold (2σ) and a wide margin (1.5 µm): the dim tip must not leak
-            # into the median where it often passes
-            lab, n = ndi.label(g > 2.0 * s)
+            # into the median where it often passes (4-connected regions)
+            lab, n, sizes, _, boxes = label_regions(g > 2.0 * s, connectivity=4)
             if n:
-                sizes = np.bincount(lab.ravel())
                 sizes[0] = 0
-                masks[k] = ndi.binary_dilation(lab == int(np.argmax(sizes)), iterations=grow15)
+                big = int(np.argmax(sizes))
+                # the dilation reaches grow15 px beyond the region's box: grow in there
+                r0 = max(int(boxes[big, 0]) - grow15, 0)
+                r1 = min(int(boxes[big, 1]) + grow15, h)
+                c0 = max(int(boxes[big, 2]) - grow15, 0)
+                c1 = min(int(boxes[big, 3]) + grow15, w)
+                masks[k, r0:r1, c0:c1] = ndi.binary_dilation(lab[r0:r1, c0:c1] == big,
+                                                              structure=cross,
+                                                              iterations=grow15)
     n_clean = (~masks).sum(axis=0)
     stack[masks] = np.nan
     stack.sort(axis=0)  # NaN last

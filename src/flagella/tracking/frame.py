@@ -19,7 +19,7 @@ from flagella.tracking.head import HeadEllipse, distance_transform, fit_head
 from flagella.tracking.params import TrackingParams
 from flagella.tracking.refine import _chord, _median, refine_midline
 from flagella.tracking.skeleton import fill_small_holes, longest_path, path_length, skeleton
-from flagella.tracking.threshold import threshold_search
+from flagella.tracking.threshold import label_regions, threshold_search
 
 __all__ = ["FrameResult", "FrameTracker"]
 
@@ -36,21 +36,6 @@ def _turns_deg(mid):  # pragma: no cover - compiled
         by = mid[i + 1, 1] - mid[i, 1]
         out[i - 1] = np.degrees(abs(np.arctan2(ax * by - ay * bx, ax * bx + ay * by)))
     return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _label_stats(lab, g, n):  # pragma: no cover - compiled
-    """Pixel count and maximum of ``g`` for labels 0..n."""
-    sizes = np.zeros(n + 1, np.int64)
-    maxv = np.full(n + 1, -np.inf)
-    h, w = lab.shape
-    for r in range(h):
-        for c in range(w):
-            k = lab[r, c]
-            sizes[k] += 1
-            if g[r, c] > maxv[k]:
-                maxv[k] = g[r, c]
-    return sizes, maxv
 
 
 @dataclass
@@ -151,6 +136,7 @@ class FrameTracker:
         self.prev_bbox: tuple[int, int, int, int] | None = None
         self.prev_head: np.ndarray | None = None
         self.fails = 0
+        self._box: np.ndarray | None = None  # the selected component's box (_select)
 
     # ------------------------------------------------------------------ helpers
     def reset(self) -> None:
@@ -210,6 +196,7 @@ class FrameTracker:
         prm = self.params
         sigma = self.bg.noise_sigma
         seed = None
+        self._box = None
         if self.prev_head is not None:
             seed = (int(round(self.prev_head[1])) - r0, int(round(self.prev_head[0])) - c0)
         if prm.threshold_method == "search":
@@ -224,11 +211,10 @@ class FrameTracker:
             return thr, lab, comp, ""
         low = prm.threshold_low_sigma * sigma
         high = prm.threshold_high_sigma * sigma
-        lab, n = ndi.label(g > low, structure=np.ones((3, 3)))
+        lab, n, sizes, maxv, boxes = label_regions(g > low, g)
         if n == 0:
             return low, lab, 0, "no cell found (nothing above threshold)"
         idx = np.arange(1, n + 1)
-        sizes, maxv = _label_stats(lab, g, n)
         cand = idx[(sizes[1:] >= self.min_area_px) & (maxv[1:] >= high)]
         if len(cand) == 0:
             return low, lab, 0, "no cell found (no bright object large enough)"
@@ -239,12 +225,11 @@ class FrameTracker:
                 comp = int(lab[r, c])
             else:
                 # nearest candidate by bounding box distance
-                objs = ndi.find_objects(lab)
                 best = np.inf
                 for i in cand:
-                    sl = objs[i - 1]
-                    dr = max(sl[0].start - r, 0, r - sl[0].stop + 1)
-                    dc = max(sl[1].start - c, 0, c - sl[1].stop + 1)
+                    b = boxes[i]
+                    dr = max(b[0] - r, 0, r - b[1] + 1)
+                    dc = max(b[2] - c, 0, c - b[3] + 1)
                     d = np.hypot(dr, dc)
                     if d < best:
                         best, comp = d, int(i)
@@ -255,14 +240,14 @@ class FrameTracker:
             order = cand[np.argsort(sizes[cand])[::-1]]
             comp = int(order[0])
             if len(order) > 1 and sizes[order[1]] >= 0.5 * sizes[order[0]]:
-                second = ndi.find_objects(lab, max_label=int(order[1]))[int(order[1]) - 1]
-                extent = np.hypot(second[0].stop - second[0].start,
-                                  second[1].stop - second[1].start)
+                b = boxes[int(order[1])]
+                extent = np.hypot(b[1] - b[0], b[3] - b[2])
                 if extent >= self.min_length_px:
                     return low, lab, 0, (
                         f"two cells (objects of {sizes[order[0]]} and {sizes[order[1]]} px); "
                         "crop the recording to one cell"
                     )
+        self._box = boxes[comp]
         return low, lab, comp, ""
 
     def _track_roi(self, frame: np.ndarray, roi, index: int) -> FrameResult:
@@ -272,7 +257,11 @@ class FrameTracker:
         thr, lab, comp, why = self._select(g, r0, c0)
         if comp == 0:
             return FrameResult(index, False, why, threshold=float(thr))
-        sl = ndi.find_objects(lab, max_label=comp)[comp - 1]
+        if self._box is not None:
+            b = self._box
+            sl = (slice(int(b[0]), int(b[1])), slice(int(b[2]), int(b[3])))
+        else:
+            sl = ndi.find_objects(lab, max_label=comp)[comp - 1]
         sr, sc = sl[0].start, sl[1].start
         cmask = lab[sl] == comp
         hh, ww = g.shape

@@ -1,0 +1,56 @@
+"""Compiled tracking kernels against their readable references (exact or to rounding)."""
+
+import numpy as np
+import pytest
+
+from flagella.tracking.background import Background
+
+
+@pytest.mark.parametrize("shape", [(64, 48), (37, 5), (1, 6), (3, 2), (7, 1)])
+@pytest.mark.parametrize("dtype", [np.uint16, np.uint8, np.float64])
+@pytest.mark.parametrize("flat", [True, False])
+@pytest.mark.parametrize("invert", [False, True])
+def test_smoothed_foreground_equals_scipy_reference(shape, dtype, flat, invert):
+    rng = np.random.default_rng(3)
+    full = (shape[0] + 9, shape[1] + 4)
+    image = rng.normal(100.0, 5.0, full).astype(np.float32)
+    inv_flat = rng.uniform(0.8, 1.2, full).astype(np.float32) if flat else None
+    bg = Background(image=image, inv_flat=inv_flat, noise_sigma=1.0,
+                    smooth_sigma_px=0.3 / 0.34, invert=invert, saturation_level=65535.0)
+    frame = rng.integers(0, 250, full).astype(dtype)
+    roi = frame[5:5 + shape[0], 3:3 + shape[1]]  # a non-contiguous view, offset
+    got = bg.smoothed_foreground(roi, 5, 3)
+    ref = bg.smoothed_foreground_reference(roi, 5, 3)
+    assert got.dtype == ref.dtype == np.float32
+    np.testing.assert_allclose(got, ref, rtol=1e-6, atol=1e-5)
+
+
+@pytest.mark.parametrize("connectivity", [8, 4])
+def test_label_regions_equal_scipy_reference(connectivity):
+    from flagella.tracking.threshold import label_regions, label_regions_reference
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        h, w = rng.integers(1, 40, 2)
+        v = rng.normal(size=(h, w))
+        m = v > rng.uniform(-1.0, 1.5)
+        got = label_regions(m, v, connectivity=connectivity)
+        ref = label_regions_reference(m, v, connectivity=connectivity)
+        np.testing.assert_array_equal(got[0], ref[0])  # same numbering as ndi.label
+        assert got[1] == ref[1]
+        np.testing.assert_array_equal(got[2], ref[2])
+        np.testing.assert_array_equal(got[3][1:], ref[3][1:])
+        np.testing.assert_array_equal(got[4][1:], ref[4][1:])
+
+
+def test_median_axis0_equals_numpy():
+    from flagella.tracking.background import _median_axis0
+
+    rng = np.random.default_rng(7)
+    for k in (1, 4, 7, 64):
+        f = rng.integers(0, 4000, (k, 9, 11)).astype(np.uint16)
+        np.testing.assert_array_equal(_median_axis0(f),
+                                      np.median(f.astype(np.float32), axis=0))
+    g = rng.normal(size=(6, 5, 4))
+    g[2, 1, 1] = np.nan
+    np.testing.assert_array_equal(_median_axis0(g), np.median(g.astype(np.float32), axis=0))
