@@ -20,6 +20,8 @@ import numba
 import numpy as np
 from scipy import ndimage as ndi
 
+from flagella.tracking.threshold import label_regions
+
 __all__ = ["HeadEllipse", "fit_head", "estimate_tether", "distance_transform"]
 
 
@@ -278,10 +280,9 @@ def fit_head(
     if dt is None:
         dt = distance_transform(mask)
     core = dt >= flagellum_halfwidth_px + margin_px
-    lab, n = ndi.label(core, structure=np.ones((3, 3)))
+    lab, n, sizes, _, boxes = label_regions(core)  # 8-connected, as ndi.label(ones((3, 3)))
     if n == 0:
         return None
-    sizes = np.bincount(lab.ravel())
     sizes[0] = 0
     if n > 1 and near_xy_px is not None:
         cents = ndi.center_of_mass(core, lab, np.arange(1, n + 1))
@@ -291,7 +292,10 @@ def fit_head(
         k = int(np.argmin(d) + 1)
     else:
         k = int(np.argmax(sizes))
-    rr, cc = np.nonzero(lab == k)
+    b0, b1, b2, b3 = (int(v) for v in boxes[k])
+    rr, cc = np.nonzero(lab[b0:b1, b2:b3] == k)
+    rr += b0
+    cc += b2
     gw = np.clip(g[rr, cc], 0.0, None).astype(np.float64)
     if gw.sum() <= 0:
         return None
