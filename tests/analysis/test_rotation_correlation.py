@@ -104,3 +104,15 @@ def test_correlation_maximiser_is_the_true_offset():
     c = second_harmonic_correlation(om, c2, phi)
     assert c.R == pytest.approx(1.0, abs=1e-9)
     assert c.phi0_rad == pytest.approx(1.1, abs=1e-5)
+
+
+def test_population_phase_statistics_are_circular():
+    import pandas as pd
+
+    from flagella.analysis.population import population_summary
+
+    t = pd.DataFrame({"recording": ["a", "b"], "status": ["ok", "ok"], "error": ["", ""],
+                      "phi_rad": [np.pi - 0.1, -np.pi + 0.1]})
+    s = population_summary(t)["phi_rad"]
+    assert abs(abs(s["mean"]) - np.pi) < 1e-9  # not 0, the arithmetic mean
+    assert s["std"] == pytest.approx(np.sqrt(-2 * np.log(np.cos(0.1))), rel=1e-9)

@@ -106,6 +106,8 @@ def test_several_recordings_make_a_population_table(csv_input, tmp_path):
     pop = json.loads((out / "population.json").read_text())
     assert pop["n_ok"] == 2
     assert (out / "population_modes.png").stat().st_size > 5000  # Fig. 2a collapse
+    page = (out / "report.html").read_text()
+    assert "population_modes.png" in page and "2 of 2 recordings" in page
 
 
 def test_no_command_prints_help_and_exits_2(capsys):

@@ -56,7 +56,8 @@ def population_table(summaries: Sequence[dict], names: Sequence[str]):  # -> Dat
 
 
 def population_summary(table) -> dict:
-    """Mean, s.d. and n of every numeric column over the recordings that succeeded."""
+    """Mean, s.d. and n of every numeric column over the recordings that succeeded
+    (circular mean and spread √(−2 ln |⟨e^{iφ}⟩|) for the phase φ)."""
     ok = table[table["status"] == "ok"]
     out = {"n_recordings": int(len(table)), "n_ok": int(len(ok))}
     for col in ok.columns:
@@ -64,7 +65,12 @@ def population_summary(table) -> dict:
             continue
         v = np.asarray(ok[col].to_numpy(dtype=float, na_value=np.nan))
         v = v[np.isfinite(v)]
-        if len(v):
+        if len(v) and col == "phi_rad":  # an angle: circular mean and spread
+            m = np.mean(np.exp(1j * v))
+            out[col] = {"mean": float(np.angle(m)),
+                        "std": float(np.sqrt(max(-2 * np.log(max(abs(m), 1e-12)), 0.0))),
+                        "n": int(len(v)), "circular": True}
+        elif len(v):
             out[col] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1
                         else 0.0, "n": int(len(v))}
     return out
@@ -88,6 +94,11 @@ def _population_figure(table, path: Path) -> None:
         v = v[np.isfinite(v)]
         if len(v):
             ax.hist(v, bins=max(5, len(v) // 2), color="#888")
+        else:
+            ax.text(0.5, 0.5, "unavailable\n(no positions)", ha="center", va="center",
+                    transform=ax.transAxes, color="#888")
+            ax.set_xticks([])
+            ax.set_yticks([])
         ax.set_title(title, fontsize=9)
     if stim:
         for ax, q in zip(axes[len(panels):], ("fundamental_hz", "rotation_hz",
@@ -212,13 +223,17 @@ def analyze_many(
     table = population_table(summaries, names)
     with atomic_path(out / "population.csv") as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g")
-    write_json(out / "population.json", population_summary(table))
+    pop = population_summary(table)
+    write_json(out / "population.json", pop)
     if (table["status"] == "ok").any():
         _population_figure(table, out / "population.png")
         ok = [n for n, sm in zip(names, summaries, strict=True) if "error" not in sm]
         if len(ok) >= 2:
             _mode_collapse_figure([out / n / "results.nc" for n in ok],
                                   [results[n] for n in ok], out / "population_modes.png")
+        from flagella.report.html import write_population_report
+
+        write_population_report(table, pop, out)
     else:
         raise InputError("every recording failed: " + "; ".join(s["error"] for s in summaries))
     return table

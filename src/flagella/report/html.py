@@ -8,7 +8,7 @@ from pathlib import Path
 
 from flagella.io.atomic import atomic_path, write_text
 
-__all__ = ["write_report"]
+__all__ = ["write_report", "write_population_report"]
 
 _CSS = """
 body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;
@@ -117,4 +117,51 @@ def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None
     page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
             f"{html.escape(title)}</title><style>{_CSS}</style></head><body>"
             + "\n".join(body) + "</body></html>\n")
+    return write_text(out / "report.html", page)
+
+
+def write_population_report(table, summary: dict, out_dir: str | os.PathLike) -> Path:
+    """``out_dir/report.html`` for several recordings: population statistics, one row per
+    recording (linked to its own report when there is one), and the population figures.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The population table (``population.csv``).
+    summary : dict
+        Mean ± s.d. per column (``population.json``).
+    out_dir : path
+    """
+    out = Path(out_dir)
+    cols = [c for c in ("fundamental_hz", "wavelength_um", "c1_per_um", "c2_per_um",
+                        "phi_rad", "c0_over_c2", "rotation_hz", "R") if c in table.columns]
+    stats = "".join(
+        f"<tr><th>{html.escape(c)}</th><td>{_fmt(summary[c]['mean'])} ± "
+        f"{_fmt(summary[c]['std'])} (n = {summary[c]['n']})</td></tr>"
+        for c in cols if c in summary)
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in ["recording", "status", *cols])
+    rows = []
+    for _, r in table.iterrows():
+        name = str(r["recording"])
+        link = (f"<a href='{html.escape(name)}/report.html'>{html.escape(name)}</a>"
+                if (out / name / "report.html").exists() else html.escape(name))
+        status = "ok" if r["status"] == "ok" else f"failed: {html.escape(str(r['error']))}"
+        cells = "".join(f"<td>{_fmt(r[c]) if r['status'] == 'ok' else ''}</td>" for c in cols)
+        rows.append(f"<tr><td>{link}</td><td>{status}</td>{cells}</tr>")
+    figs = "".join(
+        f"<figure><img src='{f}' alt='{f}'><figcaption>{cap}</figcaption></figure>"
+        for f, cap in (("population.png", "Distributions over the recordings (Fig. 3b, "
+                        "Suppl. Fig. 5; before/after the stimulus, Fig. 3e–g)."),
+                       ("population_modes.png", "Shape modes of every cell against s/λ, "
+                        "rotated and mirrored onto one reference (Fig. 2a)."))
+        if (out / f).exists())
+    page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>flagella population"
+            f"</title><style>{_CSS}</style></head><body>"
+            f"<h1>flagella population — {summary['n_ok']} of {summary['n_recordings']} "
+            "recordings analysed</h1>"
+            "<p>Units: µm, s; curvature 1/µm; frequencies Hz. Mean ± s.d. over the "
+            "recordings that succeeded.</p>"
+            f"<h2>Population</h2><table>{stats}</table>"
+            f"<h2>Recordings</h2><table><tr>{head}</tr>{''.join(rows)}</table>"
+            f"<h2>Figures</h2>{figs}</body></html>\n")
     return write_text(out / "report.html", page)
