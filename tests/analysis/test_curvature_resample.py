@@ -16,7 +16,7 @@ def _arc(radius, n, spacing, ccw=True):
 
 
 @given(radius=st.floats(4.0, 200.0), spacing=st.floats(0.2, 1.5), ccw=st.booleans())
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 def test_circle_has_curvature_one_over_radius_with_sign(radius, spacing, ccw):
     pts = _arc(radius, 30, spacing, ccw)[None]
     res, s, _ = resample_midlines(pts, ds_um=0.9)
