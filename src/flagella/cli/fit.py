@@ -68,8 +68,11 @@ def run(args) -> int:
     p = fit.params
     print(f"fitted: kappa {p.kappa:.3g} nN·µm², T1 {p.T1:.3g} nN·µm, T2 {p.T2:.3g} nN·µm, "
           f"psi {p.psi:.3g} rad, lambda/L {p.wavelength_over_length:.3g}, L {p.length_um:.1f} µm")
+    measured = fit.targets["rotation_hz"]
     print(f"mode distance {fit.achieved['mode_distance']:.3f}; rotation model "
-          f"{fit.achieved['rotation_hz']:.3f} Hz vs measured {fit.targets['rotation_hz']}")
+          f"{fit.achieved['rotation_hz']:.3f} Hz, measured "
+          + (f"{measured:.3f} Hz" if measured is not None else
+             "unavailable (no positions: T2 and ψ kept at their starting values)"))
     for w in fit.warnings:
         print(f"warning: {w}")
     print(f"results in {out}/ (fit.json, fit_params.toml for `flagella simulate --config`, "
