@@ -101,6 +101,24 @@ def _hermite(x0, v0, x1, v1, ta, h, times):
             + c[2][:, None, None] * x1 + c[3][:, None, None] * v1)
 
 
+def _record_step(model, x0, v0, x, f, T, t, h, *, last, t_out, x_out, jo, acc, accumulate):
+    """After a step t → t + h: velocity at the new state, power (trapezoid weights, half at
+    the last step) and the output frames inside the step by cubic Hermite interpolation.
+
+    Returns the new velocity and the index of the next output frame.
+    """
+    v = mobility(model, tangents(x), f)
+    if accumulate:
+        _power_numpy(model, x, v, T, 0.5 * h if last else h, acc)
+    tn = t + h
+    j1 = jo
+    while j1 < len(t_out) and t_out[j1] <= tn + 1e-9 * h:
+        j1 += 1
+    if j1 > jo:
+        x_out[jo:j1] = _hermite(x0, v0, x, v, t, h, t_out[jo:j1])
+    return v, j1
+
+
 def _ros2_run_numpy(model, x, i0, nsteps, h, t_out, x_out, acc, accumulate, max_strain):
     t = i0 * h
     f, T, smax = forces(model, x, t)
@@ -118,15 +136,9 @@ def _ros2_run_numpy(model, x, i0, nsteps, h, t_out, x_out, acc, accumulate, max_
         f, T, smax = forces(model, x, tn)
         if not smax <= max_strain:
             return (K.STATUS_STRAIN if np.isfinite(smax) else K.STATUS_NAN), tn, i0 + step + 1
-        v = mobility(model, tangents(x), f)
-        if accumulate:
-            _power_numpy(model, x, v, T, h if step < nsteps - 1 else 0.5 * h, acc)
-        j1 = jo
-        while j1 < len(t_out) and t_out[j1] <= tn + 1e-9 * h:
-            j1 += 1
-        if j1 > jo:
-            x_out[jo:j1] = _hermite(x0, v0, x, v, t, h, t_out[jo:j1])
-            jo = j1
+        v, jo = _record_step(model, x0, v0, x, f, T, t, h, last=step == nsteps - 1,
+                             t_out=t_out, x_out=x_out, jo=jo, acc=acc,
+                             accumulate=accumulate)
     return K.STATUS_OK, (i0 + nsteps) * h, i0 + nsteps
 
 
@@ -203,15 +215,9 @@ def _bdf2_run_numpy(model, x, xm1, xm2, nprev, i0, nsteps, h, t_out, x_out, acc,
         xm1[:] = x
         x[:] = xn
         nprev = min(nprev + 1, 2)
-        v = mobility(model, tangents(x), f)
-        if accumulate:
-            _power_numpy(model, x, v, T, h if step < nsteps - 1 else 0.5 * h, acc)
-        j1 = jo
-        while j1 < len(t_out) and t_out[j1] <= tn + 1e-9 * h:
-            j1 += 1
-        if j1 > jo:
-            x_out[jo:j1] = _hermite(x0, v0, x, v, t, h, t_out[jo:j1])
-            jo = j1
+        v, jo = _record_step(model, x0, v0, x, f, T, t, h, last=step == nsteps - 1,
+                             t_out=t_out, x_out=x_out, jo=jo, acc=acc,
+                             accumulate=accumulate)
     return K.STATUS_OK, (i0 + nsteps) * h, i0 + nsteps, nprev
 
 
