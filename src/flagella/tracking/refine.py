@@ -95,24 +95,34 @@ def _eval_nb(coefs, length, n_int, u, deriv):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
+def _basis_nb(x, n_int, b):  # pragma: no cover - compiled
+    """Uniform cubic B-spline values at x (in knot units) into b[0..3]; returns the first
+    coefficient index (clamped to the last interval)."""
+    i = int(np.floor(x))
+    if i < 0:
+        i = 0
+    elif i > n_int - 1:
+        i = n_int - 1
+    t = x - i
+    t2 = t * t
+    t3 = t2 * t
+    b[0] = (1 - t) ** 3 / 6.0
+    b[1] = (3 * t3 - 6 * t2 + 4) / 6.0
+    b[2] = (-3 * t3 + 3 * t2 + 3 * t + 1) / 6.0
+    b[3] = t3 / 6.0
+    return i
+
+
+@numba.njit(cache=True, nogil=True)
 def _design_nb(u, length, n_int):  # pragma: no cover - compiled
     h = length / n_int
     n = u.shape[0]
     A = np.zeros((n, n_int + 3))
+    b = np.empty(4)
     for j in range(n):
-        x = u[j] / h
-        i = int(np.floor(x))
-        if i < 0:
-            i = 0
-        elif i > n_int - 1:
-            i = n_int - 1
-        t = x - i
-        t2 = t * t
-        t3 = t2 * t
-        A[j, i] = (1 - t) ** 3 / 6.0
-        A[j, i + 1] = (3 * t3 - 6 * t2 + 4) / 6.0
-        A[j, i + 2] = (-3 * t3 + 3 * t2 + 3 * t + 1) / 6.0
-        A[j, i + 3] = t3 / 6.0
+        i = _basis_nb(u[j] / h, n_int, b)
+        for p in range(4):
+            A[j, i + p] = b[p]
     return A
 
 
@@ -172,19 +182,7 @@ def _normal_nb(u, y, w, length, n_int, penalty):  # pragma: no cover - compiled
     rhs = np.zeros((m, d))
     b = np.empty(4)
     for j in range(u.shape[0]):
-        x = u[j] / h
-        i = int(np.floor(x))
-        if i < 0:
-            i = 0
-        elif i > n_int - 1:
-            i = n_int - 1
-        t = x - i
-        t2 = t * t
-        t3 = t2 * t
-        b[0] = (1 - t) ** 3 / 6.0
-        b[1] = (3 * t3 - 6 * t2 + 4) / 6.0
-        b[2] = (-3 * t3 + 3 * t2 + 3 * t + 1) / 6.0
-        b[3] = t3 / 6.0
+        i = _basis_nb(u[j] / h, n_int, b)
         wj = w[j]
         for p in range(4):
             wb = wj * b[p]
