@@ -181,7 +181,9 @@ def analyze_many(
     -------
     pandas.DataFrame, the population table (also ``population.csv``).
     """
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
+
+    from flagella.distributed import dask_client
 
     out = Path(out_dir)
     names, seen = [], set()
@@ -197,15 +199,9 @@ def analyze_many(
     for p in inputs:
         if not Path(p).exists():
             raise InputError(f"{p}: no such file")
-    if getattr(args, "scheduler", None):
-        client = Client(args.scheduler)
-        cluster = None
-    else:
-        n = args.workers or min(len(inputs), os.cpu_count() or 1)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-    try:
+    with dask_client(scheduler=getattr(args, "scheduler", None),
+                     n_workers=getattr(args, "workers", None),
+                     max_workers=len(inputs)) as client:
         futs = {client.submit(_safe, worker, str(p), str(out / name), args, pure=False): name
                 for p, name in zip(inputs, names, strict=True)}
         results: dict[str, dict] = {}
@@ -215,10 +211,6 @@ def analyze_many(
                 results[futs[fut]] else "done"
             if not getattr(args, "quiet", False):
                 print(f"[{k}/{len(futs)}] {futs[fut]}: {status}", file=sys.stderr, flush=True)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     summaries = [results[n] for n in names]
     table = population_table(summaries, names)
     with atomic_path(out / "population.csv") as tmp:

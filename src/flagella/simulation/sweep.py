@@ -242,17 +242,11 @@ def run_sweep(
 
 
 def _compute(todo, rows, pdir: Path, *, scheduler, n_workers, progress, label) -> None:
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
 
-    cluster = None
-    if scheduler:
-        client = Client(scheduler)
-    else:
-        workers = n_workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-    try:
+    from flagella.distributed import dask_client
+
+    with dask_client(scheduler=scheduler, n_workers=n_workers) as client:
         nw = max(1, len(client.scheduler_info().get("workers", {})) or (n_workers or 1))
         size = max(1, min(50, math.ceil(len(todo) / (4 * nw))))
         batches = [todo[i:i + size] for i in range(0, len(todo), size)]
@@ -270,10 +264,6 @@ def _compute(todo, rows, pdir: Path, *, scheduler, n_workers, progress, label) -
                 bar.update(len(fut.result()))
         if bar is not None:
             bar.close()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 # ------------------------------------------------------------------------------- figures

@@ -1,0 +1,84 @@
+"""One way to get a Dask client: a local cluster by default, or a running scheduler.
+
+Every parallel command (``analyze`` with several inputs, ``sweep``, ``fit``) opens its
+cluster here, so the rules hold everywhere: the local cluster binds no fixed port (no
+dashboard, a random scheduler port), the worker count is validated before anything starts,
+and an unreachable ``--scheduler`` is a clear error after a bounded wait, not a traceback.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from flagella.errors import ParameterError
+
+__all__ = ["check_workers", "dask_client"]
+
+#: Seconds to wait for a ``--scheduler`` to answer before giving up.
+CONNECT_TIMEOUT_S = 10.0
+
+
+def check_workers(n_workers: int | None, *, flag: str = "--workers") -> int | None:
+    """Validate a worker count (None: choose automatically).
+
+    Raises
+    ------
+    ParameterError
+        When ``n_workers`` is not a positive integer.
+    """
+    if n_workers is None:
+        return None
+    if isinstance(n_workers, bool) or int(n_workers) != n_workers or n_workers < 1:
+        raise ParameterError(f"{flag} must be a positive integer, got {n_workers!r}")
+    return int(n_workers)
+
+
+@contextmanager
+def dask_client(
+    *, scheduler: str | None = None, n_workers: int | None = None, max_workers: int | None = None
+) -> Iterator[object]:
+    """A ``dask.distributed.Client``, closed (with its local cluster) on exit.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address of a running scheduler (``tcp://host:port``). Default: a ``LocalCluster`` of
+        single-threaded worker processes on this machine, with no dashboard and a random port.
+    n_workers : int, optional
+        Local workers (default: the number of cores, capped at ``max_workers``).
+    max_workers : int, optional
+        Upper bound for the automatic worker count (e.g. the number of tasks).
+
+    Raises
+    ------
+    ParameterError
+        A worker count that is not a positive integer, or a scheduler that does not answer
+        within ``CONNECT_TIMEOUT_S`` seconds.
+    """
+    from dask.distributed import Client, LocalCluster
+
+    n = check_workers(n_workers)
+    cluster = None
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ParameterError(
+                f"--scheduler {scheduler}: no dask scheduler answered within "
+                f"{CONNECT_TIMEOUT_S:g} s ({exc.__class__.__name__}: {exc})") from None
+    else:
+        if n is None:
+            n = os.cpu_count() or 1
+            if max_workers is not None:
+                n = max(1, min(n, int(max_workers)))
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, scheduler_port=0)
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
