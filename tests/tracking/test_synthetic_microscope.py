@@ -27,20 +27,25 @@ def _straight(length=30.0, y=20.0, x0=10.0):
     return mid, head
 
 
-def test_geometry_ridge_on_the_midline_and_head_centred():
+@pytest.mark.parametrize("y_axis", ["up", "down"])
+def test_geometry_ridge_on_the_midline_and_head_centred(y_axis):
     mid, head = _straight()
-    fr = render_frames(mid, head, pixel_size_um=P, shape=(120, 150), origin_um=(0.0, 0.0),
+    h = 120
+    fr = render_frames(mid, head, pixel_size_um=P, shape=(h, 150), origin_um=(0.0, 0.0),
                        snr=np.inf, background_level=0.0, background_unevenness=0.0,
-                       bit_depth=16)[0].astype(float)
+                       bit_depth=16, y_axis=y_axis)[0].astype(float)
+    # y of each row's centre: up the displayed image (row 0 at the top) from the bottom
+    # row, or down it from the top row (the image array's own frame)
+    y_of_row = (h - 1 - np.arange(h)) * P if y_axis == "up" else np.arange(h) * P
     # across the flagellum (columns in the middle of it) the profile peaks at y = 20 µm
     cols = np.arange(int(15 / P), int(35 / P))
     prof = fr[:, cols].mean(axis=1)
-    r = np.arange(len(prof))
-    near = np.abs(r * P - 20.0) < 1.5
-    y_centroid = (prof[near] * r[near]).sum() / prof[near].sum() * P
+    near = np.abs(y_of_row - 20.0) < 1.5
+    y_centroid = (prof[near] * y_of_row[near]).sum() / prof[near].sum()
     assert y_centroid == pytest.approx(20.0, abs=0.01)
     # the head: intensity centroid of its region at the given centre
-    yy, xx = np.mgrid[0:120, 0:150] * P
+    xx = np.broadcast_to(np.arange(150) * P, (h, 150))
+    yy = np.broadcast_to(y_of_row[:, None], (h, 150))
     box = (np.abs(xx - head[0, 0]) < 2.2) & (np.abs(yy - head[0, 1]) < 2.5)
     w = fr * box
     assert (w * yy).sum() / w.sum() == pytest.approx(head[0, 1], abs=0.01)
@@ -48,7 +53,7 @@ def test_geometry_ridge_on_the_midline_and_head_centred():
 
 def test_contrast_snr_and_taper():
     mid, head = _straight()
-    kw = dict(pixel_size_um=P, shape=(120, 150), origin_um=(0.0, 0.0),
+    kw = dict(pixel_size_um=P, shape=(120, 150), origin_um=(0.0, 0.0), y_axis="down",
               background_unevenness=0.0, contrast=0.2, background_level=0.1,
               flagellum_width_um=(0.8, 0.25), psf_sigma_um=0.3)
     clean = render_frames(mid, head, snr=np.inf, **kw)[0].astype(float) / 65535
@@ -88,7 +93,8 @@ def test_bit_depth_invert_shape_and_seed():
     inv = render_frames(syn.midlines_true_um, syn.head_um, shape=(200, 232), invert=True,
                         snr=np.inf, background_unevenness=0.0)[0].astype(float)
     o = default_origin_um(syn.midlines_true_um, syn.head_um, (200, 232))
-    hr, hc = np.round((syn.head_um[0] - o) / P).astype(int)[::-1]
+    hc, hy = np.round((syn.head_um[0] - o) / P).astype(int)
+    hr = 199 - hy  # y up the displayed image: row = H - 1 - y / pixel
     # a dark head (2.5 × the flagellar contrast 0.2) on a bright background
     assert np.median(inv) - inv[hr, hc] == pytest.approx(0.5 * 65535, rel=0.05)
 
@@ -99,9 +105,11 @@ def test_uneven_background_and_debris_are_static():
                        background_unevenness=0.4, n_debris=5).astype(float)
     diff = np.abs(fr[0] - fr[-1])
     moving = ndi.binary_dilation(diff > 50, iterations=3)
-    # outside the moving cell the frames are identical (static background and debris)
+    # outside the moving cell the frames are identical (static background and debris), up to
+    # one count where the far tail of the cell's blur rounds differently
     assert moving.mean() < 0.2
-    np.testing.assert_array_equal(fr[0][~moving], fr[-1][~moving])
+    np.testing.assert_allclose(fr[0][~moving], fr[-1][~moving], rtol=0, atol=1)
+    assert np.count_nonzero(fr[0][~moving] != fr[-1][~moving]) < 10
     lo, hi = np.percentile(fr[0][~moving], [2, 98])
     assert hi / lo > 1.3  # uneven
 

@@ -138,7 +138,8 @@ def test_head_ellipse_fit_on_a_rendered_head(angle):
     s = np.arange(0, 30, 0.3)
     mid = (hc + 2.5 * ax) + s[:, None] * ax  # a straight flagellum leaving the head
     fr = render_frames(mid[None], hc[None], pixel_size_um=p, shape=(130, 150),
-                       origin_um=(0.0, 0.0), snr=np.inf, background_unevenness=0.0)[0]
+                       origin_um=(0.0, 0.0), snr=np.inf, background_unevenness=0.0,
+                       y_axis="down")[0]  # pixel (column, row) = (x, y) / p: the steps' frame
     g = ndi.gaussian_filter(fr.astype(np.float32) - np.median(fr), 0.3 / p)
     mask = g > 0.1 * np.percentile(g, 99.9)
     lab, _ = ndi.label(mask)
@@ -182,8 +183,8 @@ def test_background_and_flat_field_are_removed():
     cell = np.zeros(fg.shape[1:], bool)
     for t in range(10):
         pts = np.concatenate([movie.syn.midlines_true_um[t], movie.syn.head_um[t:t + 1]])
-        rc = np.round((pts - movie.origin) / 0.34).astype(int)[:, ::-1]
-        cell[rc[:, 0], rc[:, 1]] = True
+        xy = np.round((pts - movie.origin) / 0.34).astype(int)
+        cell[cell.shape[0] - 1 - xy[:, 1], xy[:, 0]] = True  # y up: row = H - 1 - y / p
     cell = ndi.binary_dilation(cell, iterations=15)
     # away from the cell the foreground is flat: its median in every 20x20 tile is ~0
     sig = bg.noise_sigma * (2 * np.sqrt(np.pi) * bg.smooth_sigma_px)  # raw-pixel noise

@@ -18,10 +18,15 @@ set-up records (Methods, "Sperm motility": dark-field, 32× magnification, 500 f
 
 Geometry
 --------
-Pixel ``(row, col)`` has its *centre* at ``x = origin_um[0] + col * pixel_size_um``,
-``y = origin_um[1] + row * pixel_size_um``: x runs along columns, y along rows (so an image
-shown with row 0 at the top is the mirror image of the x–y plane with y up). The tracker
-reports coordinates in the same frame with ``origin_um = (0, 0)``.
+The scene's (x, y) plane is drawn as it would be seen on the screen, y up (``y_axis="up"``,
+the default): pixel ``(row, col)`` of an ``H``-row frame has its *centre* at
+``x = origin_um[0] + col * pixel_size_um``, ``y = origin_um[1] + (H - 1 - row) *
+pixel_size_um``, so ``origin_um`` is the centre of the bottom-left pixel and a
+counter-clockwise turn or bend of the truth is counter-clockwise on the displayed image
+(row 0 at the top). ``y_axis="down"`` draws the image array's frame instead,
+``y = origin_um[1] + row * pixel_size_um`` (origin at the top-left pixel; mirrored on the
+screen). The tracker reports coordinates in the same frames
+(:mod:`flagella.tracking.coordinates`) with ``origin_um = (0, 0)``: tracked + origin = truth.
 
 Intensities (before quantisation) are fractions of the full scale. ``snr`` is the peak
 flagellum contrast at the neck divided by the noise standard deviation at the mean
@@ -74,7 +79,9 @@ def default_origin_um(
     Returns
     -------
     ndarray, shape (2,), µm
-        Position of the centre of pixel (0, 0).
+        ``origin_um`` of :func:`render_frames`: the centre of the bottom-left pixel for
+        ``y_axis="up"``, of the top-left one for ``"down"`` (the same value: the scene is
+        centred either way).
     """
     pts = np.concatenate([np.asarray(midlines_um, float).reshape(-1, 2),
                           np.asarray(head_um, float).reshape(-1, 2)])
@@ -188,6 +195,7 @@ def iter_render_frames(
     invert: bool = False,
     chunk_frames: int = 64,
     seed: int | None = 0,
+    y_axis: str = "up",
 ) -> Iterator[np.ndarray]:
     """Render frames chunk by chunk (bounded memory); see :func:`render_frames`.
 
@@ -209,6 +217,9 @@ def iter_render_frames(
               bit_depth, contrast, background_level, read_noise_fraction)
     if chunk_frames < 1:
         raise ParameterError(f"render_frames: chunk_frames must be >= 1, got {chunk_frames}")
+    if y_axis not in ("up", "down"):
+        raise ParameterError(f"render_frames: y_axis must be 'up' or 'down', got {y_axis!r}")
+    flip_y = y_axis == "up"
     p = float(pixel_size_um)
     origin = (default_origin_um(mid, head, shape, pixel_size_um=p) if origin_um is None
               else np.asarray(origin_um, dtype=float))
@@ -254,8 +265,11 @@ def iter_render_frames(
         out = np.empty((b - a, h, w), dtype=dtype)
         for k, t in enumerate(range(a, b)):
             curve = mid[t][np.isfinite(mid[t]).all(axis=1)]
-            pts_px = (curve - origin) / p  # (x, y) in px
+            pts_px = (curve - origin) / p  # (x, y) in px: (column, row) below
             hc = (head[t] - origin) / p
+            if flip_y:  # y up the screen: row = H - 1 - y
+                pts_px[:, 1] = (h - 1) - pts_px[:, 1]
+                hc[1] = (h - 1) - hc[1]
             rows_all, cols_all, wts_all = [], [], []
             if len(pts_px) >= 2:
                 fine, u = _densify(pts_px, _SUBSAMPLE_PX)
@@ -343,6 +357,7 @@ def render_frames(
     invert: bool = False,
     chunk_frames: int = 64,
     seed: int | None = 0,
+    y_axis: str = "up",
 ) -> np.ndarray:
     """Render a tethered cell into dark-field camera frames with known ground truth.
 
@@ -392,6 +407,10 @@ def render_frames(
         Frames rendered per chunk.
     seed : int or None, default 0
         Seed of the noise and of the background field.
+    y_axis : {"up", "down"}, default "up"
+        "up": the scene's y points up the displayed image (row 0 at the top), so the truth's
+        counter-clockwise is counter-clockwise on the screen; "down": y = row (the image
+        array's frame). See the module docstring.
 
     Returns
     -------
@@ -410,7 +429,8 @@ def render_frames(
                   contrast=contrast, background_level=background_level,
                   background_unevenness=background_unevenness, flicker=flicker,
                   n_debris=n_debris, snr=snr, read_noise_fraction=read_noise_fraction,
-                  bit_depth=bit_depth, invert=invert, chunk_frames=chunk_frames, seed=seed)
+                  bit_depth=bit_depth, invert=invert, chunk_frames=chunk_frames, seed=seed,
+                  y_axis=y_axis)
     chunks = list(iter_render_frames(np.asarray(midlines_um), head_um, **kwargs))
     if not chunks:
         return np.empty((0, *shape), np.uint8 if bit_depth == 8 else np.uint16)

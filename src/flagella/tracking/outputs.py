@@ -1,15 +1,20 @@
 """Files a tracking run leaves behind (all written atomically).
 
 ``midlines.csv``
-    The project's midline CSV (``frame,point,x_um,y_um,head_x_um,head_y_um``, ``# fps=``),
-    read back by :func:`flagella.io.midlines.read_recording`.
+    The project's midline CSV (``frame,point,x_um,y_um,head_x_um,head_y_um``), read back
+    by :func:`flagella.io.midlines.read_recording`.
 ``tracking.nc``
     xarray Dataset (h5netcdf): ``midline_um (frame, point, xy)``, ``head_um (frame, xy)``,
-    ``tether_um (xy)``, the per-frame quality columns; units in ``attrs``.
+    ``tether_um (xy)``, the per-frame quality columns; units in ``attrs``, the coordinate
+    frame in the attributes ``y_axis``, ``coordinates`` and ``signs``.
 ``quality.csv``
     One row per frame: ``frame, tracked, reason, tracked_length_um, threshold, ...``.
+``tracking_summary.json``
+    What was tracked (source, frames, fps, pixel size, tether) and the coordinate frame of
+    every file here (``y_axis``, ``coordinates``, ``signs``, one line per column).
 ``tracking_contact_sheet.png``
-    Twelve frames spread over the recording with midline, head and tether drawn.
+    Twelve frames spread over the recording with midline, head and tether drawn, a legend
+    and a 10 µm scale bar.
 ``tracking_overlay.gif``
     The first frames (up to 50) with the midline drawn, played at 50 frames/s (10× slow
     motion for a 500 frames/s recording: GIF cannot show 2 ms frames).
@@ -22,10 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from flagella.io.atomic import atomic_path, write_text
+from flagella.io.atomic import atomic_path, write_json, write_text
 from flagella.io.midlines import write_midline_csv
+from flagella.tracking.coordinates import coordinates_text, signs_text, um_to_pixel
 
-__all__ = ["write_tracking_outputs", "tracking_dataset"]
+__all__ = ["write_tracking_outputs", "tracking_dataset", "tracking_summary"]
 
 
 def tracking_dataset(result):
@@ -36,6 +42,7 @@ def tracking_dataset(result):
     q = result.quality
     n_t, n_p, _ = rec.midlines_um.shape
     fps = float(rec.fps)
+    y_axis = str(rec.meta.get("y_axis", "up"))
     ds = xr.Dataset(
         {
             "midline_um": (("frame", "point", "xy"), rec.midlines_um,
@@ -67,7 +74,11 @@ def tracking_dataset(result):
             "pixel_size_um": float(rec.meta.get("pixel_size_um", np.nan)),
             "n_tracked": int(rec.meta.get("n_tracked", 0)),
             "source": str(rec.source),
-            "coordinates": str(rec.meta.get("coordinates", "")),
+            "y_axis": y_axis,
+            "coordinates": str(rec.meta.get("coordinates", coordinates_text(y_axis))),
+            "signs": str(rec.meta.get("signs", signs_text(y_axis))),
+            "image_height_px": int(rec.meta.get("image_shape", (0, 0))[0]),
+            "image_width_px": int(rec.meta.get("image_shape", (0, 0))[1]),
             "software": "flagella.tracking",
         },
     )
@@ -84,18 +95,37 @@ def _display(frame: np.ndarray, invert: bool) -> np.ndarray:
     return np.sqrt(np.clip((f - lo) / max(hi - lo, 1e-9), 0, 1))
 
 
+def _to_px(result):
+    """µm (the result's frame) → (column, row) of the frames."""
+    rec = result.recording
+    kw = {"pixel_size_um": float(rec.meta["pixel_size_um"]),
+          "height_px": int(next(iter(result.snapshots.values())).shape[0]),
+          "y_axis": str(rec.meta.get("y_axis", "up"))}
+    return lambda xy: um_to_pixel(xy, **kw)
+
+
+def _scale_bar_um(width_um: float) -> float:
+    """A round bar length about a fifth of the panel width, µm."""
+    for v in (50.0, 20.0, 10.0, 5.0, 2.0, 1.0):
+        if v <= 0.3 * width_um:
+            return v
+    return 0.5
+
+
 def _contact_sheet(result, path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
     rec = result.recording
     p = float(rec.meta["pixel_size_um"])
     invert = bool(rec.meta.get("invert", False))
+    to_px = _to_px(result)
     n_t = rec.n_frames
     want = np.unique(np.linspace(0, n_t - 1, min(n_t, 12)).round().astype(int))
     idx = [int(t) for t in want if int(t) in result.snapshots] or sorted(result.snapshots)[:12]
     h, w = result.snapshots[idx[0]].shape
-    allp = rec.midlines_um[np.isfinite(rec.midlines_um).all(axis=2)] / p
+    allp = to_px(rec.midlines_um[np.isfinite(rec.midlines_um).all(axis=2)])
     if len(allp):
         pad = 15
         c0 = int(max(np.floor(allp[:, 0].min()) - pad, 0))
@@ -104,11 +134,14 @@ def _contact_sheet(result, path: Path) -> None:
         r1 = int(min(np.ceil(allp[:, 1].max()) + pad, h))
     else:
         r0, r1, c0, c1 = 0, h, 0, w
+    bar_um = _scale_bar_um((c1 - c0) * p)
     n = max(len(idx), 1)
     cols = min(4, n)
     rows = int(np.ceil(n / cols))
-    fig = Figure(figsize=(3.2 * cols, 3.0 * rows), dpi=100)
+    fig = Figure(figsize=(3.2 * cols, 3.0 * rows + 0.5), dpi=100)
     FigureCanvasAgg(fig)
+    tether_px = (to_px(rec.tether_um) if rec.tether_um is not None
+                 and np.isfinite(rec.tether_um).all() else None)
     for k, t in enumerate(idx):
         ax = fig.add_subplot(rows, cols, k + 1)
         ax.imshow(_display(result.snapshots[t], invert), cmap="gray", vmin=0, vmax=1,
@@ -118,18 +151,34 @@ def _contact_sheet(result, path: Path) -> None:
         m = rec.midlines_um[t]
         ok = np.isfinite(m).all(axis=1)
         if ok.any():
-            ax.plot(m[ok, 0] / p, m[ok, 1] / p, "-", color="tab:red", lw=0.8)
-            ax.plot(rec.head_um[t, 0] / p, rec.head_um[t, 1] / p, "o", ms=3,
-                    color="tab:cyan")
-        if rec.tether_um is not None and np.isfinite(rec.tether_um).all():
-            ax.plot(rec.tether_um[0] / p, rec.tether_um[1] / p, "x", ms=5, color="gold")
+            mp = to_px(m[ok])
+            hp = to_px(rec.head_um[t])
+            ax.plot(mp[:, 0], mp[:, 1], "-", color="tab:red", lw=0.8)
+            ax.plot(hp[0], hp[1], "o", ms=3, color="tab:cyan")
+        if tether_px is not None:
+            ax.plot(tether_px[0], tether_px[1], "x", ms=5, color="gold")
+        # scale bar, bottom left, with a dark outline so it shows on any background
+        x0 = c0 + 0.06 * (c1 - c0)
+        y0 = r1 - 0.08 * (r1 - r0)
+        ax.plot([x0, x0 + bar_um / p], [y0, y0], "-", color="white", lw=2.5,
+                solid_capstyle="butt")
+        ax.text(x0 + 0.5 * bar_um / p, y0 - 0.03 * (r1 - r0), f"{bar_um:g} µm",
+                color="white", fontsize=6, ha="center", va="bottom")
         row = result.quality.iloc[t]
         label = f"frame {t}" + ("" if row["tracked"] else f": {row['reason'][:28]}")
         ax.set_title(label, fontsize=7)
         ax.set_xticks([])
         ax.set_yticks([])
+    handles = [Line2D([], [], color="tab:red", lw=1.2, label="tracked midline (neck → tip)"),
+               Line2D([], [], color="tab:cyan", marker="o", ls="", ms=4, label="head centre"),
+               Line2D([], [], color="gold", marker="x", ls="", ms=6,
+                      label=f"tether point ({rec.meta.get('tether_method', 'estimated')})")]
+    frame = ("y up the image: signs as seen here" if rec.meta.get("y_axis", "up") == "up"
+             else "y down the image: signs mirrored")
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False,
+               title=f"image as displayed (row 0 at the top); {frame}", title_fontsize=7)
     fig.suptitle(result.summary(), fontsize=8)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.07, 1, 0.97))
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
 
@@ -138,12 +187,13 @@ def _overlay_gif(result, path: Path) -> None:
     from PIL import Image, ImageDraw
 
     rec = result.recording
-    p = float(rec.meta["pixel_size_um"])
     invert = bool(rec.meta.get("invert", False))  # dark cells are shown bright
+    to_px = _to_px(result)
     idx = sorted(result.snapshots)[:50]
     idx = [t for t in idx if t < 50] or sorted(result.snapshots)[:1]
     h, w = result.snapshots[idx[0]].shape
-    pts = [rec.midlines_um[t][np.isfinite(rec.midlines_um[t]).all(axis=1)] / p for t in idx]
+    pts = [to_px(rec.midlines_um[t][np.isfinite(rec.midlines_um[t]).all(axis=1)])
+           for t in idx]
     pts = [q for q in pts if len(q)]
     if pts:
         allp = np.concatenate(pts)
@@ -166,16 +216,62 @@ def _overlay_gif(result, path: Path) -> None:
         m = rec.midlines_um[t]
         ok = np.isfinite(m).all(axis=1)
         if ok.sum() >= 2:
-            xy = [((x / p - c0 + 0.5) * scale, (y / p - r0 + 0.5) * scale)
-                  for x, y in m[ok]]
+            xy = [((x - c0 + 0.5) * scale, (y - r0 + 0.5) * scale)
+                  for x, y in to_px(m[ok])]
             draw.line(xy, fill=(255, 40, 40), width=1)
-            hx, hy = rec.head_um[t] / p
+            hx, hy = to_px(rec.head_um[t])
             hx, hy = (hx - c0 + 0.5) * scale, (hy - r0 + 0.5) * scale
             draw.ellipse([hx - 2, hy - 2, hx + 2, hy + 2], outline=(0, 220, 255))
         images.append(im.convert("P", palette=Image.ADAPTIVE))
     with atomic_path(path) as tmp:
         images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
                        duration=20, loop=0)
+
+
+def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
+    """What ``tracking_summary.json`` holds: the run in numbers and the coordinate frame.
+
+    Parameters
+    ----------
+    result : TrackingResult
+    files : dict of str to Path, optional
+        The files written beside it (names only are recorded).
+
+    Returns
+    -------
+    dict
+        ``source, n_frames, n_tracked, fps, pixel_size_um, image_shape_px, invert, y_axis,
+        coordinates, signs, tether_um, tether_method, mean_tracked_length_um, columns,
+        files``.
+    """
+    rec = result.recording
+    q = result.quality
+    y_axis = str(rec.meta.get("y_axis", "up"))
+    lengths = q.loc[q["tracked"], "tracked_length_um"]
+    frame = f"µm, {coordinates_text(y_axis)}"
+    return {
+        "source": str(rec.source),
+        "n_frames": int(rec.n_frames),
+        "n_tracked": int(result.n_tracked),
+        "fps": float(rec.fps),
+        "pixel_size_um": float(rec.meta.get("pixel_size_um", np.nan)),
+        "image_shape_px": [int(v) for v in rec.meta.get("image_shape", ())],
+        "invert": bool(rec.meta.get("invert", False)),
+        "y_axis": y_axis,
+        "coordinates": coordinates_text(y_axis),
+        "signs": signs_text(y_axis),
+        "tether_um": [float(v) for v in np.asarray(rec.tether_um, float)],
+        "tether_method": str(rec.meta.get("tether_method", "")),
+        "mean_tracked_length_um": float(lengths.mean()) if len(lengths) else None,
+        "columns": {
+            "midlines.csv frame, point": "frame index (0 first), point index (0 at the neck)",
+            "midlines.csv x_um, y_um": f"midline point, {frame}",
+            "midlines.csv head_x_um, head_y_um": "head centre, same frame",
+            "quality.csv head_x_um, head_y_um": "head centre, same frame",
+            "tracking.nc midline_um, head_um, tether_um": "same frame (xy = x, y)",
+        },
+        "files": sorted(Path(v).name for v in (files or {}).values()),
+    }
 
 
 def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path]:
@@ -189,7 +285,8 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path
     Returns
     -------
     dict of str to Path
-        Keys ``midlines``, ``netcdf``, ``quality``, ``contact_sheet``, ``overlay``.
+        Keys ``midlines``, ``netcdf``, ``quality``, ``summary``, ``contact_sheet``,
+        ``overlay``.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -198,6 +295,7 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path
         "midlines": out / "midlines.csv",
         "netcdf": out / "tracking.nc",
         "quality": out / "quality.csv",
+        "summary": out / "tracking_summary.json",
         "contact_sheet": out / "tracking_contact_sheet.png",
         "overlay": out / "tracking_overlay.gif",
     }
@@ -212,4 +310,5 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path
     else:
         paths.pop("contact_sheet")
         paths.pop("overlay")
+    write_json(paths["summary"], tracking_summary(result, paths))
     return paths

@@ -7,8 +7,11 @@ optionally in worker processes over contiguous segments. A last pass flags frame
 shorter than the median, estimates the tether point and checks that enough frames were
 tracked.
 
-Coordinates: x = column · pixel size, y = row · pixel size, origin at the centre of pixel
-(0, 0) (the image's own frame; see :mod:`flagella.synthetic.microscope`).
+Coordinates (:mod:`flagella.tracking.coordinates`): x = column · pixel size and, by default
+(``y_axis="up"``), y = (H − 1 − row) · pixel size, up the displayed image, so that rotation
+and curvature have the signs seen on the screen (counter-clockwise positive);
+``y_axis="down"`` keeps the image array's own frame (y = row · pixel size). Head, tether,
+midlines and the quality table's head columns are all in the chosen frame.
 """
 
 from __future__ import annotations
@@ -26,6 +29,13 @@ from flagella.errors import InputError, ParameterError, TrackingError
 from flagella.io.recording import Recording
 from flagella.io.video import ArraySource, FFmpegSource, VideoSource, open_video
 from flagella.tracking.background import Background, estimate_background, sample_indices
+from flagella.tracking.coordinates import (
+    check_y_axis,
+    coordinates_text,
+    direction_to_um,
+    pixel_to_um,
+    signs_text,
+)
 from flagella.tracking.frame import FrameResult, FrameTracker
 from flagella.tracking.head import estimate_tether
 from flagella.tracking.params import TrackingParams
@@ -46,7 +56,9 @@ class TrackingResult:
     recording : Recording
         ``midlines_um`` (T, N, 2) µm, neck first, NaN-padded (and NaN for untracked frames);
         ``head_um`` (T, 2); ``tether_um`` (2,); ``fps``; ``meta`` with ``pixel_size_um``,
-        ``n_tracked``, ``n_frames``, ``image_shape``, ``invert``, ``params``.
+        ``n_tracked``, ``n_frames``, ``image_shape``, ``invert``, ``params``, ``y_axis``,
+        ``coordinates`` and ``signs`` (what the frame is, what positive Ω and curvature
+        mean on the screen).
     quality : pandas.DataFrame
         One row per frame: ``frame, tracked, reason, tracked_length_um, threshold`` and
         ``head_x_um, head_y_um, n_points, snr, tip_extension_um``.
@@ -57,6 +69,7 @@ class TrackingResult:
         Raw frames kept for the QC images (a few spread over the recording + the first
         ~50).
     source_name : str
+        The recording's name as given (its path), used in messages.
     """
 
     recording: Recording
@@ -71,14 +84,21 @@ class TrackingResult:
         """Number of tracked frames."""
         return int(self.quality["tracked"].sum())
 
+    @property
+    def y_axis(self) -> str:
+        """``"up"`` or ``"down"``: the direction of the y coordinate on the displayed image."""
+        return str(self.recording.meta.get("y_axis", "up"))
+
     def summary(self) -> str:
-        """One line: frames tracked and mean tracked length."""
+        """One line: frames tracked, mean tracked length, the coordinate frame."""
         q = self.quality
         lengths = q.loc[q["tracked"], "tracked_length_um"]
         mean_len = float(lengths.mean()) if len(lengths) else float("nan")
+        frame = ("y up the image: signs as seen on the screen" if self.y_axis == "up" else
+                 "y down the image (array frame): signs mirrored on the screen")
         return (f"{self.source_name}: tracked {self.n_tracked}/{len(q)} frames "
                 f"({100 * self.n_tracked / max(len(q), 1):.1f} %), mean tracked length "
-                f"{mean_len:.1f} µm")
+                f"{mean_len:.1f} µm; {frame}")
 
 
 def _prefetch(chunks):
@@ -156,8 +176,21 @@ def _progress_bar(total: int, enabled: bool, name: str):
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=f"tracking {os.path.basename(name)}", unit="frame",
+    return tqdm(total=total, desc=f"tracking {_display_name(name)}", unit="frame",
                 file=sys.stderr, leave=False)
+
+
+def _display_name(name: str) -> str:
+    """The recording's name for progress lines: the path relative to the working folder
+    when it is inside it (so ``a/cell.tif`` and ``b/cell.tif`` differ), else as given."""
+    text = str(name)
+    if text.startswith("<"):
+        return text
+    try:
+        rel = os.path.relpath(text)
+    except ValueError:  # another drive (Windows)
+        return text
+    return rel if not rel.startswith("..") else text
 
 
 def track_video(
@@ -169,6 +202,7 @@ def track_video(
     head_side: str | None = None,
     params: TrackingParams | None = None,
     progress: bool = True,
+    y_axis: str = "up",
 ) -> TrackingResult:
     """Track a tethered cell through a recording.
 
@@ -187,6 +221,11 @@ def track_video(
     params : TrackingParams, optional
     progress : bool
         Show a progress bar on stderr.
+    y_axis : {"up", "down"}, default "up"
+        Direction of the y coordinate on the displayed image (row 0 at the top). "up":
+        y = (H − 1 − row) · pixel size, so rotation and curvature come out as seen on the
+        screen (counter-clockwise positive); "down": y = row · pixel size, the image
+        array's frame (mirrored on the screen). ``params.tether_um`` is read in this frame.
 
     Returns
     -------
@@ -201,6 +240,7 @@ def track_video(
         message lists the reasons and the first frame of each.
     """
     params = params or TrackingParams()
+    check_y_axis(y_axis)
     if head_side is not None and head_side not in ("left", "right", "top", "bottom"):
         raise ParameterError(
             f"head_side must be one of left, right, top, bottom or None, got {head_side!r}"
@@ -208,7 +248,7 @@ def track_video(
     own = not isinstance(path_or_source, VideoSource)
     source = open_video(path_or_source) if own else path_or_source
     try:
-        return _track(source, pixel_size_um, fps, invert, head_side, params, progress)
+        return _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis)
     finally:
         if own:
             source.close()
@@ -223,6 +263,7 @@ def track_frames(
     head_side: str | None = None,
     params: TrackingParams | None = None,
     progress: bool = False,
+    y_axis: str = "up",
 ) -> TrackingResult:
     """:func:`track_video` for an in-memory stack of frames.
 
@@ -239,10 +280,10 @@ def track_frames(
     """
     src = ArraySource(frames_uint, fps=fps, pixel_size_um=pixel_size_um)
     return track_video(src, pixel_size_um=pixel_size_um, fps=fps, invert=invert,
-                       head_side=head_side, params=params, progress=progress)
+                       head_side=head_side, params=params, progress=progress, y_axis=y_axis)
 
 
-def _track(source, pixel_size_um, fps, invert, head_side, params, progress):
+def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis):
     p, f = _resolve(source, pixel_size_um, fps)
     n = source.n_frames
     if n < 1:
@@ -326,7 +367,7 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress):
     finally:
         if bar is not None:
             bar.close()
-    return _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px)
+    return _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, y_axis)
 
 
 def _track_parallel(source, bg, params, p, shape, head_side, neck_px, exp_area, exp_len,
@@ -375,7 +416,7 @@ def _reason_summary(results: list[FrameResult]) -> str:
     return "; ".join(parts)
 
 
-def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px):
+def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, y_axis):
     n = len(results)
     name = source.name
     lengths = np.array([r.length_px * p if r.tracked else np.nan for r in results])
@@ -398,12 +439,13 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px):
     mid = np.full((n, n_pts, 2), np.nan)
     head = np.full((n, 2), np.nan)
     axis = np.full((n, 2), np.nan)
+    to_um = {"pixel_size_um": p, "height_px": int(shape[0]), "y_axis": y_axis}
     for r in results:
         if r.tracked:
-            m = r.midline_px * p
+            m = pixel_to_um(r.midline_px, **to_um)
             mid[r.index, : len(m)] = m
-            head[r.index] = r.head_px * p
-            axis[r.index] = r.axis
+            head[r.index] = pixel_to_um(r.head_px, **to_um)
+            axis[r.index] = direction_to_um(r.axis, y_axis=y_axis)
     if params.tether_um is not None:
         tether = np.asarray(params.tether_um, float)
         tether_method = "given"
@@ -437,7 +479,9 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px):
         "noise_sigma": float(bg.noise_sigma),
         "params": params.to_dict(),
         "source": name,
-        "coordinates": "x = column * pixel_size_um, y = row * pixel_size_um (image frame)",
+        "y_axis": y_axis,
+        "coordinates": coordinates_text(y_axis),
+        "signs": signs_text(y_axis),
     }
     rec = Recording(fps=f, midlines_um=mid, head_um=head, tether_um=tether, source=name,
                     meta=meta)
