@@ -38,6 +38,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="arclength spacing of kymograph columns, µm (0.9)")
     p.add_argument("--pixel-size-um", type=float, help="video: µm per pixel, if not in metadata")
     p.add_argument("--invert", action="store_true", help="video: dark flagellum on bright")
+    p.add_argument("--y-axis", choices=("up", "down"), default="up",
+                   help="video: direction of y on the displayed image; up (default): "
+                   "rotation and curvature as seen on the screen; down: the image array's "
+                   "frame (signs mirrored)")
     p.add_argument("--no-report", action="store_true", help="skip report.html and figures")
     p.add_argument("--no-theory", action="store_true", help="skip the theory predictions")
     p.add_argument("--scheduler", help="several inputs: address of a Dask scheduler to use")
@@ -74,9 +78,10 @@ def load_input(path: str | Path, args, say) -> tuple:
             from flagella.tracking import track_video
         except ImportError as exc:  # pragma: no cover - tracking is part of the package
             raise InputError(f"{path}: video input needs the tracking module ({exc})") from None
-        say(f"tracking {path.name}")
+        say(f"tracking {path}")
         tracking = track_video(path, pixel_size_um=args.pixel_size_um, fps=args.fps,
-                               invert=args.invert, progress=not args.quiet)
+                               invert=args.invert, progress=not args.quiet,
+                               y_axis=getattr(args, "y_axis", "up"))
         rec = tracking.recording
     else:
         rec = read_recording(path, fps=args.fps)
@@ -110,10 +115,17 @@ def analyze_one(path: str, out: str, args) -> dict:
     if tracking is not None:
         from flagella.tracking import write_tracking_outputs
 
+        _add_frame(res.summary, tracking)
         write_tracking_outputs(tracking, Path(out) / "tracking")
     say("writing outputs" + ("" if args.no_report else " and report"))
     write_analysis_outputs(res, out, report=not args.no_report)
     return res.summary
+
+
+def _add_frame(summary: dict, tracking) -> None:
+    """Say in the summary which frame a tracked video's signs are in."""
+    meta = tracking.recording.meta
+    summary["coordinates"] = {k: meta.get(k) for k in ("y_axis", "coordinates", "signs")}
 
 
 def _add_theory(res, say):

@@ -19,7 +19,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(TIFF/OME-TIFF stack, AVI/MP4/..., folder of numbered images, ND2) and write "
         "midlines.csv, tracking.nc, quality.csv, tracking_contact_sheet.png and "
         "tracking_overlay.gif into --out. Pixel size and frame rate come from the file's "
-        "metadata unless given.",
+        "metadata unless given. Coordinates: x = column · pixel size and y up the displayed "
+        "image, so rotation and curvature have the signs seen on the screen "
+        "(counter-clockwise positive); --y-axis down keeps the image array's frame.",
     )
     p.add_argument("video", metavar="VIDEO", help="recording (file or folder of images)")
     p.add_argument("--out", required=True, help="output folder")
@@ -33,6 +35,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--threshold", choices=("adaptive", "search"),
                    help="binarisation: noise-based hysteresis (default) or the paper's search")
     p.add_argument("--workers", type=int, help="worker processes (default 1)")
+    p.add_argument("--y-axis", choices=("up", "down"), default="up",
+                   help="direction of y on the displayed image: up (default; rotation and "
+                   "curvature as seen on the screen, y = (height − 1 − row) · pixel size) "
+                   "or down (the image array's frame, y = row · pixel size: signs mirrored)")
     p.add_argument("--params", help="TOML file with [tracking] parameters")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -57,7 +63,7 @@ def run(args) -> int:
         params = replace(params, **changes)
     result = track_video(args.video, pixel_size_um=args.pixel_size_um, fps=args.fps,
                          invert=args.invert, head_side=args.head_side, params=params,
-                         progress=not args.quiet)
+                         progress=not args.quiet, y_axis=args.y_axis)
     paths = write_tracking_outputs(result, Path(args.out))
     print(result.summary())
     print(f"outputs in {args.out}/ ({', '.join(p.name for p in paths.values())})")
