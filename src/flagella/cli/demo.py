@@ -3,12 +3,19 @@
 The demo renders a synthetic dark-field video of a tethered sperm (known beat, known
 rotation), tracks it, analyses the tracked midlines like a real recording, adds the
 theory's predictions, writes the report and prints the recovered values beside the truth.
+
+The video (1.1 GB for the default 12 s) is rendered into a temporary folder beside
+``--out`` and removed as soon as it is tracked, unless ``--keep-video`` asks for it
+(``DIR/input/demo.tif``). At the end the demo lists every file it wrote with its size.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
+import sys
+import tempfile
 from pathlib import Path
 
 from flagella.cli._common import progress_printer
@@ -17,6 +24,21 @@ __all__ = ["register", "run"]
 
 #: Frame size of the demo video (H, W) in pixels at 0.34 µm per pixel (non-square).
 DEMO_SHAPE = (288, 320)
+_FPS = 500.0
+
+
+def video_bytes(duration_s: float) -> int:
+    """Size in bytes of the demo's 16-bit video of ``duration_s`` seconds (pixel data)."""
+    return int(round(duration_s * _FPS)) * DEMO_SHAPE[0] * DEMO_SHAPE[1] * 2
+
+
+def human_size(n_bytes: float) -> str:
+    """``1234567`` → ``'1.2 MB'`` (decimal units)."""
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if n_bytes < 1000 or unit == "TB":
+            return f"{n_bytes:.0f} {unit}" if unit == "B" else f"{n_bytes:.1f} {unit}"
+        n_bytes /= 1000.0
+    return f"{n_bytes:.1f} TB"  # pragma: no cover
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,11 +56,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration-s", type=float, default=12.0, help="length of the recording, s")
     p.add_argument("--from-midlines", action="store_true",
                    help="skip the video: analyse the synthetic midlines directly (faster)")
+    p.add_argument("--keep-video", action="store_true",
+                   help="keep the rendered video as DIR/input/demo.tif (16-bit TIFF, about "
+                   "92 MB per second of recording; by default it is rendered into a "
+                   "temporary folder and removed once tracked)")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
 
 
-def _video(syn, path: Path, say) -> Path:
+def _video(syn, path: Path, say, *, progress: bool) -> Path:
     import numpy as np
 
     from flagella.synthetic.microscope import default_origin_um, iter_render_frames, write_tiff
@@ -46,11 +72,68 @@ def _video(syn, path: Path, say) -> Path:
     origin = default_origin_um(syn.midlines_true_um, syn.head_um, DEMO_SHAPE,
                                pixel_size_um=0.34)
     n = len(syn.time_s)
-    say(f"rendering {n} frames of {DEMO_SHAPE[1]}×{DEMO_SHAPE[0]} pixels (dark field, SNR 10)")
+    say(f"rendering {n} frames of {DEMO_SHAPE[1]}×{DEMO_SHAPE[0]} pixels (dark field, SNR 10) "
+        f"into {path} ({human_size(video_bytes(n / _FPS))})")
     frames = iter_render_frames(syn.midlines_true_um, syn.head_um, shape=DEMO_SHAPE,
                                 pixel_size_um=0.34, origin_um=origin, seed=2)
-    return write_tiff(path, frames, pixel_size_um=0.34, fps=500.0, shape=(n, *DEMO_SHAPE),
+    if progress:
+        frames = _with_progress(frames, n)
+    return write_tiff(path, frames, pixel_size_um=0.34, fps=_FPS, shape=(n, *DEMO_SHAPE),
                       dtype=np.uint16)
+
+
+def _with_progress(chunks, n_frames: int):
+    """Pass chunks of frames through, advancing a progress bar on stderr."""
+    from tqdm import tqdm
+
+    with tqdm(total=n_frames, desc="rendering demo video", unit="frame", file=sys.stderr,
+              leave=False) as bar:
+        for chunk in chunks:
+            yield chunk
+            bar.update(len(chunk))
+
+
+def _track_demo_video(syn, out: Path, *, keep: bool, say, quiet: bool):
+    """Render, track; the video kept in ``out/input`` or removed afterwards."""
+    from dataclasses import replace
+
+    from flagella.tracking import track_video
+
+    if keep:
+        (out / "input").mkdir(parents=True, exist_ok=True)
+        video = _video(syn, out / "input" / "demo.tif", say, progress=not quiet)
+        say(f"tracking {video}")
+        return track_video(video, progress=not quiet)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.demo-video-", dir=out.parent))
+    try:
+        video = _video(syn, tmp / "demo.tif", say, progress=not quiet)
+        say(f"tracking {video}")
+        result = track_video(video, progress=not quiet)
+        # the file is gone once tracked: name the recording for what it was
+        name = "flagella demo: synthetic video (not kept; --keep-video keeps it)"
+        result.recording = replace(result.recording, source=name,
+                                   meta={**result.recording.meta, "source": name})
+        result.source_name = name
+        return result
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+        say(f"removed the temporary video {tmp / 'demo.tif'} (--keep-video keeps it)")
+
+
+def written_files(out: Path) -> list[tuple[Path, int]]:
+    """Every visible file under ``out`` with its size in bytes, sorted by path."""
+    files = [f for f in out.rglob("*") if f.is_file()
+             and not any(part.startswith(".") for part in f.relative_to(out).parts)]
+    return [(f, f.stat().st_size) for f in sorted(files)]
+
+
+def _print_written(out: Path) -> None:
+    files = written_files(out)
+    total = sum(size for _, size in files)
+    print(f"wrote {len(files)} files, {human_size(total)}, into {out}/:")
+    for f, size in files:
+        print(f"  {str(f.relative_to(out)):<44} {human_size(size):>9}")
 
 
 def run(args) -> int:
@@ -75,19 +158,21 @@ def run(args) -> int:
             write_midline_csv(stage / "midlines.csv", rec.midlines_um, fps=rec.fps,
                               head_um=syn.head_um)
     else:
-        from flagella.tracking import track_video, write_tracking_outputs
-
-        syn = synthetic_recording(demo_beat(), duration_s=args.duration_s, fps=500.0,
+        syn = synthetic_recording(demo_beat(), duration_s=args.duration_s, fps=_FPS,
                                   point_spacing_um=0.3, seed=1)
-        (out / "input").mkdir(parents=True, exist_ok=True)
-        video = _video(syn, out / "input" / "demo.tif", say)
-        say(f"tracking {video}")
-        tracking = track_video(video, progress=not args.quiet)
+        tracking = _track_demo_video(syn, out, keep=args.keep_video, say=say,
+                                     quiet=args.quiet)
         rec = tracking.recording
     res = add_predictions(analyze(rec, progress=say))
+    if tracking is not None:
+        meta = tracking.recording.meta
+        res.summary["coordinates"] = {k: meta.get(k) for k in ("y_axis", "coordinates",
+                                                               "signs")}
     say("writing outputs and report")
     paths = write_analysis_outputs(res, out)
     if tracking is not None:
+        from flagella.tracking import write_tracking_outputs
+
         write_tracking_outputs(tracking, out / "tracking")
     s = res.summary
     sp = res.spectrograms[res.reference_s0_um]
@@ -116,5 +201,6 @@ def run(args) -> int:
           f"{pred.get('balance_midlines', float('nan')):.3f}; straight-rod balance (S7) "
           f"{pred['exact']:.3f}; corrected closed form {pred['corrected']:.3f}; eq. 4 as "
           f"printed {pred['eq4']:.3f}; measured mean {s['rotation_hz']['mean']:.3f}")
+    _print_written(out)
     print(f"report: {paths['report'].resolve()}")
     return 0
