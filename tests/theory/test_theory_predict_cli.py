@@ -87,7 +87,52 @@ def test_cli_table_and_output_file(capsys, tmp_path):
     assert main([*ARGS, "--output", str(path)]) == 0
     text = capsys.readouterr().out
     assert "rotation_hz_exact" in text and "Hz" in text and "nN·µm" in text
-    assert json.loads(path.read_text())["length_um"] == 40.0
+    saved = json.loads(path.read_text())
+    assert saved["length_um"] == 40.0
+    assert saved["recommended"] == {"rotation": "rotation_hz_balance",
+                                    "torque": "torque_exact_nN_um"}
+
+
+def test_cli_table_says_which_estimate_to_trust(capsys):
+    assert main(ARGS) == 0
+    lines = capsys.readouterr().out.splitlines()
+    marked = [ln for ln in lines if "<- recommended" in ln]
+    assert len(marked) == 2
+    omega_line = next(ln for ln in marked if "recommended Ω" in ln)
+    torque_line = next(ln for ln in marked if "recommended torque" in ln)
+    # the instantaneous torque balance (confirmed by the filament simulation,
+    # test_theory_balance.py) and the exact RFT torque
+    assert omega_line.split()[0] == "rotation_hz_balance"
+    assert float(omega_line.split()[1]) == pytest.approx(predict_rotation(**PAR)["balance"],
+                                                         rel=1e-5)
+    assert torque_line.split()[0] == "torque_exact_nN_um"
+    assert float(torque_line.split()[1]) == pytest.approx(
+        rft_small_curvature(**PAR).torque_nN_um, rel=1e-5)
+    why = " ".join(lines[lines.index(next(ln for ln in lines
+                                          if ln.startswith("Recommended:"))):])
+    assert "straight rod" in why and "simulation" in why
+
+
+def test_cli_echoes_the_drag_in_the_unit_it_takes(capsys):
+    assert main([*ARGS, "--xi-par", "1.38"]) == 0
+    text = capsys.readouterr().out
+    row = next(ln for ln in text.splitlines() if ln.strip().startswith("xi_par"))
+    assert row.split()[:3] == ["xi_par_fNs_per_um2", "1.38", "fN·s/µm²"]
+    assert "nN·s/µm²" not in text
+    assert main([*ARGS, "--xi-par", "1.38", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["xi_par_fNs_per_um2"] == pytest.approx(1.38, rel=1e-12)
+    assert out["xi_par_nNs_per_um2"] == pytest.approx(1.38e-6, rel=1e-12)
+
+
+def test_cli_help_is_plain_text_and_names_the_recommended_estimate(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["theory", "--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    assert "``" not in text and ":func:" not in text and ":mod:" not in text
+    assert "Recommended" in text and "rotation_hz_balance" in text
+    assert "fN·s/µm²" in text
 
 
 @pytest.mark.parametrize("flag,value", [("--length-um", "0"), ("--wavelength-um", "-3"),
