@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 import xarray as xr
 
 from flagella.io.midlines import read_recording
@@ -36,3 +37,29 @@ def test_outputs_round_trip(default_tracked, tmp_path):
     assert paths["overlay"].read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     # nothing half-written is left behind
     assert not [f for f in (tmp_path / "out").iterdir() if f.name.startswith(".")]
+
+
+def test_contact_sheet_has_a_legend_a_scale_bar_and_lines_on_the_cell(default_tracked):
+    from flagella.tracking.outputs import contact_sheet_figure
+
+    result, _ = default_tracked
+    fig = contact_sheet_figure(result)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[0].startswith("tracked midline") and labels[1] == "head centre"
+    assert labels[2].startswith("tether point")
+    for ax in fig.axes:
+        bars = [ln for ln in ax.get_lines() if ln.get_label().startswith("_scale bar")]
+        assert len(bars) == 1
+        x = bars[0].get_xdata()
+        stated = float(bars[0].get_label().split()[2])  # µm
+        assert f"{stated:g} µm" in [t.get_text() for t in ax.texts]
+        # the bar's length in image pixels × the file's pixel size (0.34 µm) = its label
+        assert (x[1] - x[0]) * 0.34 == pytest.approx(stated, rel=1e-9)
+        # the midline drawn over the displayed frame lies on the bright flagellum
+        t = int(ax.get_title().split()[1])
+        img = result.snapshots[t].astype(float)
+        mid = ax.get_lines()[0]
+        cols = np.round(mid.get_xdata()).astype(int)
+        rows = np.round(mid.get_ydata()).astype(int)
+        # (measured 22–26 noise σ; the mirror image of the line, 0.5–8)
+        assert img[rows, cols].mean() - np.median(img) > 12 * result.background.noise_sigma

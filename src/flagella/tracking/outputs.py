@@ -14,7 +14,7 @@
     every file here (``y_axis``, ``coordinates``, ``signs``, one line per column).
 ``tracking_contact_sheet.png``
     Twelve frames spread over the recording with midline, head and tether drawn, a legend
-    and a 10 µm scale bar.
+    and a scale bar (a round length in µm, about a fifth of the panel's width).
 ``tracking_overlay.gif``
     The first frames (up to 50) with the midline drawn, played at 50 frames/s (10× slow
     motion for a 500 frames/s recording: GIF cannot show 2 ms frames).
@@ -31,7 +31,8 @@ from flagella.io.atomic import atomic_path, write_json, write_text
 from flagella.io.midlines import write_midline_csv
 from flagella.tracking.coordinates import coordinates_text, signs_text, um_to_pixel
 
-__all__ = ["write_tracking_outputs", "tracking_dataset", "tracking_summary"]
+__all__ = ["contact_sheet_figure", "write_tracking_outputs", "tracking_dataset",
+           "tracking_summary"]
 
 
 def tracking_dataset(result):
@@ -112,11 +113,19 @@ def _scale_bar_um(width_um: float) -> float:
     return 0.5
 
 
-def _contact_sheet(result, path: Path) -> None:
+def contact_sheet_figure(result):
+    """The QC contact sheet as a :class:`matplotlib.figure.Figure`.
+
+    Up to twelve frames spread over the recording, shown as displayed (row 0 at the top),
+    with the tracked midline, the head centre and the tether point drawn, a legend naming
+    them and a scale bar (a round length in µm) in every panel.
+    """
+    from matplotlib import patheffects
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
+    outline = [patheffects.withStroke(linewidth=3.5, foreground="black")]
     rec = result.recording
     p = float(rec.meta["pixel_size_um"])
     invert = bool(rec.meta.get("invert", False))
@@ -161,9 +170,10 @@ def _contact_sheet(result, path: Path) -> None:
         x0 = c0 + 0.06 * (c1 - c0)
         y0 = r1 - 0.08 * (r1 - r0)
         ax.plot([x0, x0 + bar_um / p], [y0, y0], "-", color="white", lw=2.5,
-                solid_capstyle="butt")
+                solid_capstyle="butt", label=f"_scale bar {bar_um:g} um",
+                path_effects=outline)
         ax.text(x0 + 0.5 * bar_um / p, y0 - 0.03 * (r1 - r0), f"{bar_um:g} µm",
-                color="white", fontsize=6, ha="center", va="bottom")
+                color="white", fontsize=6, ha="center", va="bottom", path_effects=outline)
         row = result.quality.iloc[t]
         label = f"frame {t}" + ("" if row["tracked"] else f": {row['reason'][:28]}")
         ax.set_title(label, fontsize=7)
@@ -179,6 +189,11 @@ def _contact_sheet(result, path: Path) -> None:
                title=f"image as displayed (row 0 at the top); {frame}", title_fontsize=7)
     fig.suptitle(result.summary(), fontsize=8)
     fig.tight_layout(rect=(0, 0.07, 1, 0.97))
+    return fig
+
+
+def _contact_sheet(result, path: Path) -> None:
+    fig = contact_sheet_figure(result)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
 
