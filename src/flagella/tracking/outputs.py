@@ -263,7 +263,7 @@ def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
     q = result.quality
     y_axis = str(rec.meta.get("y_axis", "up"))
     lengths = q.loc[q["tracked"], "tracked_length_um"]
-    frame = f"µm, {coordinates_text(y_axis)}"
+    frame = f"in um; {coordinates_text(y_axis)}"
     return {
         "source": str(rec.source),
         "n_frames": int(rec.n_frames),
