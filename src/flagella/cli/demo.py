@@ -50,7 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "frames/s, 0.34 µm/pixel, SNR ≈ 10) whose second harmonic waxes and wanes and whose "
         "rotation follows the torque balance of resistive-force theory; tracks it, analyses "
         "it like a real recording, writes the report, and compares the recovered values "
-        "with the truth.",
+        "with the truth. The video is rendered into a temporary folder beside --out and "
+        "removed once tracked (--keep-video keeps it); at the end the demo lists every file "
+        "it wrote with its size.",
     )
     p.add_argument("--out", default="flagella-demo", help="output folder (default flagella-demo)")
     p.add_argument("--duration-s", type=float, default=12.0, help="length of the recording, s")

@@ -31,7 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="dark cell on a bright background (phase contrast); default dark-field")
     p.add_argument("--head-side", choices=("left", "right", "top", "bottom"),
                    help="side of the image the head is on, if the head end is ambiguous")
-    p.add_argument("--tether", help="tether point X,Y in µm (default: least squares)")
+    p.add_argument("--tether", help="tether point X,Y in µm, in the --y-axis frame "
+                   "(default: least squares)")
     p.add_argument("--threshold", choices=("adaptive", "search"),
                    help="binarisation: noise-based hysteresis (default) or the paper's search")
     p.add_argument("--workers", type=int, help="worker processes (default 1)")
