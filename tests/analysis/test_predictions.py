@@ -25,8 +25,8 @@ def test_predicted_rotation_matches_a_cell_turning_as_rft_says(phi):
     pred = res.summary["predicted_rotation_hz"]
     assert res.summary["rotation_hz"]["mean"] == pytest.approx(omega, abs=3e-3)
     assert pred["exact"] == pytest.approx(omega, rel=0.05, abs=0.01)
-    assert set(pred) == {"eq4", "corrected", "exact", "balance", "exact_midlines",
-                         "balance_midlines"}
+    assert set(pred) == {"eq4", "corrected", "exact", "balance", "balance_median",
+                         "exact_midlines", "balance_midlines"}
     # on the midlines themselves the tether sits 5 µm behind the flagellum (the head), so
     # the same beat turns the cell more slowly than about the flagellum's base; sign and
     # order of magnitude agree

@@ -15,10 +15,12 @@ def test_balance_on_simulated_shapes_predicts_the_simulated_rotation(T2, psi):
     fps = 3000
     sim = simulate(FilamentParams(T2=T2, psi=psi), duration_s=1.2, fps=fps)
     beads = sim.beads_um[int(0.2 * fps):]  # whole beats after the start-up
-    bal = torque_balance_midlines(beads, fps=fps, quadrature="lumped")
+    # averaged over whole beats: Ω(t) wobbles by ~12 Hz about a mean of ~0.1–0.3 Hz
+    bal = torque_balance_midlines(beads, fps=fps, quadrature="lumped",
+                                  beat_hz=sim.params.beat_hz)
     om = sim.observables.rotation_hz
     assert np.sign(bal.rotation_hz) == np.sign(om)
-    assert bal.rotation_hz == pytest.approx(om, rel=0.15)
+    assert bal.rotation_hz == pytest.approx(om, rel=0.05)
     # eq. S7's straight-rod balance of the mean torque, on the very same kinematics, is
     # not a usable estimate here (it is off by more than 50 %, often in sign)
     assert abs(bal.rotation_rod_hz - om) > 0.5 * abs(om)
@@ -53,3 +55,45 @@ def test_small_amplitude_limit_differs_from_the_rod_balance_at_the_same_order():
     assert d1 / d2 == pytest.approx(4.0, rel=0.05)  # converges at second order ...
     limit = ratios[2] - d2 / 3  # Richardson
     assert abs(limit - 1) > 0.5  # ... to a ratio far from 1 (≈ 0.28 here)
+
+
+# --- a cell whose rotation is, by construction, the torque balance of its own shape -----
+
+
+def _drifting_beat(**kw):
+    from flagella.synthetic.balanced import BalancedBeat
+
+    return BalancedBeat(c2_per_um=lambda t: 0.03 * (1 + 0.5 * np.sin(2 * np.pi * t / 9.0)),
+                        phi_rad=lambda t: 0.3 + 0.8 * np.sin(2 * np.pi * t / 13.0),
+                        c0_per_um=lambda t: 0.0015 * np.cos(2 * np.pi * t / 17.0), **kw)
+
+
+def test_small_curvature_balance_with_a_head_matches_a_torque_free_rendered_cell():
+    # two independent computations of the same physics: spectral quadrature over one period
+    # (theory) and a fine trapezoid rule frame by frame on the rendered cell (synthetic)
+    from flagella.synthetic.balanced import BalancedBeat, balanced_recording
+
+    for head in (0.0, 5.0):
+        beat = BalancedBeat(beat_hz=20.0, c2_per_um=0.03, phi_rad=0.3, head_offset_um=head)
+        syn = balanced_recording(beat, duration_s=1.0, fps=500.0)  # 20 whole beats
+        bal = torque_balance_small_curvature(c1_per_um=0.1, c2_per_um=0.03, phi_rad=0.3,
+                                             wavelength_um=45.0, length_um=40.0,
+                                             beat_hz=20.0, head_offset_um=head)
+        assert bal.rotation_hz == pytest.approx(syn.mean_rotation_hz, rel=1e-4)
+
+
+def test_predicted_rotation_of_a_torque_free_cell_is_unbiased():
+    # issue 10's balance bias: the harmonics of the median C2 at the mean φ over-predicted
+    # the demo cell's rotation by 30 % (⟨C2 sin φ⟩ ≠ C2 sin⟨φ⟩ when φ wanders), and the
+    # second-order time derivative of the midlines by 17 %
+    from flagella.analysis.pipeline import analyze
+    from flagella.analysis.predictions import add_predictions
+    from flagella.synthetic.balanced import balanced_recording
+
+    syn = balanced_recording(_drifting_beat(), duration_s=12.0, noise_um=0.02,
+                             tip_missing_max_points=3, seed=1)
+    pred = add_predictions(analyze(syn.recording)).summary["predicted_rotation_hz"]
+    truth = syn.mean_rotation_hz
+    assert pred["balance"] == pytest.approx(truth, rel=0.04)
+    assert pred["balance_midlines"] == pytest.approx(truth, rel=0.08)
+    assert abs(pred["balance_median"] / truth - 1) > 0.2  # the former estimate

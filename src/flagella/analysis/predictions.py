@@ -8,7 +8,49 @@ from dataclasses import replace
 
 import numpy as np
 
-__all__ = ["add_predictions"]
+__all__ = ["add_predictions", "balance_from_windows", "head_offset_um"]
+
+
+def head_offset_um(result) -> float:
+    """Median distance from the tether to the first analysed point, µm (0 without positions).
+
+    The flagellum of a tethered cell starts some µm from the pivot (the head and midpiece);
+    that lever arm adds to both the active torque and the rotational drag.
+    """
+    k = result.kymograph
+    if k.points_um is None or result.tether_um is None:
+        return 0.0
+    d = np.linalg.norm(k.points_um[:, 0] - np.asarray(result.tether_um, dtype=float), axis=1)
+    return float(np.median(d))
+
+
+def balance_from_windows(result, *, drag=None) -> float:
+    """Rotation (Hz) from the torque balance of each window's harmonics, averaged.
+
+    Per window of the reference spectrogram: C1, C2, φ, ω0 of that window and C0 the mean
+    curvature of the whole analysed flagellum over that window; wavelength and length
+    (median tracked) of the recording; the flagellum clamped :func:`head_offset_um` from
+    the tether. Ω is linear in C2 e^{iφ}; the balance of the median C2 at the mean φ is not
+    the mean of the balance (⟨C2 sin φ⟩ ≠ C2 sin⟨φ⟩), which on the demo cell (φ wandering
+    by ±0.8 rad) over-predicted the rotation by 23 %.
+    """
+    from flagella.theory import Drag
+    from flagella.theory.balance import torque_balance_harmonic_series
+
+    s = result.summary
+    p = result.params
+    drag = drag or Drag(xi_par_nNs_per_um2=p.xi_par, ratio=p.drag_ratio)
+    sp = result.spectrograms[result.reference_s0_um]
+    c = result.kymograph.curvature_per_um
+    fps = float(result.recording.fps)
+    half = 0.5 * p.window_frames / fps
+    t = np.arange(c.shape[0]) / fps
+    cmean = c.mean(axis=1)
+    c0 = np.array([cmean[(t >= tc - half) & (t < tc + half)].mean() for tc in sp.time_s])
+    return torque_balance_harmonic_series(
+        c1_per_um=sp.c1, c2_per_um=sp.c2, phi_rad=sp.phase_rad, c0_per_um=c0,
+        beat_hz=sp.fundamental_hz, wavelength_um=s["wavelength_um"],
+        length_um=s["flagellum_length_um"], drag=drag, head_offset_um=head_offset_um(result))
 
 
 def add_predictions(result):
@@ -16,9 +58,13 @@ def add_predictions(result):
 
     Keys: ``eq4`` (as printed), ``corrected`` (corrected closed form), ``exact`` (exact RFT
     of the small-curvature waveform rebuilt from the measured harmonics, balanced against a
-    straight rod as eq. S7), ``balance`` (the same waveform, instantaneous torque balance on
-    its shape) and, with positions, ``exact_midlines`` and ``balance_midlines`` (the same
-    two on the tracked midlines, about the tether).
+    straight rod as eq. S7), ``balance`` (instantaneous torque balance on the waveform
+    rebuilt from the harmonics of each spectrogram window, averaged over the windows, with
+    the head between tether and flagellum when positions give it:
+    :func:`balance_from_windows`), ``balance_median`` (the same balance of the median C2 at
+    the mean φ, the former estimate, biased when φ or C2 wander) and, with positions,
+    ``exact_midlines`` and ``balance_midlines`` (the same two on the tracked midlines,
+    about the tether; the balance averaged over whole beats).
 
     Uses the measured C1, C2, φ (reference s0), wavelength, the median tracked flagellar
     length, ω0 and C0 (averaged over the whole analysed flagellum: the rotation is about
@@ -45,6 +91,8 @@ def add_predictions(result):
         drag=drag,
     )
     pred = dict(pred)
+    pred["balance_median"] = pred["balance"]
+    pred["balance"] = balance_from_windows(result, drag=drag)
     if result.kymograph.points_um is not None and result.tether_um is not None:
         from flagella.theory import exact_rotation_from_midlines
 
@@ -58,7 +106,7 @@ def add_predictions(result):
         # the instantaneous torque balance on the tracked shapes (no rod approximation)
         pred["balance_midlines"] = torque_balance_midlines(
             result.kymograph.points_um, fps=result.recording.fps, tether_um=result.tether_um,
-            drag=drag).rotation_hz
+            drag=drag, beat_hz=s["fundamental_hz"]).rotation_hz
     summary = dict(s)
     summary["predicted_rotation_hz"] = {k: float(v) if np.isfinite(v) else None
                                         for k, v in pred.items()}

@@ -29,7 +29,7 @@ from flagella.theory.drag import DEFAULT_DRAG, Drag
 from flagella.theory.rft import small_curvature_tangent_angle
 
 __all__ = ["BalanceResult", "torque_balance_small_curvature", "torque_balance_midlines",
-           "torque_balance_body_frame"]
+           "torque_balance_body_frame", "torque_balance_harmonic_series"]
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,7 @@ def _torque(r: np.ndarray, tan: np.ndarray, vel: np.ndarray, w: np.ndarray,
 
 def torque_balance_body_frame(
     r: np.ndarray, v: np.ndarray, tan: np.ndarray, weights: np.ndarray, *,
-    length_um: float, drag: Drag = DEFAULT_DRAG,
+    length_um: float, drag: Drag = DEFAULT_DRAG, head_rot_drag_nN_um_s: float = 0.0,
 ) -> BalanceResult:
     """The balance for a body-frame kinematics sampled over whole beats.
 
@@ -79,10 +79,13 @@ def torque_balance_body_frame(
         Quadrature weights along the flagellum.
     length_um : float
         L for the eq. S7 comparison value.
+    head_rot_drag_nN_um_s : float
+        Rotational drag of a rigid head about the tether, nN·µm·s (added to D(t); the head
+        does not move in the body frame, so it adds no active torque). 0: a drag-free head.
     """
     torque = _torque(r, tan, v, weights, drag)
     u = np.stack([-r[..., 1], r[..., 0]], axis=-1)  # ẑ × r: rigid rotation at 1 rad/s
-    dvec = -_torque(r, tan, u, weights, drag)
+    dvec = -_torque(r, tan, u, weights, drag) + float(head_rot_drag_nN_um_s)
     om = torque / dvec
     rod = drag.xi_perp_nNs_per_um2 * length_um**3 / 3.0
     return BalanceResult(
@@ -90,6 +93,13 @@ def torque_balance_body_frame(
         rotation_rod_hz=float(np.mean(torque) / rod / (2 * np.pi)),
         omega_t_hz=om / (2 * np.pi), torque_nN_um=torque, rot_drag_nN_um_s=dvec,
     )
+
+
+def _tangent_angle(s, t, *, c1, c2, phi, k, k2, w, c0):
+    """ψ(s,t) = ∫0^s C ds' with the second harmonic at its own wavenumber k2 (rad)."""
+    a1 = (np.sin(k * s - w * t) + np.sin(w * t)) / k
+    a2 = (np.sin(k2 * s - 2.0 * w * t + phi) - np.sin(phi - 2.0 * w * t)) / k2
+    return c0 * s + c1 * a1 + c2 * a2
 
 
 def torque_balance_small_curvature(
@@ -104,28 +114,106 @@ def torque_balance_small_curvature(
     drag: Drag = DEFAULT_DRAG,
     n_space: int = 48,
     n_time: int = 96,
+    head_offset_um: float = 0.0,
+    head_rot_drag_nN_um_s: float = 0.0,
+    wavelength2_um: float | None = None,
 ) -> BalanceResult:
     """Instantaneous torque balance of the head-clamped two-harmonic beat.
 
-    C(s,t) = C0 + C1 cos(ks − ω0 t) + C2 cos(ks − 2ω0 t + φ) in the frame of the body axis
-    (the clamp at the tether, along +x); spectral quadrature in s (Chebyshev) and t
-    (one period, FFT derivative).
+    C(s,t) = C0 + C1 cos(ks − ω0 t) + C2 cos(k2 s − 2ω0 t + φ) in the frame of the body axis
+    (the clamp along +x, ``head_offset_um`` from the tether; k2 = k unless
+    ``wavelength2_um`` is given); spectral quadrature in s (Chebyshev) and t (one period,
+    FFT derivative).
+
+    Parameters
+    ----------
+    c1_per_um, c2_per_um, c0_per_um : float, 1/µm
+    phi_rad : float, rad
+    wavelength_um, length_um : float, µm
+        λ = 2π/k and the flagellum's length L (from the clamp to the tip).
+    beat_hz : float, Hz
+    head_offset_um : float, µm
+        Distance from the tether (the pivot) to the clamped first point of the flagellum
+        along the body axis (a rigid head + midpiece). 0: the flagellum starts at the pivot.
+    head_rot_drag_nN_um_s : float, nN·µm·s
+        Rotational drag of that head about the tether (0: drag-free).
+    wavelength2_um : float, optional, µm
+        Wavelength 2π/k2 of the second harmonic (default: λ).
     """
     for name, v in (("wavelength_um", wavelength_um), ("length_um", length_um),
                     ("beat_hz", beat_hz)):
         if not (np.isfinite(v) and v > 0):
             raise ParameterError(f"{name} must be a positive number, got {v}")
+    if wavelength2_um is not None and not (np.isfinite(wavelength2_um) and wavelength2_um > 0):
+        raise ParameterError(f"wavelength2_um must be a positive number, got {wavelength2_um}")
+    if not (np.isfinite(head_offset_um) and head_offset_um >= 0):
+        raise ParameterError(f"head_offset_um must be >= 0, got {head_offset_um}")
     s, w, cumint, _ = cheb_grid(length_um, n_space)
     period = 1.0 / beat_hz
     t = periodic_grid(period, n_time)
-    psi = small_curvature_tangent_angle(s[None, :], t[:, None], c1_per_um=c1_per_um,
-                                        c2_per_um=c2_per_um, phi_rad=phi_rad,
-                                        wavelength_um=wavelength_um, beat_hz=beat_hz,
-                                        c0_per_um=c0_per_um)
+    k = 2.0 * np.pi / wavelength_um
+    k2 = k if wavelength2_um is None else 2.0 * np.pi / wavelength2_um
+    if wavelength2_um is None:
+        psi = small_curvature_tangent_angle(s[None, :], t[:, None], c1_per_um=c1_per_um,
+                                            c2_per_um=c2_per_um, phi_rad=phi_rad,
+                                            wavelength_um=wavelength_um, beat_hz=beat_hz,
+                                            c0_per_um=c0_per_um)
+    else:
+        psi = _tangent_angle(s[None, :], t[:, None], c1=c1_per_um, c2=c2_per_um,
+                             phi=phi_rad, k=k, k2=k2, w=2.0 * np.pi * beat_hz, c0=c0_per_um)
     tan = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
     r = np.einsum("jm,tmi->tji", cumint, tan)
+    r[..., 0] += float(head_offset_um)
     v = periodic_derivative(r, period, axis=0)
-    return torque_balance_body_frame(r, v, tan, w, length_um=length_um, drag=drag)
+    return torque_balance_body_frame(r, v, tan, w, length_um=length_um, drag=drag,
+                                     head_rot_drag_nN_um_s=head_rot_drag_nN_um_s)
+
+
+def torque_balance_harmonic_series(
+    *,
+    c1_per_um: np.ndarray,
+    c2_per_um: np.ndarray,
+    phi_rad: np.ndarray,
+    c0_per_um: np.ndarray | float = 0.0,
+    wavelength_um: float,
+    length_um: float,
+    beat_hz: np.ndarray | float,
+    drag: Drag = DEFAULT_DRAG,
+    head_offset_um: float = 0.0,
+    head_rot_drag_nN_um_s: float = 0.0,
+    wavelength2_um: float | None = None,
+) -> float:
+    """Mean rotation (Hz) of a beat whose harmonics drift: the balance per window, averaged.
+
+    The rotation is linear in the complex second harmonic C2 e^{iφ} (and in C0), not in
+    |C2| and φ separately, so the balance of the *median* C2 at the *mean* φ is biased
+    whenever φ or C2 wander: ⟨C2 sin φ⟩ ≠ ⟨C2⟩ sin⟨φ⟩ (a φ spread of σ shrinks the true
+    mean by about e^{−σ²/2}). Averaging the per-window balance removes that bias.
+
+    Parameters
+    ----------
+    c1_per_um, c2_per_um, phi_rad, c0_per_um, beat_hz : ndarray, shape (K,), or float
+        The harmonics of each spectrogram window (1/µm, rad, Hz).
+    wavelength_um, length_um, head_offset_um, head_rot_drag_nN_um_s, wavelength2_um
+        As in :func:`torque_balance_small_curvature`.
+
+    Returns
+    -------
+    float
+        ⟨Ω⟩ over the windows, Hz, counter-clockwise positive.
+    """
+    c1, c2, phi, c0, f0 = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float))
+                                                for x in (c1_per_um, c2_per_um, phi_rad,
+                                                          c0_per_um, beat_hz)))
+    ok = np.isfinite(c1) & np.isfinite(c2) & np.isfinite(phi) & np.isfinite(c0) & (f0 > 0)
+    if not ok.any():
+        raise ParameterError("no window with finite harmonics for the torque balance")
+    om = [torque_balance_small_curvature(
+        c1_per_um=a, c2_per_um=b, phi_rad=p, c0_per_um=z, beat_hz=f, wavelength_um=wavelength_um,
+        length_um=length_um, drag=drag, n_space=32, n_time=64, head_offset_um=head_offset_um,
+        head_rot_drag_nN_um_s=head_rot_drag_nN_um_s, wavelength2_um=wavelength2_um).rotation_hz
+        for a, b, p, z, f in zip(c1[ok], c2[ok], phi[ok], c0[ok], f0[ok], strict=True)]
+    return float(np.mean(om))
 
 
 def torque_balance_midlines(
@@ -136,6 +224,7 @@ def torque_balance_midlines(
     drag: Drag = DEFAULT_DRAG,
     min_arm_um: float = 1.0,
     quadrature: str = "trapezoid",
+    beat_hz: float | None = None,
 ) -> BalanceResult:
     """Instantaneous torque balance on sampled midlines (lab frame, tether given).
 
@@ -144,14 +233,17 @@ def torque_balance_midlines(
     simulated filament starts at it) the first segment's direction is used. Positions
     are rotated into that frame, velocities are central differences in time, tangents
     central differences along the points, weights the trapezoid rule on the segment
-    lengths. Average over whole beats for a clean mean (any record works; the mean of
-    Ω(t) is taken over all frames but the two ends).
+    lengths. Velocities are fourth-order centred differences in time. The mean of Ω(t),
+    whose wobble at the beat frequency is ~100 times its mean, is taken over all frames but
+    two at each end, or over the most whole beats when ``beat_hz`` is given.
 
     Parameters
     ----------
     midlines_um : ndarray, shape (T, N, 2), µm, no NaN
     fps : float, Hz
     tether_um : (float, float), µm
+    beat_hz : float, optional
+        Beat frequency, Hz: average over whole beats.
     quadrature : {"trapezoid", "lumped"}
         Weights along the flagellum: the trapezoid rule on the segment lengths (a
         continuous flagellum), or the mean segment length at every point (beads that each
@@ -171,7 +263,15 @@ def torque_balance_midlines(
     ang = np.unwrap(np.arctan2(arm[:, 1], arm[:, 0]))
     c, s = np.cos(-ang)[:, None], np.sin(-ang)[:, None]
     rb = np.stack([c * r[..., 0] - s * r[..., 1], s * r[..., 0] + c * r[..., 1]], axis=-1)
-    v = np.gradient(rb, axis=0) * fps
+    # fourth-order centred difference in time: the second-order one underestimates the
+    # velocity of harmonic n by sin(x)/x, x = 2πn f0/fps (4 % for the second harmonic at
+    # 500 frames/s), and the mean rotation, a small residual of an O(10 Hz) wobble, was
+    # over-estimated by 17 % on a cell whose rotation is its balance
+    # (tests/theory/test_theory_balance.py)
+    if m.shape[0] < 9:
+        raise InputError(f"midlines for the torque balance need >= 9 frames, got {m.shape[0]}")
+    v = np.zeros_like(rb)
+    v[2:-2] = (8.0 * (rb[3:-1] - rb[1:-3]) - (rb[4:] - rb[:-4])) * (fps / 12.0)
     tan = np.gradient(rb, axis=1)
     tan /= np.linalg.norm(tan, axis=2, keepdims=True)
     seg = np.linalg.norm(np.diff(rb, axis=1), axis=2)
@@ -182,5 +282,12 @@ def torque_balance_midlines(
         w[:, :-1] += seg / 2
         w[:, 1:] += seg / 2
     length = float(np.median(seg.sum(axis=1)))
-    return torque_balance_body_frame(rb[1:-1], v[1:-1], tan[1:-1], w[1:-1], length_um=length,
-                                    drag=drag)
+    sl = slice(2, m.shape[0] - 2)
+    if beat_hz is not None:
+        if not (np.isfinite(beat_hz) and beat_hz > 0):
+            raise ParameterError(f"beat_hz must be a positive number, got {beat_hz}")
+        n_beats = int(np.floor((m.shape[0] - 4) * beat_hz / fps))
+        if n_beats >= 1:
+            sl = slice(2, 2 + int(round(n_beats * fps / beat_hz)))
+    return torque_balance_body_frame(rb[sl], v[sl], tan[sl], w[sl], length_um=length,
+                                     drag=drag)
