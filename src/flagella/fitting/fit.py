@@ -1,24 +1,35 @@
-"""Model parameters fitted to a recording (Supplementary Notes, "Sperm model and
-simulations": "the flagellar length, frequency, and wavelength are derived directly from
-the flagellar waveform. Subsequently, the bending stiffness κ and the torque T1 are
-adjusted to minimize the r.m.s. between the experimental and simulated principal modes.
-A second fit adjusts T2 and ψ to the rotation velocity.").
+"""Fit the active-filament model to a recording: beat *and* rotation, with intervals.
 
-Decisions
----------
-* Stage 1 fits κ, T1, λ/L (the torque wave's wavelength need not equal the measured
-  curvature wavelength, which only starts it) and the length beyond the tracked tip (up to
-  ``max_tip_um``: the modes depend strongly on where the free end is, and a tracker loses
-  the faint end piece) by Nelder–Mead on log κ, log T1, λ/L, ΔL. The
-  objective is the relative r.m.s. distance of the first two modes after the best rotation
-  or mirror within their plane (as the paper aligns modes of different cells), plus the
-  squared relative error of the first-harmonic amplitude C1: normalised modes alone hardly
-  depend on T1, the amplitude does.
-* Stage 2 uses that Ω is linear in T2 and sinusoidal in ψ (Fig. 4c,d; Suppl. Fig. 7), and
-  that C2/C1 grows with T2/T1: four simulations at ψ = 0, π/2, π, 3π/2 give
-  Ω = T2 (a sin ψ + b cos ψ) + c and C2/C1 = g T2/T1. T2 is set by the measured C2/C1 and
-  ψ by the measured Ω (of the two roots, the one whose φ is closer to the measured φ);
-  one final simulation checks the result.
+Supplementary Notes, "Sperm model and simulations": "the flagellar length, frequency, and
+wavelength are derived directly from the flagellar waveform. Subsequently, the bending
+stiffness κ and the torque T1 are adjusted to minimize the r.m.s. between the experimental
+and simulated principal modes. A second fit adjusts T2 and ψ to the rotation velocity."
+
+Decisions (docs/fitting.md)
+---------------------------
+* **Targets** (:mod:`~flagella.fitting.targets`, the same estimator on recording and
+  model): the first ``n_modes`` principal modes on the tracked range, C1(s), C2(s)/C1(s)
+  and φ(s) at six arclengths, and the mean rotation Ω.
+* **Weights**: residuals are whitened by the targets' covariance, measured by a block
+  bootstrap over 1-s blocks of the recording, plus a model tolerance (floors: mode entries
+  0.01, C1 2 %, C2/C1 0.02, φ 0.1 rad, Ω max(0.02 Hz, 5 %)), so χ² counts standard
+  deviations.
+* **Stage 1**: κ, T1, λ/L, the untracked tip (and optional list entries of stage 1)
+  against the modes and C1(s). **Stage 2**, warm-started from stage 1 and from a
+  four-run scan of ψ (Ω is sinusoidal in ψ, Fig. 4d): all parameters against every target
+  including C2/C1(s), φ(s) and Ω. Both by Levenberg–Marquardt whose Jacobian and trial
+  steps are batches of independent runs (:mod:`~flagella.fitting.optimize`), in parallel
+  on Dask when a client is given.
+* **Intervals**: 95 % = ±1.96 s.d. of the linearised (Gauss–Newton) covariance at the
+  optimum, (JᵀJ)⁻¹ of the whitened Jacobian, scaled by χ²/dof when above 1 — i.e. the
+  bootstrap over time blocks of the targets propagated to the parameters (delta method).
+  Log-parameters get multiplicative intervals.
+* **Identifiability**: pairs with |correlation| ≥ 0.9 are reported as determined only
+  together, with the combination (a power-law product for log-parameters) that *is*
+  determined and its interval.
+* **Conflicts**: a target missed by more than 2 s.d. (r.m.s. over its components) is a
+  conflict; for Ω the fit also says, by a constrained linear step checked with one run,
+  which waveform targets Ω would need changed and by how much.
 """
 
 from __future__ import annotations
@@ -29,21 +40,34 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.linalg import cholesky, solve_triangular
 
 from flagella.analysis.pipeline import AnalysisResult
-from flagella.errors import AnalysisError, ParameterError, SimulationError
-from flagella.fitting.simulated import analyse_simulation
+from flagella.errors import AnalysisError, ParameterError
+from flagella.fitting.evaluate import EvalSpec, evaluate_model
+from flagella.fitting.optimize import jacobian, levenberg_marquardt
+from flagella.fitting.parameters import FitParameter, apply_values, select_parameters
+from flagella.fitting.targets import (
+    WaveformTargets,
+    align_modes,
+    bootstrap_deviations,
+    mode_distance_n,
+    waveform_targets,
+)
 
 __all__ = ["FitResult", "fit_model", "mode_distance", "modes_on_range"]
 
+#: Model tolerance added to the bootstrap variance (see the module docstring).
+FLOORS = {"mode": 0.01, "mode3": 0.02, "c1": 0.02, "r21": 0.02, "phi": 0.1,
+          "rotation_hz": 0.02, "rotation_rel": 0.05}
+#: Correlation of the tolerance between the arclengths of one profile.
+PROFILE_FLOOR_CORRELATION = 0.5
+#: |correlation| from which two parameters count as determined only together.
+PAIR_CORRELATION = 0.9
+
 
 def modes_on_range(kymograph: np.ndarray, s_um: np.ndarray, lo: float, hi: float):
-    """First two principal modes of the kymograph columns with lo ≤ s ≤ hi.
-
-    Principal modes depend on the arclength range they are computed over, so a simulated
-    flagellum is compared over exactly the range the recording tracked.
-    """
+    """First two principal modes of the kymograph columns with lo ≤ s ≤ hi (µm)."""
     keep = (s_um >= lo - 1e-9) & (s_um <= hi + 1e-9)
     c = kymograph[:, keep]
     _, vec = np.linalg.eigh(c.T @ c / len(c))
@@ -65,35 +89,37 @@ def mode_distance(
     keep = (s_a >= lo - 1e-9) & (s_a <= hi + 1e-9)
     if keep.sum() < 4:
         raise AnalysisError("the experimental and simulated flagella share < 4 points")
-    a = modes_a[keep]
-    b = np.stack([np.interp(s_a[keep], s_b, modes_b[:, k]) for k in range(2)], axis=1)
-    a = a / np.linalg.norm(a)
-    b = b / np.linalg.norm(b)
-    u, _, vt = np.linalg.svd(b.T @ a)
-    b = b @ (u @ vt)
-    return float(np.linalg.norm(b - a) / np.linalg.norm(a))
+    a = modes_a[keep, :2] / np.linalg.norm(modes_a[keep, :2], axis=0)
+    b = align_modes(a, s_a[keep], modes_b[:, :2], s_b)
+    return mode_distance_n(a, b, 2)
 
 
 @dataclass
 class FitResult:
-    """Fitted filament parameters and how well they reproduce the recording.
+    """Fitted filament parameters, how well they reproduce the recording, and how sure.
 
     Attributes
     ----------
     params : FilamentParams
-        Fitted κ, T1, λ/L, T2, ψ (and the fixed beat_hz, length_um, drag).
+        The fitted model.
     start_um : float
         Arclength of the first tracked point from the tether, µm.
-    targets : dict
-        Measured values the fit aimed at.
-    achieved : dict
-        The same quantities in the final simulation.
-    stage1 : dict
-        Objective, mode distance, evaluations, wall time.
-    stage2 : dict
-        Coefficients a, b, c (Hz per nN·µm), g, and the chosen root.
-    final_analysis : AnalysisResult
-        Analysis of the final simulation.
+    targets, achieved : dict
+        Measured and fitted-model values: ``rotation_hz``, ``mode_distance`` (achieved),
+        ``c1_per_um``, ``c2_over_c1``, ``phi_rad`` at the reference s0, the profiles.
+    values : dict
+        Fitted parameters in natural units (``tip_um``, ``T2_over_T1`` included).
+    intervals : dict
+        name → {"value", "low", "high", "unit", "sd_z", "log"}; and ``method``.
+    identifiability : list of dict
+        Pairs determined only together.
+    conflicts : list of dict
+        Targets the model cannot meet together, with by how much.
+    rotation_budget : dict
+        Torque balance on measured vs simulated shapes; which part carries the residual.
+    stage1, stage2 : dict
+    final : dict
+        The evaluation of the fitted model (modes, profiles, midlines).
     warnings : list of str
     """
 
@@ -101,43 +127,234 @@ class FitResult:
     start_um: float
     targets: dict
     achieved: dict
+    values: dict
+    intervals: dict
+    identifiability: list
+    conflicts: list
+    rotation_budget: dict
     stage1: dict
     stage2: dict
-    final_analysis: AnalysisResult = field(repr=False)
+    final: dict = field(repr=False)
+    measured: WaveformTargets = field(repr=False)
     warnings: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """JSON-ready summary (fit.json)."""
         return {"params": self.params.to_dict(), "start_um": self.start_um,
-                "targets": self.targets, "achieved": self.achieved, "stage1": self.stage1,
-                "stage2": self.stage2, "warnings": self.warnings}
-
-
-def _targets(exp: AnalysisResult) -> dict:
-    s = exp.summary
-    t = {
-        "beat_hz": s["fundamental_hz"],
-        "wavelength_um": s["wavelength_um"],
-        "flagellum_length_um": s["flagellum_length_um"],
-        "c1_per_um": s["first_harmonic_amplitude_per_um"],
-        "c2_over_c1": s["second_harmonic"]["amplitude_per_um"]
-        / s["first_harmonic_amplitude_per_um"],
-        "phi_rad": s["second_harmonic"]["phase_rad"],
-        "s0_um": exp.reference_s0_um,
-        "rotation_hz": (s["rotation_hz"] or {}).get("mean"),
-    }
-    if not t["wavelength_um"]:
-        raise AnalysisError("the recording has no measurable wavelength; cannot fit")
-    return t
+                "values": self.values, "targets": self.targets, "achieved": self.achieved,
+                "intervals": self.intervals, "identifiability": self.identifiability,
+                "conflicts": self.conflicts, "rotation_budget": self.rotation_budget,
+                "stage1": self.stage1, "stage2": self.stage2, "warnings": self.warnings}
 
 
 def _start_um(exp: AnalysisResult, start_um: float | None) -> float:
     if start_um is not None:
+        if not (math.isfinite(start_um) and start_um >= 0):
+            raise ParameterError(f"--start-um must be a finite arclength >= 0 µm, got "
+                                 f"{start_um}")
         return float(start_um)
     if exp.tether_um is not None and exp.kymograph.points_um is not None:
         d = np.linalg.norm(exp.kymograph.points_um[:, 0] - exp.tether_um, axis=1)
         return float(np.median(d))
     return 7.2  # head + midpiece of the paper's model
+
+
+class _Runner:
+    """Maps lists of FilamentParams to evaluations, on Dask when a client is given."""
+
+    def __init__(self, spec: EvalSpec, client=None, bar=None):
+        self.spec, self.client, self.bar, self.count = spec, client, bar, 0
+
+    def __call__(self, params_list: list) -> list[dict]:
+        self.count += len(params_list)
+        if self.client is None:
+            out = []
+            for p in params_list:
+                out.append(evaluate_model(p, self.spec))
+                if self.bar is not None:
+                    self.bar.update(1)
+            return out
+        from dask.distributed import as_completed
+
+        futs = self.client.map(evaluate_model, params_list, spec=self.spec, pure=False)
+        for _ in as_completed(futs):
+            if self.bar is not None:
+                self.bar.update(1)
+        return self.client.gather(futs)
+
+
+def _wrap(a):
+    return np.angle(np.exp(1j * np.asarray(a)))
+
+
+class _Objective:
+    """Whitened residuals of a model evaluation against the measured targets."""
+
+    def __init__(self, m: WaveformTargets, boot: dict, rotation_hz: float | None,
+                 comps: tuple[str, ...]):
+        self.m, self.rot, self.comps = m, rotation_hz, comps
+        n_m = m.modes.shape[1]
+        n_s = m.modes.shape[0]
+        floors, samples, self.sizes = [], [], {}
+        p = len(m.s_profile_um)
+        rho = PROFILE_FLOOR_CORRELATION
+        prof = rho * np.ones((p, p)) + (1 - rho) * np.eye(p)
+        blocks = []
+        for c in comps:
+            if c == "modes":
+                f = np.concatenate([np.full(n_s, FLOORS["mode"] if j < 2 else FLOORS["mode3"])
+                                    for j in range(n_m)])
+                blocks.append(np.diag(f**2))
+            elif c == "rotation":
+                f = max(FLOORS["rotation_hz"], FLOORS["rotation_rel"] * abs(rotation_hz))
+                blocks.append(np.array([[f**2]]))
+            else:
+                f = FLOORS[c]
+                blocks.append(f**2 * prof)
+            samples.append(boot[c])
+            self.sizes[c] = blocks[-1].shape[0]
+        dim = sum(self.sizes.values())
+        floor_cov = np.zeros((dim, dim))
+        i = 0
+        for b in blocks:
+            floor_cov[i:i + len(b), i:i + len(b)] = b
+            i += len(b)
+        x = np.concatenate(samples, axis=1)
+        boot_cov = np.cov(x, rowvar=False) if len(x) > 2 else np.zeros((dim, dim))
+        self.cov = boot_cov + floor_cov
+        self.chol = cholesky(self.cov, lower=True)
+
+    def raw(self, e: dict) -> dict | None:
+        """Unwhitened residual parts of an evaluation (None if it failed)."""
+        if "error" in e:
+            return None
+        m = self.m
+        out = {}
+        if "modes" in self.comps:
+            out["modes"] = (align_modes(m.modes, m.s_um, e["modes"], e["s_um"])
+                            - m.modes).ravel()
+        if "c1" in self.comps:
+            out["c1"] = e["c1"] / m.c1_per_um - 1
+        if "r21" in self.comps:
+            out["r21"] = e["c2"] / e["c1"] - m.c2_over_c1
+        if "phi" in self.comps:
+            out["phi"] = _wrap(e["phi"] - m.phi_rad)
+        if "rotation" in self.comps:
+            out["rotation"] = np.array([e["rotation_hz"] - self.rot])
+        return out
+
+    def __call__(self, e: dict) -> np.ndarray | None:
+        parts = self.raw(e)
+        if parts is None:
+            return None
+        r = np.concatenate([parts[c] for c in self.comps])
+        if not np.all(np.isfinite(r)):
+            return None
+        return solve_triangular(self.chol, r, lower=True)
+
+    def chi2_by_target(self, e: dict) -> dict:
+        """χ² per target with the other targets' correlations ignored, and its size."""
+        parts = self.raw(e)
+        out = {}
+        i = 0
+        for c in self.comps:
+            n = self.sizes[c]
+            sub = self.cov[i:i + n, i:i + n]
+            v = parts[c]
+            out[c] = (float(v @ np.linalg.solve(sub, v)), n)
+            i += n
+        return out
+
+
+def _psi_scan(run, base, t2_ratio: float, tgt_rot: float | None, m: WaveformTargets,
+              iref: int) -> tuple[float, float, dict]:
+    """ψ and T2/T1 from four runs at ψ = 0, π/2, π, 3π/2 (Ω = T2(a sin ψ + b cos ψ) + c,
+    C2/C1 ∝ T2/T1, φ ≈ ψ + const)."""
+    psis = np.array([0.0, 0.5, 1.0, 1.5]) * np.pi
+    evs = run([base.replace(T2=t2_ratio * base.T1, psi=float(p)) for p in psis])
+    ok = [i for i, e in enumerate(evs) if "error" not in e]
+    if len(ok) < 3:
+        return float(base.psi), t2_ratio, {"scan": "failed"}
+    om = np.array([evs[i]["rotation_hz"] for i in ok])
+    ps = psis[ok]
+    design = np.column_stack([np.sin(ps), np.cos(ps), np.ones(len(ps))])
+    (ca, cb, cc), *_ = np.linalg.lstsq(design, om, rcond=None)
+    r21 = np.mean([evs[i]["c2"][iref] / evs[i]["c1"][iref] for i in ok])
+    ratio = float(np.clip(t2_ratio * m.c2_over_c1[iref] / max(r21, 1e-6), 0.0, 1.5))
+    off = float(np.angle(np.mean(np.exp(1j * (np.array([evs[i]["phi"][iref] for i in ok])
+                                              - ps)))))
+    grid = np.linspace(0, 2 * np.pi, 73)[:-1]
+    scale = ratio / t2_ratio if t2_ratio else 1.0
+    om_g = scale * (ca * np.sin(grid) + cb * np.cos(grid)) + cc
+    cost = _wrap(grid + off - m.phi_rad[iref]) ** 2 / FLOORS["phi"] ** 2
+    if tgt_rot is not None:
+        f = max(FLOORS["rotation_hz"], FLOORS["rotation_rel"] * abs(tgt_rot))
+        cost = cost + (om_g - tgt_rot) ** 2 / f**2
+    psi = float(grid[int(np.argmin(cost))])
+    return psi, ratio, {"a_hz": float(ca), "b_hz": float(cb), "c_hz": float(cc),
+                        "r21_at_scan": float(r21), "phi_offset_rad": off,
+                        "t2_over_t1_scan": t2_ratio}
+
+
+def _intervals(params: list[FitParameter], z: np.ndarray, jac: np.ndarray, chi2: float,
+               dof: int) -> tuple[dict, np.ndarray]:
+    jtj = jac.T @ jac
+    scale = max(1.0, chi2 / max(dof, 1))
+    try:
+        cov = np.linalg.pinv(jtj) * scale
+    except np.linalg.LinAlgError:
+        cov = np.full((len(z), len(z)), np.inf)
+    sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+    out = {}
+    for j, p in enumerate(params):
+        lo_z, hi_z = z[j] - 1.96 * sd[j], z[j] + 1.96 * sd[j]
+        val = p.from_z(z[j])
+        if p.periodic:
+            val = val % (2 * math.pi)
+            lo, hi = val - 1.96 * sd[j], val + 1.96 * sd[j]
+        else:
+            lo = p.from_z(max(lo_z, p.z_bounds()[0])) if p.log else max(lo_z, p.lower)
+            hi = p.from_z(min(hi_z, p.z_bounds()[1])) if p.log else min(hi_z, p.upper)
+        unconstrained = not np.isfinite(sd[j]) or sd[j] > 5 * max(abs(p.step) * 20, 1.0)
+        out[p.name] = {"value": float(val), "low": float(lo), "high": float(hi),
+                       "unit": p.unit, "sd_optimiser_units": float(sd[j]),
+                       "log": p.log, "at_bound": bool(not p.periodic and (
+                           abs(z[j] - p.z_bounds()[0]) < 1e-9
+                           or abs(z[j] - p.z_bounds()[1]) < 1e-9)),
+                       "unconstrained": bool(unconstrained)}
+    return out, cov
+
+
+def _pairs(params: list[FitParameter], z: np.ndarray, cov: np.ndarray) -> list[dict]:
+    sd = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+    corr = cov / np.outer(sd, sd)
+    out = []
+    for i in range(len(params)):
+        for j in range(i + 1, len(params)):
+            rho = float(corr[i, j])
+            if not abs(rho) >= PAIR_CORRELATION:
+                continue
+            sub = cov[np.ix_([i, j], [i, j])]
+            w, v = np.linalg.eigh(sub)
+            d = v[:, 0] / np.max(np.abs(v[:, 0]))
+            pi, pj = params[i], params[j]
+            val_z = float(d @ z[[i, j]])
+            sd_c = float(math.sqrt(max(w[0], 0)) / np.max(np.abs(v[:, 0])))
+            if pi.log and pj.log:
+                name = f"{pi.name}^{d[0]:.2f} · {pj.name}^{d[1]:.2f}"
+                value, lo, hi = (math.exp(val_z), math.exp(val_z - 1.96 * sd_c),
+                                 math.exp(val_z + 1.96 * sd_c))
+            else:
+                fi = f"log {pi.name}" if pi.log else pi.name
+                fj = f"log {pj.name}" if pj.log else pj.name
+                name = f"{d[0]:.2f} {fi} + {d[1]:.2f} {fj}"
+                value, lo, hi = val_z, val_z - 1.96 * sd_c, val_z + 1.96 * sd_c
+            out.append({"pair": [pi.name, pj.name], "correlation": rho,
+                        "determined_combination": name, "value": value, "low": lo,
+                        "high": hi, "note": f"{pi.name} and {pj.name} are only determined "
+                        f"together (correlation {rho:+.2f}); their intervals alone are "
+                        "wide along the other direction"})
+    return out
 
 
 def fit_model(
@@ -149,9 +366,15 @@ def fit_model(
     fit_rotation: bool = True,
     max_evaluations: int = 150,
     max_tip_um: float = 3.0,
+    also: tuple[str, ...] = (),
+    n_modes: int = 3,
+    n_boot: int = 200,
+    client=None,
+    options=None,
     progress: Callable[[str], None] | None = None,
+    progress_bars: bool = False,
 ) -> FitResult:
-    """Fit κ, T1, λ/L to the modes and C1, then T2, ψ to C2/C1 and Ω.
+    """Fit the filament model to the modes, harmonic profiles and rotation of a recording.
 
     Parameters
     ----------
@@ -165,131 +388,360 @@ def fit_model(
     duration_s : float
         Simulated time per evaluation, s (after a 0.1-s start-up).
     fit_rotation : bool
-        Run stage 2 (needs a measured rotation).
+        Run stage 2 (T2, ψ against C2/C1(s), φ(s) and, when measured, Ω).
     max_evaluations : int
-        Simulations allowed in stage 1.
+        Simulations allowed per stage (>= 1).
     max_tip_um : float
-        The filament may extend up to this much beyond the tracked tip, µm (tracking loses
-        the faint end piece; the fit finds how much).
+        The filament may extend up to this much beyond the tracked tip, µm.
+    also : tuple of str
+        Optional parameters to fit as well (:data:`~flagella.fitting.parameters.
+        OPTIONAL_PARAMETERS`).
+    n_modes : int
+        Principal modes compared (2 or 3).
+    n_boot : int
+        Bootstrap draws for the target covariance.
+    client : dask.distributed.Client, optional
+        Run the model evaluations on it (default: in this process).
+    options : SimOptions, optional
+        Simulation options (default: the simulation's default model).
     progress : callable, optional
         Called with a short message per stage.
+    progress_bars : bool
+        A tqdm bar per stage on stderr.
     """
     from flagella.simulation.params import FilamentParams
 
+    if isinstance(max_evaluations, bool) or int(max_evaluations) != max_evaluations \
+            or max_evaluations < 1:
+        raise ParameterError(f"--max-evaluations must be a positive integer, got "
+                             f"{max_evaluations!r}")
+    for name, v in (("--duration-s", duration_s), ("--max-tip-um", max_tip_um)):
+        if not math.isfinite(v) or v < 0 or (name == "--duration-s" and v <= 0):
+            raise ParameterError(f"{name} must be a finite number "
+                                 f"{'> 0' if name == '--duration-s' else '>= 0'}, got {v}")
+    if n_modes not in (2, 3):
+        raise ParameterError(f"n_modes must be 2 or 3, got {n_modes}")
     say = progress or (lambda m: None)
-    tgt = _targets(exp)
-    start = _start_um(exp, start_um)
-    base = base or FilamentParams()
-    length = start + tgt["flagellum_length_um"]
-    if start >= length or not math.isfinite(length):
-        raise ParameterError(f"start_um={start} is not inside the flagellum")
-    inactive = min(base.inactive_um, 0.5 * length)
-    ratio = base.T2 / base.T1 if base.T1 else 0.15
-    p0 = base.replace(beat_hz=tgt["beat_hz"], length_um=length, inactive_um=inactive,
-                      wavelength_over_length=min(max(tgt["wavelength_um"] / length, 0.3), 2.0))
-    fps = exp.recording.fps
-    g_exp = exp.modes.modes[:, :2]
-    s_exp = exp.kymograph.s_um
+    t_start = time.perf_counter()
     warnings: list[str] = []
+    fps = float(exp.recording.fps)
+    kymo = exp.kymograph
+    p_an = exp.params
+    m = waveform_targets(kymo.curvature_per_um, kymo.s_um, fps=fps, n_modes=n_modes,
+                         window_frames=p_an.window_frames, hop_frames=p_an.hop_frames,
+                         source=exp.recording.source)
+    iref = int(np.argmin(np.abs(m.s_profile_um - exp.reference_s0_um)))
+    rot_t = exp.rotation_hz
+    rot = float(np.mean(rot_t)) if rot_t is not None else None
+    boot = bootstrap_deviations(m, rotation_hz_t=rot_t, n_boot=n_boot)
+    start = _start_um(exp, start_um)
+    length_tracked = float(exp.summary["flagellum_length_um"])
+    length0 = start + length_tracked
+    base = base or FilamentParams()
+    inactive = min(base.inactive_um, 0.5 * length0)
+    t2_ratio = base.T2 / base.T1 if base.T1 else 0.15
+    p0 = base.replace(beat_hz=m.beat_hz, length_um=length0, inactive_um=inactive,
+                      wavelength_over_length=min(max(m.wavelength_um / length0, 0.3), 2.0))
+    params = select_parameters(also, max_tip_um=max_tip_um, fit_rotation=fit_rotation)
+    if not fit_rotation:
+        params = [p for p in params if p.stage == 1]
+    n_frames = min(int(round(duration_s * fps)), kymo.curvature_per_um.shape[0])
+    spec = EvalSpec(start_um=start, duration_s=duration_s, fps=fps, ds_um=p_an.ds_um,
+                    s_range_um=(float(m.s_um[0]), float(m.s_um[-1])),
+                    s_profile_um=tuple(float(x) for x in m.s_profile_um), n_modes=n_modes,
+                    window_frames=min(p_an.window_frames, max(16, n_frames // 2)),
+                    hop_frames=p_an.hop_frames, options=options)
 
-    def run(p):
-        return analyse_simulation(p, start_um=start, duration_s=duration_s, fps=fps,
-                                  analysis=exp.params)
+    values = {p.name: _initial(p, p0, max_tip_um, t2_ratio) for p in params}
 
-    def sim_modes(a: AnalysisResult):
-        return modes_on_range(a.kymograph.curvature_per_um, a.kymograph.s_um, s_exp[0],
-                              s_exp[-1])
+    def to_params(vals: dict):
+        return apply_values(p0, vals, length0_um=length0)
 
-    def c1_at(a: AnalysisResult) -> float:
-        sp = a.spectrograms[min(a.spectrograms, key=lambda s0: abs(s0 - tgt["s0_um"]))]
-        return float(np.median(sp.c1))
+    def bar_for(desc: str, total: int):
+        if not progress_bars:
+            return None
+        from tqdm import tqdm
 
-    n_eval = [0]
+        return tqdm(total=total, desc=desc, unit="run", leave=True, dynamic_ncols=True)
 
-    def params_of(z: np.ndarray):
-        kappa, t1, lam, ext = math.exp(z[0]), math.exp(z[1]), float(z[2]), float(z[3])
-        return p0.replace(kappa=kappa, T1=t1, T2=ratio * t1, wavelength_over_length=lam,
-                          length_um=length + ext)
-
-    def objective(z: np.ndarray) -> float:
-        n_eval[0] += 1
-        if not (0.3 <= z[2] <= 2.0 and 0.0 <= z[3] <= max_tip_um):
-            return 1e3 + abs(z[2]) + abs(z[3])
-        try:
-            p = params_of(z)
-            a, _ = run(p)
-            d = mode_distance(g_exp, s_exp, *sim_modes(a))
-            return d**2 + (c1_at(a) / tgt["c1_per_um"] - 1) ** 2
-        except (SimulationError, AnalysisError, ParameterError):
-            return 1e3
-
-    say("stage 1: κ, T1, λ/L against the modes and C1")
+    # --- stage 1: the waveform's shape ------------------------------------------------------
+    p1 = [p for p in params if p.stage == 1]
+    names1 = ", ".join(p.name for p in p1)
+    say(f"stage 1: {names1} against the modes and C1(s)")
+    bar = bar_for("stage 1", max_evaluations)
+    run = _Runner(spec, client, bar)
+    obj1 = _Objective(m, boot, rot, ("modes", "c1"))
     t0 = time.perf_counter()
-    z0 = np.array([math.log(p0.kappa), math.log(p0.T1), p0.wavelength_over_length,
-                   0.5 * max_tip_um])
-    simplex = z0 + np.array([[0, 0, 0, 0], [0.4, 0, 0, 0], [0, 0.4, 0, 0], [0, 0, 0.1, 0],
-                             [0, 0, 0, 0.4 * max_tip_um]])
-    opt = minimize(objective, z0, method="Nelder-Mead",
-                   options={"maxfev": max_evaluations, "xatol": 1e-3, "fatol": 1e-5,
-                            "initial_simplex": simplex})
-    p1 = params_of(opt.x)
-    t1 = p1.T1
-    a1, _ = run(p1)
-    stage1 = {"objective": float(opt.fun), "evaluations": n_eval[0],
-              "mode_distance": mode_distance(g_exp, s_exp, *sim_modes(a1)),
-              "wall_time_s": time.perf_counter() - t0}
+    res1 = _optimise(run, obj1, p1, values, to_params, max_evaluations)
+    for p, zj in zip(p1, res1.z, strict=True):
+        values[p.name] = p.from_z(zj)
+    if bar is not None:
+        bar.close()
+    stage1 = {"parameters": [p.name for p in p1], "chi2": res1.cost,
+              "evaluations": res1.evaluations, "iterations": res1.iterations,
+              "chi2_history": res1.history, "wall_time_s": time.perf_counter() - t0}
 
+    # --- stage 2: the second harmonic and the rotation ------------------------------------
     stage2: dict = {}
-    final_p = p1
-    if fit_rotation and tgt["rotation_hz"] is not None:
-        say("stage 2: T2, ψ against C2/C1 and Ω")
-        t2ref = ratio * t1 if ratio else 0.15 * t1
-        psis = np.array([0.0, 0.5 * np.pi, np.pi, 1.5 * np.pi])
-        om, r21, ph = [], [], []
-        for psi in psis:
-            a, sim = run(p1.replace(T2=t2ref, psi=float(psi)))
-            om.append(sim.observables.rotation_hz)
-            sp = a.spectrograms[a.reference_s0_um]
-            r21.append(float(np.median(sp.c2) / np.median(sp.c1)))
-            ph.append(a.summary["second_harmonic"]["phase_rad"])
-        om = np.array(om)
-        design = np.column_stack([t2ref * np.sin(psis), t2ref * np.cos(psis), np.ones(4)])
-        (ca, cb, cc), *_ = np.linalg.lstsq(design, om, rcond=None)
-        g = float(np.mean(r21)) / (t2ref / t1)
-        t2 = tgt["c2_over_c1"] / g * t1
-        amp = math.hypot(ca, cb)
-        delta = math.atan2(cb, ca)
-        x = (tgt["rotation_hz"] - cc) / (t2 * amp) if amp > 0 else float("nan")
-        if not abs(x) <= 1:
-            warnings.append(
-                f"the measured rotation {tgt['rotation_hz']:.3f} Hz is beyond what T2 = "
-                f"{t2:.3f} nN·µm can give (|Ω| ≤ {abs(t2 * amp) + abs(cc):.3f} Hz); ψ set to "
-                "the extreme")
-            x = float(np.clip(x, -1, 1))
-        roots = [math.asin(x) - delta, math.pi - math.asin(x) - delta]
-        cands = []
-        for psi in roots:
-            p = p1.replace(T2=t2, psi=float(np.mod(psi, 2 * np.pi)))
-            a, sim = run(p)
-            dphi = abs(np.angle(np.exp(1j * (a.summary["second_harmonic"]["phase_rad"]
-                                             - tgt["phi_rad"]))))
-            cands.append((dphi, p, a, sim))
-        cands.sort(key=lambda c: c[0])
-        _, final_p, _, _ = cands[0]
-        stage2 = {"a_hz_per_nNum": float(ca), "b_hz_per_nNum": float(cb), "c_hz": float(cc),
-                  "g": g, "psi_roots_rad": [float(np.mod(r, 2 * np.pi)) for r in roots],
-                  "phase_error_of_roots_rad": [float(c[0]) for c in cands]}
-    say("final simulation")
-    af, simf = run(final_p)
-    sf = af.summary
-    achieved = {
-        "beat_hz": sf["fundamental_hz"], "wavelength_um": sf["wavelength_um"],
-        "c1_per_um": c1_at(af),
-        "c2_over_c1": sf["second_harmonic"]["amplitude_per_um"]
-        / sf["first_harmonic_amplitude_per_um"],
-        "phi_rad": sf["second_harmonic"]["phase_rad"],
-        "rotation_hz": simf.observables.rotation_hz,
-        "mode_distance": mode_distance(g_exp, s_exp, *sim_modes(af)),
+    comps = ("modes", "c1")
+    p_all = list(p1)
+    if fit_rotation:
+        p2 = [p for p in params if p.stage == 2]
+        comps = ("modes", "c1", "r21", "phi") + (("rotation",) if rot is not None else ())
+        say(f"stage 2: all parameters against the modes, C1(s), C2/C1(s), φ(s)"
+            + (" and Ω" if rot is not None else " (no rotation measured)"))
+        bar = bar_for("stage 2", max_evaluations + 4)
+        run = _Runner(spec, client, bar)
+        t0 = time.perf_counter()
+        psi, ratio, scan = _psi_scan(run, to_params(values), t2_ratio, rot, m, iref)
+        values["psi"], values["T2_over_T1"] = psi, ratio
+        p_all = p1 + p2
+        obj2 = _Objective(m, boot, rot, comps)
+        res2 = _optimise(run, obj2, p_all, values, to_params, max_evaluations)
+        for p, zj in zip(p_all, res2.z, strict=True):
+            values[p.name] = p.from_z(zj)
+        if bar is not None:
+            bar.close()
+        stage2 = {"parameters": [p.name for p in p_all], "psi_scan": scan,
+                  "chi2": res2.cost, "evaluations": res2.evaluations + 4,
+                  "iterations": res2.iterations, "chi2_history": res2.history,
+                  "wall_time_s": time.perf_counter() - t0}
+        obj, res = obj2, res2
+    else:
+        obj, res = obj1, res1
+    values["psi"] = values.get("psi", p0.psi) % (2 * math.pi)
+    final_p = to_params(values)
+
+    # --- uncertainty, identifiability --------------------------------------------------------
+    say("intervals: Jacobian at the optimum")
+    run = _Runner(spec, client, bar_for("intervals", len(p_all)))
+    z = np.array([p.to_z(values[p.name]) for p in p_all])
+    final = evaluate_model(final_p, spec, with_shapes=True)
+    if "error" in final:
+        raise AnalysisError(f"the fitted model cannot be simulated: {final['error']}")
+    r_fin = obj(final)
+    lo = np.array([p.z_bounds()[0] for p in p_all])
+    hi = np.array([p.z_bounds()[1] for p in p_all])
+    steps = np.array([p.step for p in p_all])
+    jac, _ = jacobian(lambda zs: [obj(e) for e in run(
+        [to_params({**values, **{p.name: p.from_z(v) for p, v in zip(p_all, zz, strict=True)}})
+         for zz in zs])], z, r_fin, steps, lo, hi)
+    if run.bar is not None:
+        run.bar.close()
+    chi2 = float(r_fin @ r_fin)
+    dof = len(r_fin) - len(p_all)
+    intervals, cov = _intervals(p_all, z, jac, chi2, dof)
+    intervals["method"] = (
+        "95 %: ±1.96 s.d. of the linearised covariance (JᵀJ)⁻¹ of the whitened residuals "
+        "at the optimum (targets' covariance from a block bootstrap over "
+        f"{boot['info']['block_s']:g}-s blocks, {boot['info']['n_boot']} draws, plus the "
+        "model tolerance), scaled by χ²/dof = "
+        f"{chi2 / max(dof, 1):.2f} when above 1; log-parameters multiplicative")
+    pairs = _pairs(p_all, z, cov)
+
+    # --- what was reached, what conflicts ---------------------------------------------------
+    al = align_modes(m.modes, m.s_um, final["modes"], final["s_um"])
+    targets = {
+        "beat_hz": m.beat_hz, "wavelength_um": m.wavelength_um,
+        "flagellum_length_um": length_tracked, "s0_um": float(m.s_profile_um[iref]),
+        "c1_per_um": float(m.c1_per_um[iref]), "c2_over_c1": float(m.c2_over_c1[iref]),
+        "phi_rad": float(m.phi_rad[iref]), "rotation_hz": rot,
+        "profile": m.summary(),
+        "scatter": {"sd_rotation_hz": (float(np.std(boot["rotation"]))
+                                       if "rotation" in boot else None),
+                    **boot["info"]},
     }
-    return FitResult(params=final_p, start_um=start, targets=tgt, achieved=achieved,
-                     stage1=stage1, stage2=stage2, final_analysis=af, warnings=warnings)
+    achieved = {
+        "beat_hz": final["beat_hz"], "wavelength_um": final["wavelength_um"],
+        "c1_per_um": float(final["c1"][iref]),
+        "c2_over_c1": float(final["c2"][iref] / final["c1"][iref]),
+        "phi_rad": float(final["phi"][iref]), "rotation_hz": final["rotation_hz"],
+        "mode_distance": mode_distance_n(m.modes, al, 2),
+        "mode_distance_3": mode_distance_n(m.modes, al, n_modes),
+        "chi2": chi2, "dof": dof,
+        "profile": {"s_um": m.s_profile_um.tolist(), "c1_per_um": final["c1"].tolist(),
+                    "c2_per_um": final["c2"].tolist(),
+                    "c2_over_c1": (final["c2"] / final["c1"]).tolist(),
+                    "phi_rad": final["phi"].tolist(),
+                    "phi_slope_per_um": final["phi_slope_per_um"]},
+    }
+    conflicts = _conflicts(obj, final, m, iref, rot, jac, r_fin, p_all, values, to_params,
+                           spec, z)
+    budget = _rotation_budget(exp, m, final, rot, iref, start)
+    for c in conflicts:
+        warnings.append(c["message"])
+    for name, iv in intervals.items():
+        if isinstance(iv, dict) and iv.get("at_bound"):
+            warnings.append(f"{name} ended at its bound ({iv['value']:.3g} {iv['unit']}); "
+                            "the data push it beyond the model's range")
+    total = time.perf_counter() - t_start
+    stage1["total_wall_time_s"] = total
+    return FitResult(params=final_p, start_um=start, targets=targets, achieved=achieved,
+                     values={k: float(v) for k, v in values.items()}, intervals=intervals,
+                     identifiability=pairs, conflicts=conflicts, rotation_budget=budget,
+                     stage1=stage1, stage2=stage2, final=final, measured=m,
+                     warnings=warnings)
+
+
+def _initial(p: FitParameter, p0, max_tip_um: float, t2_ratio: float) -> float:
+    if p.name == "tip_um":
+        return 0.5 * max_tip_um
+    if p.name == "T2_over_T1":
+        return t2_ratio
+    if p.name == "second_harmonic_wavelength_um":
+        v = getattr(p0, p.name, None)
+        return float(v) if v else float(p0.wavelength_over_length * p0.length_um)
+    return float(getattr(p0, p.name))
+
+
+def _optimise(run, obj, plist, values, to_params, max_evaluations):
+    def batch(zs):
+        ps = [to_params({**values, **{p.name: p.from_z(v) for p, v in
+                                      zip(plist, zz, strict=True)}}) for zz in zs]
+        return [obj(e) for e in run(ps)]
+
+    z0 = np.array([p.to_z(values[p.name]) for p in plist])
+    return levenberg_marquardt(
+        batch, z0, steps=np.array([p.step for p in plist]),
+        lower=np.array([p.z_bounds()[0] for p in plist]),
+        upper=np.array([p.z_bounds()[1] for p in plist]), max_evaluations=max_evaluations)
+
+
+_LABEL = {"modes": "the principal modes", "c1": "C1(s)", "r21": "C2/C1(s)", "phi": "φ(s)",
+          "rotation": "the rotation Ω"}
+
+
+def _conflicts(obj, final, m, iref, rot, jac, r_fin, p_all, values, to_params, spec, z):
+    out = []
+    chi = obj.chi2_by_target(final)
+    for c, (x2, n) in chi.items():
+        rms = math.sqrt(x2 / max(n, 1))
+        if rms > 2.0:
+            out.append({"targets": [c], "kind": "misfit", "rms_sd": rms,
+                        "message": f"{_LABEL[c]} missed by {rms:.1f} s.d. (r.m.s.)"})
+    if rot is None or "rotation" not in obj.comps:
+        return out
+    om = final["rotation_hz"]
+    f = math.sqrt(obj.cov[-1, -1])
+    if abs(om - rot) <= 2 * f:
+        return out
+    # smallest whitened change of the waveform residuals that brings Ω to the measurement:
+    # minimise |J_w Δz + r_w|² over the waveform rows subject to the Ω row reaching 0
+    jw, rw = jac[:-1], r_fin[:-1]
+    jo = jac[-1]
+    ro = r_fin[-1]
+    a = jw.T @ jw + 1e-9 * np.eye(len(z))
+    kkt = np.block([[a, jo[:, None]], [jo[None, :], np.zeros((1, 1))]])
+    rhs = np.concatenate([-jw.T @ rw, [-ro]])
+    try:
+        dz = np.linalg.lstsq(kkt, rhs, rcond=None)[0][:-1]
+    except np.linalg.LinAlgError:
+        return out
+    vals = {**values, **{p.name: p.from_z(v) for p, v in zip(p_all, z + dz, strict=True)}}
+    try:
+        e = evaluate_model(to_params(vals), spec)
+    except ParameterError as exc:  # the step leaves the model's valid range
+        e = {"error": str(exc)}
+    entry = {"targets": ["rotation"], "kind": "rotation vs waveform",
+             "rotation_measured_hz": rot, "rotation_fitted_hz": om,
+             "rotation_sd_hz": f}
+    if "error" not in e:
+        ch = obj.chi2_by_target(e)
+        worse = {c: ch[c][0] - chi[c][0] for c in ch if c != "rotation"}
+        culprits = sorted(worse, key=lambda c: -worse[c])
+        r21_need = float(e["c2"][iref] / e["c1"][iref])
+        al = align_modes(m.modes, m.s_um, e["modes"], e["s_um"])
+        entry.update({
+            "targets": ["rotation"] + [c for c in culprits if worse[c] > 4.0][:2],
+            "with_rotation_enforced": {
+                "rotation_hz": e["rotation_hz"], "c2_over_c1": r21_need,
+                "phi_rad": float(e["phi"][iref]), "mode_distance":
+                mode_distance_n(m.modes, al, 2), "c1_per_um": float(e["c1"][iref]),
+                "chi2_increase": worse,
+                "values": {k: float(v) for k, v in vals.items()}},
+        })
+        msg = (f"Ω = {rot:.3f} Hz is not reached (model {om:.3f} ± {f:.3f} Hz): a model "
+               f"turning at {e['rotation_hz']:.3f} Hz needs C2/C1 = {r21_need:.2f} and "
+               f"φ = {float(e['phi'][iref]):.2f} rad at s = {m.s_profile_um[iref]:.1f} µm, "
+               f"mode distance {entry['with_rotation_enforced']['mode_distance']:.3f}; the "
+               f"waveform gives C2/C1 = {m.c2_over_c1[iref]:.2f}, φ = "
+               f"{m.phi_rad[iref]:.2f} rad")
+        if culprits and worse[culprits[0]] > 4.0:
+            msg += "; it conflicts most with " + " and ".join(
+                _LABEL[c] for c in culprits[:2] if worse[c] > 4.0)
+    else:
+        msg = (f"Ω = {rot:.3f} Hz is not reached (model {om:.3f} Hz) and the step towards "
+               f"it fails ({e['error']})")
+    entry["message"] = msg
+    out.append(entry)
+    return out
+
+
+def _rotation_budget(exp, m, final, rot, iref, start):
+    """Which part of the waveform carries the rotation the model misses.
+
+    The torque balance (theory/balance.py) is evaluated on the measured and on the
+    simulated tracked shapes, and on the two-harmonic waveform rebuilt from the measured
+    harmonics at the reference s0, replacing one measured component at a time (C1, C2,
+    φ, C0) by the fitted model's: the change says how much of the gap that component
+    carries. A φ that drifts along s (dφ/ds ≠ 0) says the second harmonic has a
+    wavenumber of its own, k2 = k − dφ/ds, which the two-harmonic model with k2 = k lacks.
+    """
+    from flagella.theory import torque_balance_small_curvature
+
+    pred = exp.summary.get("predicted_rotation_hz") or {}
+    meas_shapes = pred.get("balance_midlines")
+    if meas_shapes is None and exp.kymograph.points_um is not None \
+            and exp.tether_um is not None:
+        from flagella.theory import torque_balance_midlines
+
+        meas_shapes = torque_balance_midlines(exp.kymograph.points_um, fps=exp.recording.fps,
+                                              tether_um=exp.tether_um,
+                                              beat_hz=m.beat_hz).rotation_hz
+    comp_m = {"c1": float(m.c1_per_um[iref]), "c2": float(m.c2_per_um[iref]),
+              "phi": float(m.phi_rad[iref]), "c0": float(m.c0_per_um)}
+    comp_s = {"c1": float(final["c1"][iref]), "c2": float(final["c2"][iref]),
+              "phi": float(final["phi"][iref]), "c0": float(final["c0_per_um"])}
+    length = float(m.s_um[-1] - m.s_um[0])
+
+    def bal(c):
+        return torque_balance_small_curvature(
+            c1_per_um=c["c1"], c2_per_um=c["c2"], phi_rad=c["phi"], c0_per_um=c["c0"],
+            wavelength_um=m.wavelength_um, length_um=length, beat_hz=m.beat_hz,
+            head_offset_um=start).rotation_hz
+
+    om_m, om_s = bal(comp_m), bal(comp_s)
+    by = {k: om_m - bal({**comp_m, k: comp_s[k]}) for k in comp_m}
+    carried = max(by, key=lambda k: abs(by[k])) if by else None
+    k2 = m.wavenumber_per_um - m.phi_slope_per_um
+    out = {
+        "measured_rotation_hz": rot,
+        "fitted_rotation_hz": final["rotation_hz"],
+        "balance_on_measured_shapes_hz": meas_shapes,
+        "balance_on_simulated_shapes_hz": final.get("balance_hz"),
+        "balance_of_measured_harmonics_hz": om_m,
+        "balance_of_fitted_harmonics_hz": om_s,
+        "lost_by_taking_the_model_component_hz": by,
+        "carried_by": carried,
+        "phi_slope_measured_rad_per_um": m.phi_slope_per_um,
+        "phi_slope_fitted_rad_per_um": final["phi_slope_per_um"],
+        "k2_estimate_per_um": float(k2), "k_per_um": m.wavenumber_per_um,
+    }
+    if meas_shapes is not None and final.get("balance_hz") is not None:
+        gap = meas_shapes - final["balance_hz"]
+        out["shape_gap_hz"] = gap
+        out["statement"] = (
+            f"torque balance: measured shapes {meas_shapes:.3f} Hz, simulated shapes "
+            f"{final['balance_hz']:.3f} Hz (gap {gap:+.3f} Hz); of the rebuilt waveform, "
+            f"{_COMP[carried]} carries most of it ({by[carried]:+.3f} Hz when replaced by "
+            f"the model's); dφ/ds measured {m.phi_slope_per_um:+.3f}, model "
+            f"{final['phi_slope_per_um']:+.3f} rad/µm")
+    else:
+        out["statement"] = (
+            f"harmonic balance: measured {om_m:.3f} Hz, fitted {om_s:.3f} Hz; {_COMP[carried]} "
+            f"carries most of the difference ({by[carried]:+.3f} Hz)")
+    return out
+
+
+_COMP = {"c1": "C1", "c2": "the second-harmonic amplitude C2", "phi": "the phase φ",
+         "c0": "the mean curvature C0", None: "no component"}
