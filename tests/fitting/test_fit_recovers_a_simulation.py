@@ -51,12 +51,16 @@ def test_fit_command_writes_its_outputs(recording, tmp_path):
                              head_um=np.zeros((600, 2)))
     out = tmp_path / "fit"
     code = main(["fit", str(path), "--out", str(out), "--tether", "0,0",
-                 "--max-evaluations", "15", "--quiet"])
+                 "--max-evaluations", "15", "--workers", "1", "--quiet"])
     assert code == 0
     d = json.loads((out / "fit.json").read_text())
-    assert {"params", "targets", "achieved", "stage1", "stage2"} <= set(d)
-    assert d["stage1"]["evaluations"] <= 20
-    for png in ("fit_modes.png", "fit_rotation.png"):
+    assert {"params", "targets", "achieved", "stage1", "stage2", "intervals",
+            "conflicts"} <= set(d)
+    assert {"rotation_hz", "mode_distance", "c1_per_um", "c2_over_c1", "phi_rad"} <= set(
+        d["achieved"])
+    assert d["stage1"]["evaluations"] <= 15
+    for png in ("fit_modes.png", "fit_rotation.png", "fit_profiles.png", "fit_overlay.png",
+                "fit_intervals.png", "fit_rotation_budget.png"):
         assert (out / png).stat().st_size > 5000
     from flagella.simulation.params import load_config
 

@@ -1,80 +1,166 @@
-"""``flagella fit``: fit the active-filament model to a recording."""
+"""``flagella fit``: fit the active-filament model to one recording or a population."""
 
 from __future__ import annotations
 
 import argparse
+import math
+import sys
 from pathlib import Path
 
 from flagella.cli._common import parse_xy, progress_printer
+from flagella.errors import ParameterError
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "validate"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``fit`` parser."""
+    from flagella.fitting.parameters import OPTIONAL_PARAMETERS
+
     p = sub.add_parser(
         "fit",
-        help="fit κ, T1, λ/L (modes) and T2, ψ (rotation) of the filament model to a recording",
-        description="Analyses INPUT (any format of `flagella analyze`), then fits the active "
-        "elastic-filament model: κ, T1, λ/L and the untracked tip length to the first two "
-        "principal modes and the curvature amplitude, then T2 and ψ to the rotation velocity "
-        "and the second-harmonic amplitude (Supplementary Notes; Suppl. Fig. 6).",
+        help="fit κ, T1, λ/L, the tip, T2, ψ of the filament model to the beat and rotation "
+             "of one or many recordings",
+        description="Analyses each INPUT (any format of `flagella analyze`), then fits the "
+        "active elastic-filament model in two stages: (1) κ, T1, λ/L and the untracked tip "
+        "against the principal modes and C1(s); (2) all of them with T2/T1 and ψ against "
+        "the modes, C1(s), C2/C1(s), φ(s) and the rotation Ω (when the recording has "
+        "positions). Writes fit.json (targets, achieved, 95 % intervals, pairs determined "
+        "only together, conflicts, rotation budget), fit_params.toml, figures and "
+        "fit_report.html. With several inputs each goes to OUT/<name>/, finished ones are "
+        "not redone (resume after a kill), and OUT/population.csv/.png tabulate them.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("input", metavar="INPUT")
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--fps", type=float, help="frame rate (Hz), if the file lacks it")
-    p.add_argument("--tether", help="tether point X,Y in µm")
-    p.add_argument("--start-um", type=float,
-                   help="arclength from the tether to the first tracked point, µm "
+    p.add_argument("input", metavar="INPUT", nargs="+", help="recording(s)")
+    p.add_argument("--out", required=True,
+                   help="output folder (several inputs: one sub-folder each)")
+    p.add_argument("--fps", type=float, default=None,
+                   help="frame rate (Hz), if the file lacks it")
+    p.add_argument("--tether", default=None, help="tether point X,Y in µm (default: stored "
+                   "or estimated by a circle fit)")
+    p.add_argument("--start-um", type=float, default=None,
+                   help="arclength from the tether to the first tracked point, µm, >= 0 "
                         "(default: measured; 7.2 for kymographs)")
     p.add_argument("--max-evaluations", type=int, default=150,
-                   help="simulations allowed in the first stage (150)")
-    p.add_argument("--no-rotation", action="store_true", help="skip the T2, ψ stage")
+                   help="simulations allowed per stage (>= 1)")
+    p.add_argument("--duration-s", type=float, default=1.0,
+                   help="simulated time per evaluation, s (> 0)")
+    p.add_argument("--max-tip-um", type=float, default=3.0,
+                   help="the filament may extend this far beyond the tracked tip, µm (>= 0)")
+    p.add_argument("--modes", type=int, default=3, choices=(2, 3),
+                   help="principal modes compared")
+    p.add_argument("--also", action="append", default=[], metavar="NAME",
+                   choices=sorted(OPTIONAL_PARAMETERS),
+                   help="fit this optional parameter too (repeatable): "
+                        + ", ".join(sorted(OPTIONAL_PARAMETERS)))
+    p.add_argument("--no-rotation", action="store_true",
+                   help="stage 1 only: skip T2, ψ")
     p.add_argument("--flip-sign", action="store_true", help="negate a kymograph's curvature")
-    p.add_argument("--kymograph-ds-um", type=float, default=0.9)
-    p.add_argument("--pixel-size-um", type=float, help="video: µm per pixel")
+    p.add_argument("--kymograph-ds-um", type=float, default=0.9,
+                   help="point spacing of a kymograph file, µm (> 0)")
+    p.add_argument("--pixel-size-um", type=float, default=None, help="video: µm per pixel")
     p.add_argument("--invert", action="store_true", help="video: dark flagellum on bright")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--scheduler", default=None,
+                   help="address of a running Dask scheduler (default: a local cluster)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local Dask workers (default: the number of cores; 1: no cluster, "
+                        "evaluations in this process)")
+    p.add_argument("--force", action="store_true",
+                   help="refit recordings whose folder already holds a complete fit")
+    p.add_argument("--quiet", action="store_true", help="no progress messages or bars")
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    """Analyse, fit, write fit.json, fit_params.toml, figures and simulated midlines."""
-    import matplotlib.pyplot as plt
+def validate(args) -> None:
+    """Refuse option values that cannot work, naming the option (exit 2)."""
+    from flagella.distributed import check_workers
 
+    if args.max_evaluations < 1:
+        raise ParameterError(f"--max-evaluations must be >= 1, got {args.max_evaluations}")
+    for flag, v, lo, strict in (("--start-um", args.start_um, 0.0, False),
+                                ("--duration-s", args.duration_s, 0.0, True),
+                                ("--max-tip-um", args.max_tip_um, 0.0, False),
+                                ("--kymograph-ds-um", args.kymograph_ds_um, 0.0, True),
+                                ("--fps", args.fps, 0.0, True),
+                                ("--pixel-size-um", args.pixel_size_um, 0.0, True)):
+        if v is None:
+            continue
+        if not math.isfinite(v) or v < lo or (strict and v <= lo):
+            raise ParameterError(f"{flag} must be a finite number {'>' if strict else '>='} "
+                                 f"{lo:g}, got {v:g}")
+    check_workers(args.workers)
+    names = [Path(i).stem for i in args.input]
+    if len(set(names)) != len(names):
+        raise ParameterError("several INPUTs share a file name; their output folders would "
+                             "collide: " + ", ".join(sorted({n for n in names
+                                                             if names.count(n) > 1})))
+
+
+def _fit_one(path: str, out: Path, args, client) -> dict:
     from flagella.analysis.pipeline import analyze
+    from flagella.analysis.predictions import add_predictions
     from flagella.cli.analyze import load_input
     from flagella.fitting import fit_model
-    from flagella.fitting.figures import fig_fit_modes, fig_fit_rotation
-    from flagella.io.atomic import atomic_path, write_json, write_text
-    from flagella.io.outputs import staged_output_dir
-    from flagella.simulation.params import params_to_toml
+    from flagella.fitting.outputs import write_fit_outputs
 
-    say = progress_printer("fit", quiet=args.quiet)
-    rec, _ = load_input(args.input, args, say)
-    exp = analyze(rec, tether_um=parse_xy(args.tether, flag="--tether"), progress=say)
+    say = progress_printer(f"fit {Path(path).name}", quiet=args.quiet)
+    rec, _ = load_input(path, args, say)
+    exp = add_predictions(analyze(rec, tether_um=parse_xy(args.tether, flag="--tether"),
+                                  progress=say))
     fit = fit_model(exp, start_um=args.start_um, fit_rotation=not args.no_rotation,
-                    max_evaluations=args.max_evaluations, progress=say)
-    out = Path(args.out)
-    with staged_output_dir(out) as st:
-        write_json(st / "fit.json", fit.to_dict())
-        write_text(st / "fit_params.toml", params_to_toml(fit.params))
-        for name, fn in (("fit_modes", fig_fit_modes), ("fit_rotation", fig_fit_rotation)):
-            fig = fn(exp, fit)
-            if fig is not None:
-                with atomic_path(st / f"{name}.png") as tmp:
-                    fig.savefig(tmp, dpi=100)
-                plt.close(fig)
+                    max_evaluations=args.max_evaluations, duration_s=args.duration_s,
+                    max_tip_um=args.max_tip_um, also=tuple(args.also), n_modes=args.modes,
+                    client=client, progress=say, progress_bars=not args.quiet)
+    d = write_fit_outputs(exp, fit, out)
     p = fit.params
-    print(f"fitted: kappa {p.kappa:.3g} nN·µm², T1 {p.T1:.3g} nN·µm, T2 {p.T2:.3g} nN·µm, "
-          f"psi {p.psi:.3g} rad, lambda/L {p.wavelength_over_length:.3g}, L {p.length_um:.1f} µm")
+    iv = fit.intervals
+    print(f"{Path(path).name}: kappa {p.kappa:.3g} [{iv['kappa']['low']:.3g}, "
+          f"{iv['kappa']['high']:.3g}] nN·µm², T1 {p.T1:.3g} [{iv['T1']['low']:.3g}, "
+          f"{iv['T1']['high']:.3g}] nN·µm, T2 {p.T2:.3g} nN·µm, psi {p.psi:.3g} rad, "
+          f"lambda/L {p.wavelength_over_length:.3g}, L {p.length_um:.1f} µm")
     measured = fit.targets["rotation_hz"]
-    print(f"mode distance {fit.achieved['mode_distance']:.3f}; rotation model "
+    print(f"  mode distance {fit.achieved['mode_distance']:.3f}; rotation model "
           f"{fit.achieved['rotation_hz']:.3f} Hz, measured "
           + (f"{measured:.3f} Hz" if measured is not None else
-             "unavailable (no positions: T2 and ψ kept at their starting values)"))
+             "unavailable (no positions)"))
+    for pr in fit.identifiability:
+        print(f"  determined together: {pr['determined_combination']} = {pr['value']:.3g} "
+              f"[{pr['low']:.3g}, {pr['high']:.3g}]")
     for w in fit.warnings:
-        print(f"warning: {w}")
-    print(f"results in {out}/ (fit.json, fit_params.toml for `flagella simulate --config`, "
-          "fit_modes.png, fit_rotation.png)")
+        print(f"  warning: {w}")
+    print(f"  results in {out}/ (fit.json, fit_params.toml, fit_report.html, figures)")
+    return d
+
+
+def run(args) -> int:
+    """Fit every input; with several, resume and write the population table."""
+    import json
+    from contextlib import nullcontext
+
+    from flagella.distributed import dask_client
+    from flagella.fitting.outputs import is_complete, population_row, write_population
+
+    validate(args)
+    out = Path(args.out)
+    batch = len(args.input) > 1
+    todo = []
+    rows = []
+    for path in args.input:
+        folder = out / Path(path).stem if batch else out
+        todo.append((path, folder))
+    use_dask = args.scheduler is not None or args.workers != 1
+    ctx = (dask_client(scheduler=args.scheduler, n_workers=args.workers) if use_dask
+           else nullcontext(None))
+    with ctx as client:
+        for path, folder in todo:
+            if batch and not args.force and is_complete(folder):
+                print(f"{Path(path).name}: already fitted in {folder}/ (pass --force to redo)",
+                      file=sys.stderr)
+                d = json.loads((folder / "fit.json").read_text())
+            else:
+                d = _fit_one(path, folder, args, client)
+            rows.append(population_row(Path(path).stem, d))
+    if batch:
+        paths = write_population(rows, out)
+        print(f"population of {len(rows)} cells: {paths['csv']}, {paths['figure']}")
     return 0

@@ -1,10 +1,15 @@
 """Fit the active-filament model to a recording (Supplementary Notes, "Sperm model and
-simulations"; Suppl. Fig. 6).
+simulations"; Suppl. Fig. 6; docs/fitting.md).
 
-* :mod:`~flagella.fitting.simulated` — simulate and analyse a filament exactly like a
-  recording.
-* :mod:`~flagella.fitting.fit` — κ, T1 (and λ/L) from the principal modes and the curvature
-  amplitude; T2, ψ from the rotation velocity and the second-harmonic amplitude.
+* :mod:`~flagella.fitting.targets` — the waveform targets (modes, C1/C2/φ profiles) and
+  their bootstrap scatter: the fit's one door to the estimators.
+* :mod:`~flagella.fitting.parameters` — the fitted parameters, one list entry each.
+* :mod:`~flagella.fitting.evaluate` — one model run, measured like the recording.
+* :mod:`~flagella.fitting.optimize` — batched Levenberg–Marquardt.
+* :mod:`~flagella.fitting.fit` — the two stages, intervals, pairs, conflicts, budget.
+* :mod:`~flagella.fitting.outputs`, :mod:`~flagella.fitting.figures` — fit.json, figures,
+  fit_report.html, the population table.
+* :mod:`~flagella.fitting.simulated` — simulate and analyse a filament like a recording.
 """
 
 from flagella.fitting.fit import FitResult, fit_model, mode_distance

@@ -1,4 +1,7 @@
-"""Figures of a fit: Suppl. Fig. 6 (rotation angle and eigenmodes, experiment vs model)."""
+"""Figures of a fit: Suppl. Fig. 6 (rotation angle and eigenmodes, recording vs model),
+the harmonic profiles C1(s), C2/C1(s), φ(s), the stroboscopic overlay of the beats
+(Fig. 4a), the intervals with the pairs determined only together, the rotation budget, and
+the population of fitted cells. Conflicts are written onto the panels they concern."""
 
 from __future__ import annotations
 
@@ -8,44 +11,205 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from flagella.fitting.fit import modes_on_range  # noqa: E402
+from flagella.fitting.targets import align_modes  # noqa: E402
 
-__all__ = ["fig_fit_modes", "fig_fit_rotation"]
+__all__ = ["fig_fit_modes", "fig_fit_rotation", "fig_fit_profiles", "fig_fit_overlay",
+           "fig_fit_intervals", "fig_rotation_budget", "fig_population", "FIT_FIGURES"]
+
+_C = ("#1f77b4", "#d62728", "#2ca02c")
+
+
+def _conflict_text(fit, which: str) -> str:
+    return "\n".join(c["message"] for c in fit.conflicts if which in c["targets"])
 
 
 def fig_fit_modes(exp, fit):
-    """Suppl. Fig. 6b: the first two modes of the recording and of the fitted model."""
-    s = exp.kymograph.s_um
-    ge = exp.modes.modes[:, :2]
-    a = fit.final_analysis
-    gs, ss = modes_on_range(a.kymograph.curvature_per_um, a.kymograph.s_um, s[0], s[-1])
-    gs_i = np.stack([np.interp(s, ss, gs[:, k]) for k in range(2)], axis=1)
-    u, _, vt = np.linalg.svd(gs_i.T @ ge)
-    gs_i = gs_i @ (u @ vt)
-    fig, ax = plt.subplots(figsize=(7, 3.2), constrained_layout=True)
-    for k, col in ((0, "#1f77b4"), (1, "#d62728")):
-        ax.plot(s, ge[:, k], color=col, label=f"Γ{k + 1} recording")
-        ax.plot(s, gs_i[:, k], color=col, ls="--", label=f"Γ{k + 1} model")
-    ax.set_xlabel("arclength s (µm)")
+    """Suppl. Fig. 6b: the principal modes of the recording and of the fitted model."""
+    m = fit.measured
+    al = align_modes(m.modes, m.s_um, fit.final["modes"], fit.final["s_um"])
+    fig, ax = plt.subplots(figsize=(7, 3.4), constrained_layout=True)
+    for k in range(m.modes.shape[1]):
+        ax.plot(m.s_um, m.modes[:, k], color=_C[k], label=f"Γ{k + 1} recording")
+        ax.plot(m.s_um, al[:, k], color=_C[k], ls="--", label=f"Γ{k + 1} model")
+    ax.set_xlabel("arclength s from the first tracked point (µm)")
     ax.set_ylabel("Γn(s)")
     ax.set_title(f"Eigenmodes, recording vs fitted model (Suppl. Fig. 6b); distance "
-                 f"{fit.achieved['mode_distance']:.3f}", fontsize=10)
-    ax.legend(fontsize=7, ncol=2)
+                 f"{fit.achieved['mode_distance']:.3f} (modes 1–2)", fontsize=10)
+    ax.legend(fontsize=7, ncol=3)
+    txt = _conflict_text(fit, "modes")
+    if txt:
+        ax.text(0.01, 0.02, txt, transform=ax.transAxes, fontsize=6, color="#b00")
     return fig
 
 
 def fig_fit_rotation(exp, fit):
-    """Suppl. Fig. 6a: rotation angle of the recording and Ω of the model."""
+    """Suppl. Fig. 6a: rotation angle of the recording and of the model (None without)."""
     if exp.rotation_angle_rad is None:
         return None
     t = exp.time_s
-    fig, ax = plt.subplots(figsize=(7, 3.2), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7, 3.4), constrained_layout=True)
     a0 = exp.rotation_angle_rad - exp.rotation_angle_rad[0]
-    ax.plot(t, np.degrees(a0), color="#1f77b4", label="recording")
-    ax.plot(t, np.degrees(2 * np.pi * fit.achieved["rotation_hz"] * t), color="#2ca02c",
+    ax.plot(t, np.degrees(a0), color=_C[0], label="recording")
+    ax.plot(t, np.degrees(2 * np.pi * fit.achieved["rotation_hz"] * t), color=_C[2],
             ls="--", label=f"model, Ω = {fit.achieved['rotation_hz']:.3f} Hz")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("rotation angle (deg)")
     ax.set_title("Rotation angle (Suppl. Fig. 6a)", fontsize=10)
     ax.legend(fontsize=8)
+    txt = _conflict_text(fit, "rotation")
+    if txt:
+        ax.text(0.01, 0.02, txt, transform=ax.transAxes, fontsize=6, color="#b00", wrap=True)
+    return fig
+
+
+def fig_fit_profiles(exp, fit):
+    """Measured vs fitted C1(s), C2/C1(s) and φ(s), bands: bootstrap ±2 s.d."""
+    tp, ap = fit.targets["profile"], fit.achieved["profile"]
+    s = np.asarray(tp["s_um"])
+    sd = fit.targets.get("profile_sd", {})
+    fig, axs = plt.subplots(1, 3, figsize=(10, 3.2), constrained_layout=True)
+    for ax, key, lab, comp in ((axs[0], "c1_per_um", "C1 (1/µm)", "c1"),
+                               (axs[1], "c2_over_c1", "C2/C1", "r21"),
+                               (axs[2], "phi_rad", "φ (rad)", "phi")):
+        y = np.asarray(tp[key])
+        ax.plot(s, y, "o-", color=_C[0], label="recording")
+        if key in sd:
+            e = 2 * np.asarray(sd[key])
+            ax.fill_between(s, y - e, y + e, color=_C[0], alpha=0.2, lw=0)
+        ax.plot(s, ap[key], "s--", color=_C[2], label="model")
+        ax.set_xlabel("s (µm)")
+        ax.set_ylabel(lab)
+        txt = _conflict_text(fit, comp)
+        if txt:
+            ax.set_title("conflict", color="#b00", fontsize=9)
+    axs[0].legend(fontsize=7)
+    fig.suptitle("Harmonic profiles along the flagellum, recording vs fitted model",
+                 fontsize=10)
+    return fig
+
+
+def _shapes_from_curvature(c: np.ndarray, ds: float) -> np.ndarray:
+    ang = np.cumsum(c, axis=1) * ds
+    ang -= ang[:, :1]
+    x = np.cumsum(np.cos(ang), axis=1) * ds
+    y = np.cumsum(np.sin(ang), axis=1) * ds
+    return np.stack([x, y], axis=-1)
+
+
+def fig_fit_overlay(exp, fit, *, n_phases: int = 8):
+    """Fig. 4a: stroboscopic overlay of one beat, recording (top) and fitted model (bottom),
+    each rebuilt from its curvature with the first tracked point clamped along +x."""
+    from flagella.analysis.curvature import curvature_three_point
+
+    fps = float(exp.recording.fps)
+    per = int(round(fps / fit.targets["beat_hz"]))
+    c_m = exp.kymograph.curvature_per_um
+    ds = float(np.diff(exp.kymograph.s_um[:2])[0])
+    pts = fit.final.get("midlines_um")
+    fig, axs = plt.subplots(2, 1, figsize=(6, 5), sharex=True, constrained_layout=True)
+    cmap = plt.get_cmap("viridis")
+    frames = np.linspace(0, per, n_phases, endpoint=False).astype(int)
+    rows = [("recording", c_m)]
+    if pts is not None:
+        rows.append(("fitted model", curvature_three_point(pts)))
+    for ax, (lab, c) in zip(axs, rows, strict=False):
+        sh = _shapes_from_curvature(c[frames], ds)
+        for i, xy in enumerate(sh):
+            ax.plot(xy[:, 0], xy[:, 1], color=cmap(i / n_phases), lw=1.2)
+        ax.set_aspect("equal")
+        ax.set_ylabel("y (µm)")
+        ax.set_title(f"{lab}: {n_phases} phases of one beat", fontsize=9)
+    axs[-1].set_xlabel("x (µm)")
+    return fig
+
+
+def fig_fit_intervals(exp, fit):
+    """Fitted values with 95 % intervals (relative to the value) and the pairs determined
+    only together (Suppl. Notes: κ–L, κ–T1)."""
+    iv = {k: v for k, v in fit.intervals.items() if isinstance(v, dict)}
+    names = list(iv)
+    fig, axs = plt.subplots(1, 2, figsize=(10, 3.4), constrained_layout=True)
+    ax = axs[0]
+    for i, n in enumerate(names):
+        v = iv[n]
+        if v["log"]:
+            lo, hi = v["low"] / v["value"], v["high"] / v["value"]
+        else:
+            d = max(abs(v["value"]), 1e-9)
+            lo, hi = 1 + (v["low"] - v["value"]) / d, 1 + (v["high"] - v["value"]) / d
+        ax.plot([lo, hi], [i, i], color=_C[0], lw=3)
+        ax.plot([1], [i], "ko", ms=4)
+    ax.set_yticks(range(len(names)), [f"{n} = {iv[n]['value']:.3g} {iv[n]['unit']}"
+                                      for n in names], fontsize=7)
+    ax.set_xlabel("95 % interval / value")
+    ax.set_title("Fitted parameters, 95 % intervals", fontsize=9)
+    ax = axs[1]
+    ax.axis("off")
+    lines = ["Determined only together:"] + [
+        f"  {p['pair'][0]} – {p['pair'][1]}: r = {p['correlation']:+.2f}; "
+        f"{p['determined_combination']} = {p['value']:.3g} [{p['low']:.3g}, {p['high']:.3g}]"
+        for p in fit.identifiability] if fit.identifiability else ["No pair with |r| ≥ 0.9."]
+    lines += ["", "Conflicts:"] + ([f"  {c['message']}" for c in fit.conflicts]
+                                   if fit.conflicts else ["  none"])
+    ax.text(0, 1, "\n".join(lines), va="top", fontsize=6.5, wrap=True,
+            transform=ax.transAxes)
+    return fig
+
+
+def fig_rotation_budget(exp, fit):
+    """The residual rotation budget from the torque balance (measured vs model)."""
+    b = fit.rotation_budget
+    items = [("measured Ω", b["measured_rotation_hz"]), ("fitted model Ω",
+                                                         b["fitted_rotation_hz"]),
+             ("balance, measured shapes", b["balance_on_measured_shapes_hz"]),
+             ("balance, simulated shapes", b["balance_on_simulated_shapes_hz"]),
+             ("balance, measured harmonics", b["balance_of_measured_harmonics_hz"]),
+             ("balance, fitted harmonics", b["balance_of_fitted_harmonics_hz"])]
+    items += [(f"lost with model's {k}", v)
+              for k, v in b["lost_by_taking_the_model_component_hz"].items()]
+    labels = [a for a, _ in items]
+    vals = [np.nan if v is None else v for _, v in items]
+    fig, ax = plt.subplots(figsize=(7, 0.35 * len(items) + 1.4), constrained_layout=True)
+    y = np.arange(len(items))[::-1]
+    ax.barh(y, vals, color=["#1f77b4", "#2ca02c"] + ["#888"] * 4 + ["#d62728"] * 4)
+    ax.set_yticks(y, labels, fontsize=7)
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("Hz (counter-clockwise +)")
+    ax.set_title("Residual rotation budget (torque balance)", fontsize=9)
+    ax.text(0.0, -0.25 if len(items) < 8 else -0.18, b.get("statement", ""),
+            transform=ax.transAxes, fontsize=6, wrap=True)
+    return fig
+
+
+#: (file stem, caption, function) of one recording's fit.
+FIT_FIGURES = (
+    ("fit_rotation", "Suppl. Fig. 6a: rotation angle, recording vs model", fig_fit_rotation),
+    ("fit_modes", "Suppl. Fig. 6b: principal modes, recording vs model", fig_fit_modes),
+    ("fit_profiles", "C1(s), C2/C1(s), φ(s), recording vs model", fig_fit_profiles),
+    ("fit_overlay", "Fig. 4a: stroboscopic overlay of one beat", fig_fit_overlay),
+    ("fit_intervals", "95 % intervals, pairs determined together, conflicts",
+     fig_fit_intervals),
+    ("fit_rotation_budget", "Residual rotation budget (torque balance)",
+     fig_rotation_budget),
+)
+
+
+def fig_population(rows: list[dict]):
+    """Distribution across cells of κ, T1, T2/T1 and ψ − φ, each with its 95 % interval."""
+    keys = (("kappa", "κ (nN·µm²)"), ("T1", "T1 (nN·µm)"), ("T2_over_T1", "T2/T1"),
+            ("psi_minus_phi", "ψ − φ (rad)"))
+    fig, axs = plt.subplots(1, 4, figsize=(11, 3), constrained_layout=True)
+    for ax, (k, lab) in zip(axs, keys, strict=True):
+        for i, r in enumerate(rows):
+            v, lo, hi = r.get(k), r.get(f"{k}_low"), r.get(f"{k}_high")
+            if v is None:
+                continue
+            ax.errorbar([i], [v], yerr=[[v - lo if lo is not None else 0],
+                                        [hi - v if hi is not None else 0]],
+                        fmt="o", color=_C[0] if not r.get("conflicts") else "#b00",
+                        capsize=3)
+        ax.set_xticks(range(len(rows)), [r["name"] for r in rows], rotation=45, fontsize=6)
+        ax.set_ylabel(lab)
+    fig.suptitle("Fitted cells (95 % intervals; red: the fit reports a conflict)",
+                 fontsize=10)
     return fig

@@ -195,7 +195,7 @@ class _Objective:
         self.m, self.rot, self.comps = m, rotation_hz, comps
         n_m = m.modes.shape[1]
         n_s = m.modes.shape[0]
-        floors, samples, self.sizes = [], [], {}
+        samples, self.sizes = [], {}
         p = len(m.s_profile_um)
         rho = PROFILE_FLOOR_CORRELATION
         prof = rho * np.ones((p, p)) + (1 - rho) * np.eye(p)
@@ -488,7 +488,7 @@ def fit_model(
     if fit_rotation:
         p2 = [p for p in params if p.stage == 2]
         comps = ("modes", "c1", "r21", "phi") + (("rotation",) if rot is not None else ())
-        say(f"stage 2: all parameters against the modes, C1(s), C2/C1(s), φ(s)"
+        say("stage 2: all parameters against the modes, C1(s), C2/C1(s), φ(s)"
             + (" and Ω" if rot is not None else " (no rotation measured)"))
         bar = bar_for("stage 2", max_evaluations + 4)
         run = _Runner(spec, client, bar)
@@ -506,9 +506,9 @@ def fit_model(
                   "chi2": res2.cost, "evaluations": res2.evaluations + 4,
                   "iterations": res2.iterations, "chi2_history": res2.history,
                   "wall_time_s": time.perf_counter() - t0}
-        obj, res = obj2, res2
+        obj = obj2
     else:
-        obj, res = obj1, res1
+        obj = obj1
     values["psi"] = values.get("psi", p0.psi) % (2 * math.pi)
     final_p = to_params(values)
 
@@ -547,6 +547,9 @@ def fit_model(
         "c1_per_um": float(m.c1_per_um[iref]), "c2_over_c1": float(m.c2_over_c1[iref]),
         "phi_rad": float(m.phi_rad[iref]), "rotation_hz": rot,
         "profile": m.summary(),
+        "profile_sd": {"c1_per_um": (np.std(boot["c1"], axis=0) * m.c1_per_um).tolist(),
+                       "c2_over_c1": np.std(boot["r21"], axis=0).tolist(),
+                       "phi_rad": np.sqrt(np.mean(boot["phi"] ** 2, axis=0)).tolist()},
         "scatter": {"sd_rotation_hz": (float(np.std(boot["rotation"]))
                                        if "rotation" in boot else None),
                     **boot["info"]},
