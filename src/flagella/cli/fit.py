@@ -89,11 +89,20 @@ def validate(args) -> None:
             raise ParameterError(f"{flag} must be a finite number {'>' if strict else '>='} "
                                  f"{lo:g}, got {v:g}")
     check_workers(args.workers)
-    names = [Path(i).stem for i in args.input]
+    cell_names(args.input)
+
+
+def cell_names(inputs: list[str]) -> list[str]:
+    """One output-folder name per input: the file stem, or ``folder-stem`` when stems repeat
+    (``A/curvature.npy`` and ``B/curvature.npy``)."""
+    names = [Path(i).stem for i in inputs]
     if len(set(names)) != len(names):
-        raise ParameterError("several INPUTs share a file name; their output folders would "
-                             "collide: " + ", ".join(sorted({n for n in names
-                                                             if names.count(n) > 1})))
+        names = [f"{Path(i).resolve().parent.name}-{Path(i).stem}" for i in inputs]
+    if len(set(names)) != len(names):
+        raise ParameterError("several INPUTs share a folder and file name; their output "
+                             "folders would collide: " + ", ".join(
+                                 sorted({n for n in names if names.count(n) > 1})))
+    return names
 
 
 def _fit_one(path: str, out: Path, args, client) -> dict:
@@ -145,21 +154,20 @@ def run(args) -> int:
     batch = len(args.input) > 1
     todo = []
     rows = []
-    for path in args.input:
-        folder = out / Path(path).stem if batch else out
-        todo.append((path, folder))
+    for path, name in zip(args.input, cell_names(args.input), strict=True):
+        todo.append((path, name, out / name if batch else out))
     use_dask = args.scheduler is not None or args.workers != 1
     ctx = (dask_client(scheduler=args.scheduler, n_workers=args.workers) if use_dask
            else nullcontext(None))
     with ctx as client:
-        for path, folder in todo:
+        for path, name, folder in todo:
             if batch and not args.force and is_complete(folder):
                 print(f"{Path(path).name}: already fitted in {folder}/ (pass --force to redo)",
                       file=sys.stderr)
                 d = json.loads((folder / "fit.json").read_text())
             else:
                 d = _fit_one(path, folder, args, client)
-            rows.append(population_row(Path(path).stem, d))
+            rows.append(population_row(name, d))
     if batch:
         paths = write_population(rows, out)
         print(f"population of {len(rows)} cells: {paths['csv']}, {paths['figure']}")

@@ -14,7 +14,8 @@ Decisions (docs/fitting.md)
   bootstrap over 1-s blocks of the recording, plus a model tolerance (floors: mode entries
   0.01, C1 2 %, C2/C1 0.02, φ 0.1 rad, Ω max(0.02 Hz, 5 %)), so χ² counts standard
   deviations.
-* **Stage 1**: κ, T1, λ/L, the untracked tip (and optional list entries of stage 1)
+* **Stage 1**: κ, T1, λ/L, the untracked tip, the inactive length (and optional list
+  entries of stage 1)
   against the modes and C1(s). **Stage 2**, warm-started from stage 1 and from a
   four-run scan of ψ (Ω is sinusoidal in ψ, Fig. 4d): all parameters against every target
   including C2/C1(s), φ(s) and Ω. Both by Levenberg–Marquardt whose Jacobian and trial
@@ -465,6 +466,8 @@ def fit_model(
         return tqdm(total=total, desc=desc, unit="run", leave=True, dynamic_ncols=True)
 
     # --- stage 1: the waveform's shape ------------------------------------------------------
+    say("start: amplitude and wavelength matched by rescaling T1 and λ/L")
+    values, start_info = _rescaled_start(_Runner(spec, client), m, values, to_params)
     p1 = [p for p in params if p.stage == 1]
     names1 = ", ".join(p.name for p in p1)
     say(f"stage 1: {names1} against the modes and C1(s)")
@@ -477,7 +480,7 @@ def fit_model(
         values[p.name] = p.from_z(zj)
     if bar is not None:
         bar.close()
-    stage1 = {"parameters": [p.name for p in p1], "chi2": res1.cost,
+    stage1 = {"parameters": [p.name for p in p1], "start": start_info, "chi2": res1.cost,
               "evaluations": res1.evaluations, "iterations": res1.iterations,
               "chi2_history": res1.history, "wall_time_s": time.perf_counter() - t0}
 
@@ -586,6 +589,30 @@ def fit_model(
                      warnings=warnings)
 
 
+def _rescaled_start(run, m: WaveformTargets, values: dict, to_params, n_iter: int = 3):
+    """A few fixed-point steps before the optimiser: C1 grows with T1/κ and the measured
+    wavelength with λ/L, so T1 ← T1·C1/C1_model and λ/L ← λ/L·λ/λ_model (medians along
+    s). Without them the optimiser can stall in a small-amplitude minimum."""
+    vals = dict(values)
+    hist = []
+    for _ in range(n_iter):
+        e = run([to_params(vals)])[0]
+        if "error" in e:
+            break
+        f_amp = float(np.median(m.c1_per_um) / np.median(e["c1"]))
+        f_lam = float(m.wavelength_um / e["wavelength_um"])
+        hist.append({"T1": vals["T1"], "wavelength_over_length":
+                     vals.get("wavelength_over_length"), "c1_ratio": f_amp,
+                     "wavelength_ratio": f_lam})
+        vals["T1"] = float(np.clip(vals["T1"] * f_amp, 0.01, 20.0))
+        if "wavelength_over_length" in vals:
+            vals["wavelength_over_length"] = float(np.clip(
+                vals["wavelength_over_length"] * f_lam, 0.3, 2.0))
+        if abs(f_amp - 1) < 0.03 and abs(f_lam - 1) < 0.03:
+            break
+    return vals, hist
+
+
 def _initial(p: FitParameter, p0, max_tip_um: float, t2_ratio: float) -> float:
     if p.name == "tip_um":
         return 0.5 * max_tip_um
@@ -688,7 +715,7 @@ def _rotation_budget(exp, m, final, rot, iref, start):
     harmonics at the reference s0, replacing one measured component at a time (C1, C2,
     φ, C0) by the fitted model's: the change says how much of the gap that component
     carries. A φ that drifts along s (dφ/ds ≠ 0) says the second harmonic has a
-    wavenumber of its own, k2 = k − dφ/ds, which the two-harmonic model with k2 = k lacks.
+    wavenumber of its own, k2 = k + dφ/ds, which the two-harmonic model with k2 = k lacks.
     """
     from flagella.theory import torque_balance_small_curvature
 
@@ -716,7 +743,7 @@ def _rotation_budget(exp, m, final, rot, iref, start):
     om_m, om_s = bal(comp_m), bal(comp_s)
     by = {k: om_m - bal({**comp_m, k: comp_s[k]}) for k in comp_m}
     carried = max(by, key=lambda k: abs(by[k])) if by else None
-    k2 = m.wavenumber_per_um - m.phi_slope_per_um
+    k2 = m.wavenumber_per_um + m.phi_slope_per_um
     out = {
         "measured_rotation_hz": rot,
         "fitted_rotation_hz": final["rotation_hz"],

@@ -91,7 +91,7 @@ ALL_PARAMETERS: dict[str, FitParameter] = {p.name: p for p in (
 
 #: Fitted by default, in this order.
 DEFAULT_NAMES: tuple[str, ...] = ("kappa", "T1", "wavelength_over_length", "tip_um",
-                                  "T2_over_T1", "psi")
+                                  "inactive_um", "T2_over_T1", "psi")
 
 #: Switched on by name.
 OPTIONAL_PARAMETERS: dict[str, FitParameter] = {

@@ -86,9 +86,9 @@ class WaveformTargets:
     def phi_slope_per_um(self) -> float:
         """dφ/ds of the profile (C2-weighted least squares), rad/µm.
 
-        With a second harmonic of its own wavenumber k2, the φ measured under the
-        assumption k2 = k drifts along s as (k − k2) s: a slope says the waveform has
-        k2 = k − dφ/ds.
+        With a second harmonic of its own wavenumber, C2 cos(k2 s − 2ω0 t + φ), the φ
+        measured under the assumption k2 = k is φ + (k2 − k) s: a slope says the waveform
+        has k2 = k + dφ/ds.
         """
         s = self.s_profile_um
         ph = np.unwrap(self.phi_rad)

@@ -1,0 +1,143 @@
+"""The fit against truths it did not generate (issue 10, "Must show"), its intervals over
+several seeds, and the command's options, batch and resume."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from flagella.analysis.pipeline import analyze
+from flagella.analysis.predictions import add_predictions
+from flagella.fitting import crop_from_arclength, fit_model
+from flagella.io.midlines import write_midline_csv
+from flagella.io.recording import Recording
+from flagella.simulation.params import FilamentParams
+from flagella.simulation.run import simulate
+from flagella.synthetic.balanced import BalancedBeat, balanced_recording
+
+
+@pytest.mark.slow
+def test_fit_reproduces_the_rotation_of_a_torque_free_cell_with_its_own_k2():
+    # a prescribed two-harmonic beat, not the filament model: its second harmonic has a
+    # wavelength of its own (30 vs 45 µm), its φ wanders, and the cell turns exactly as the
+    # instantaneous torque balance of its shape says (synthetic/balanced.py)
+    beat = BalancedBeat(beat_hz=20.0, c1_per_um=0.15, c2_per_um=0.05,
+                        phi_rad=lambda t: 4.71 + 0.3 * np.sin(2 * np.pi * t / 3),
+                        wavelength_um=45.0, wavelength2_um=30.0, length_um=40.0,
+                        head_offset_um=5.0)
+    syn = balanced_recording(beat, duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
+                             seed=3)
+    exp = add_predictions(analyze(syn.recording))
+    fit = fit_model(exp, max_evaluations=60)
+    a = fit.achieved
+    assert a["rotation_hz"] == pytest.approx(syn.mean_rotation_hz, rel=0.15)
+    assert a["mode_distance"] < 0.1
+    d = fit.to_dict()
+    assert {"intervals", "conflicts", "rotation_budget"} <= set(d)
+    for k in ("kappa", "T1", "T2_over_T1", "psi", "wavelength_over_length", "tip_um"):
+        iv = d["intervals"][k]
+        assert iv["low"] <= iv["value"] <= iv["high"]
+    assert d["rotation_budget"]["statement"]
+    json.dumps(d, allow_nan=True)  # serialisable
+
+
+TRUTH = FilamentParams(kappa=2.4, T1=0.8, T2=0.16, psi=1.2, beat_hz=24.0, length_um=44.3,
+                       wavelength_over_length=0.7)
+
+
+@pytest.fixture(scope="module")
+def truth_run():
+    return simulate(TRUTH, duration_s=2.1, fps=500)
+
+
+@pytest.mark.slow
+def test_identifiable_combination_lies_within_its_interval_over_seeds(truth_run):
+    # stage 1 on recordings of the model with known parameters: independent tracking noise
+    # per seed, started 25 % off in κ and T1; what the waveform determines is a combination
+    # of κ and T1, which must come back inside its 95 % interval for every seed
+    inside = []
+    for seed in (1, 2, 3):
+        mid = crop_from_arclength(truth_run.beads_um[50:], 6.0, ds_um=0.9)
+        mid = mid + np.random.default_rng(seed).normal(0, 0.03, mid.shape)
+        exp = analyze(Recording(fps=500, midlines_um=mid, tether_um=np.zeros(2)))
+        base = TRUTH.replace(kappa=1.25 * TRUTH.kappa, T1=0.8 * TRUTH.T1)
+        fit = fit_model(exp, base=base, start_um=6.0, fit_rotation=False, max_evaluations=45,
+                        n_boot=100)
+        pair = [p for p in fit.identifiability if set(p["pair"]) == {"kappa", "T1"}]
+        if pair:
+            p = pair[0]
+            ea, eb = (float(x.split("^")[1]) for x in
+                      p["determined_combination"].split(" · "))
+            truth = TRUTH.kappa**ea * TRUTH.T1**eb
+            inside.append(p["low"] <= truth <= p["high"])
+        else:
+            iv = fit.intervals
+            inside.append(iv["kappa"]["low"] <= TRUTH.kappa <= iv["kappa"]["high"]
+                          and iv["T1"]["low"] <= TRUTH.T1 <= iv["T1"]["high"])
+        assert fit.params.T1 / fit.params.kappa == pytest.approx(TRUTH.T1 / TRUTH.kappa,
+                                                                  rel=0.15)
+    assert all(inside), inside
+
+
+def _main(argv):
+    from flagella.cli.main import main
+
+    return main(argv)
+
+
+@pytest.mark.parametrize(("flag", "value"), [("--max-evaluations", "0"),
+                                             ("--start-um", "-10"),
+                                             ("--duration-s", "0"),
+                                             ("--max-tip-um", "nan"),
+                                             ("--workers", "0")])
+def test_fit_refuses_bad_options_naming_them(tmp_path, capsys, flag, value):
+    code = _main(["fit", str(tmp_path / "none.csv"), "--out", str(tmp_path / "o"), flag,
+                  value])
+    assert code == 2
+    assert flag in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_every_fit_option_is_documented_with_its_default():
+    from flagella.cli.main import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    fit = sub.choices["fit"]
+    text = fit.format_help()
+    for act in fit._actions:
+        if act.option_strings and act.dest != "help":
+            assert act.help, act.option_strings
+    for opt, default in (("--max-evaluations", "150"), ("--duration-s", "1.0"),
+                         ("--max-tip-um", "3.0"), ("--kymograph-ds-um", "0.9"),
+                         ("--modes", "3")):
+        entry = re.search(rf"\n\s+{opt}\b(.*?)(?=\n\s+-|\Z)", text, re.S).group(1)
+        assert f"(default: {default})" in " ".join(entry.split())
+
+
+def test_batch_writes_a_population_and_resumes_after_a_kill(truth_run, tmp_path, capsys):
+    paths = []
+    for i, (a, b) in enumerate(((0, 400), (400, 800))):
+        mid = crop_from_arclength(truth_run.beads_um[50 + a:50 + b], 6.0, ds_um=0.9)
+        paths.append(str(write_midline_csv(tmp_path / f"cell{i}.csv", mid, fps=500,
+                                           head_um=np.zeros((b - a, 2)))))
+    out = tmp_path / "pop"
+    opts = ["--out", str(out), "--tether", "0,0", "--max-evaluations", "3",
+            "--duration-s", "0.5", "--quiet"]
+    assert _main(["fit", *paths, *opts, "--workers", "2"]) == 0  # on a local Dask cluster
+    table = (out / "population.csv").read_text().splitlines()
+    assert len(table) == 3 and table[0].startswith("name,")
+    assert (out / "population.png").stat().st_size > 5000
+    d = json.loads((out / "cell0" / "fit.json").read_text())
+    assert {"targets", "achieved", "intervals", "conflicts"} <= set(d)
+    assert {"rotation_hz", "mode_distance", "c1_per_um", "c2_over_c1", "phi_rad"} <= set(
+        d["achieved"])
+    # a kill while cell1 was being written: its folder is incomplete, cell0 is finished
+    (out / "cell1" / "fit_report.html").unlink()
+    before = (out / "cell0" / "fit.json").stat().st_mtime_ns
+    capsys.readouterr()
+    assert _main(["fit", *paths, *opts, "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "cell0.csv: already fitted" in err and "cell1.csv: already" not in err
+    assert (out / "cell0" / "fit.json").stat().st_mtime_ns == before
+    assert (out / "cell1" / "fit_report.html").is_file()
