@@ -110,7 +110,7 @@ def test_every_fit_option_is_documented_with_its_default():
             assert act.help, act.option_strings
     for opt, default in (("--max-evaluations", "150"), ("--duration-s", "1.0"),
                          ("--max-tip-um", "3.0"), ("--kymograph-ds-um", "0.9"),
-                         ("--modes", "3")):
+                         ("--modes", "2")):
         entry = re.search(rf"\n\s+{opt}\b(.*?)(?=\n\s+-|\Z)", text, re.S).group(1)
         assert f"(default: {default})" in " ".join(entry.split())
 

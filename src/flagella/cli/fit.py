@@ -47,8 +47,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="simulated time per evaluation, s (> 0)")
     p.add_argument("--max-tip-um", type=float, default=3.0,
                    help="the filament may extend this far beyond the tracked tip, µm (>= 0)")
-    p.add_argument("--modes", type=int, default=3, choices=(2, 3),
-                   help="principal modes compared")
+    p.add_argument("--modes", type=int, default=2, choices=(2, 3),
+                   help="principal modes compared (the third is often shaped by tracking "
+                        "noise)")
     p.add_argument("--also", action="append", default=[], metavar="NAME",
                    choices=sorted(OPTIONAL_PARAMETERS),
                    help="fit this optional parameter too (repeatable): "

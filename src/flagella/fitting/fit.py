@@ -297,14 +297,32 @@ def _psi_scan(run, base, t2_ratio: float, tgt_rot: float | None, m: WaveformTarg
                         "t2_over_t1_scan": t2_ratio}
 
 
-def _intervals(params: list[FitParameter], z: np.ndarray, jac: np.ndarray, chi2: float,
-               dof: int) -> tuple[dict, np.ndarray]:
-    jtj = jac.T @ jac
+_T1 = FitParameter("T1", "nN·µm", True, 1e-4, 100.0, 0.05, 1,
+                   description="first-harmonic active torque (= κ · T1/κ)")
+
+
+def _reported(params: list[FitParameter], z: np.ndarray, cov: np.ndarray):
+    """Add T1 (log T1 = log κ + log T1/κ) to the optimiser's parameters and covariance."""
+    names = [p.name for p in params]
+    if "T1_over_kappa" not in names or "kappa" not in names:
+        return params, z, cov
+    i, j = names.index("kappa"), names.index("T1_over_kappa")
+    row = np.zeros(len(z))
+    row[i] = row[j] = 1.0
+    a = np.vstack([np.eye(len(z)), row])
+    return [*params, _T1], a @ z, a @ cov @ a.T
+
+
+def _covariance(jac: np.ndarray, chi2: float, dof: int) -> np.ndarray:
+    """(JᵀJ)⁻¹ of the whitened Jacobian, scaled by χ²/dof when above 1."""
     scale = max(1.0, chi2 / max(dof, 1))
     try:
-        cov = np.linalg.pinv(jtj) * scale
+        return np.linalg.pinv(jac.T @ jac) * scale
     except np.linalg.LinAlgError:
-        cov = np.full((len(z), len(z)), np.inf)
+        return np.full((jac.shape[1], jac.shape[1]), np.inf)
+
+
+def _intervals(params: list[FitParameter], z: np.ndarray, cov: np.ndarray) -> dict:
     sd = np.sqrt(np.clip(np.diag(cov), 0, None))
     out = {}
     for j, p in enumerate(params):
@@ -323,7 +341,7 @@ def _intervals(params: list[FitParameter], z: np.ndarray, jac: np.ndarray, chi2:
                            abs(z[j] - p.z_bounds()[0]) < 1e-9
                            or abs(z[j] - p.z_bounds()[1]) < 1e-9)),
                        "unconstrained": bool(unconstrained)}
-    return out, cov
+    return out
 
 
 def _pairs(params: list[FitParameter], z: np.ndarray, cov: np.ndarray) -> list[dict]:
@@ -368,7 +386,7 @@ def fit_model(
     max_evaluations: int = 150,
     max_tip_um: float = 3.0,
     also: tuple[str, ...] = (),
-    n_modes: int = 3,
+    n_modes: int = 2,
     n_boot: int = 200,
     client=None,
     options=None,
@@ -398,7 +416,8 @@ def fit_model(
         Optional parameters to fit as well (:data:`~flagella.fitting.parameters.
         OPTIONAL_PARAMETERS`).
     n_modes : int
-        Principal modes compared (2 or 3).
+        Principal modes compared (2 or 3; the third is often shaped by tracking noise,
+        which the simulation does not have).
     n_boot : int
         Bootstrap draws for the target covariance.
     client : dask.distributed.Client, optional
@@ -533,14 +552,15 @@ def fit_model(
         run.bar.close()
     chi2 = float(r_fin @ r_fin)
     dof = len(r_fin) - len(p_all)
-    intervals, cov = _intervals(p_all, z, jac, chi2, dof)
+    p_rep, z_rep, cov = _reported(p_all, z, _covariance(jac, chi2, dof))
+    intervals = _intervals(p_rep, z_rep, cov)
     intervals["method"] = (
         "95 %: ±1.96 s.d. of the linearised covariance (JᵀJ)⁻¹ of the whitened residuals "
         "at the optimum (targets' covariance from a block bootstrap over "
         f"{boot['info']['block_s']:g}-s blocks, {boot['info']['n_boot']} draws, plus the "
         "model tolerance), scaled by χ²/dof = "
         f"{chi2 / max(dof, 1):.2f} when above 1; log-parameters multiplicative")
-    pairs = _pairs(p_all, z, cov)
+    pairs = _pairs(p_rep, z_rep, cov)
 
     # --- what was reached, what conflicts ---------------------------------------------------
     al = align_modes(m.modes, m.s_um, final["modes"], final["s_um"])
@@ -591,7 +611,7 @@ def fit_model(
 
 def _rescaled_start(run, m: WaveformTargets, values: dict, to_params, n_iter: int = 3):
     """A few fixed-point steps before the optimiser: C1 grows with T1/κ and the measured
-    wavelength with λ/L, so T1 ← T1·C1/C1_model and λ/L ← λ/L·λ/λ_model (medians along
+    wavelength with λ/L, so T1/κ ← T1/κ·C1/C1_model and λ/L ← λ/L·λ/λ_model (medians along
     s). Without them the optimiser can stall in a small-amplitude minimum."""
     vals = dict(values)
     hist = []
@@ -601,10 +621,10 @@ def _rescaled_start(run, m: WaveformTargets, values: dict, to_params, n_iter: in
             break
         f_amp = float(np.median(m.c1_per_um) / np.median(e["c1"]))
         f_lam = float(m.wavelength_um / e["wavelength_um"])
-        hist.append({"T1": vals["T1"], "wavelength_over_length":
+        hist.append({"T1_over_kappa": vals["T1_over_kappa"], "wavelength_over_length":
                      vals.get("wavelength_over_length"), "c1_ratio": f_amp,
                      "wavelength_ratio": f_lam})
-        vals["T1"] = float(np.clip(vals["T1"] * f_amp, 0.01, 20.0))
+        vals["T1_over_kappa"] = float(np.clip(vals["T1_over_kappa"] * f_amp, 0.005, 5.0))
         if "wavelength_over_length" in vals:
             vals["wavelength_over_length"] = float(np.clip(
                 vals["wavelength_over_length"] * f_lam, 0.3, 2.0))
@@ -618,6 +638,8 @@ def _initial(p: FitParameter, p0, max_tip_um: float, t2_ratio: float) -> float:
         return 0.5 * max_tip_um
     if p.name == "T2_over_T1":
         return t2_ratio
+    if p.name == "T1_over_kappa":
+        return float(p0.T1 / p0.kappa)
     if p.name == "second_harmonic_wavelength_um":
         v = getattr(p0, p.name, None)
         return float(v) if v else float(p0.wavelength_over_length * p0.length_um)

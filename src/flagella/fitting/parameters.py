@@ -30,7 +30,8 @@ class FitParameter:
     Attributes
     ----------
     name : str
-        Key in fit.json (a FilamentParams field, or ``tip_um`` / ``T2_over_T1``).
+        Key in fit.json (a FilamentParams field, or ``tip_um``, ``T1_over_kappa``,
+        ``T2_over_T1``).
     unit : str
     log : bool
         Optimised in log (positive parameters spanning decades).
@@ -71,8 +72,9 @@ class FitParameter:
 
 ALL_PARAMETERS: dict[str, FitParameter] = {p.name: p for p in (
     FitParameter("kappa", "nN·µm²", True, 0.05, 50.0, 0.05, 1, description="bending rigidity κ"),
-    FitParameter("T1", "nN·µm", True, 0.01, 20.0, 0.05, 1,
-                 description="first-harmonic active torque"),
+    FitParameter("T1_over_kappa", "1/µm", True, 0.005, 5.0, 0.05, 1,
+                 description="T1/κ, the curvature the active torque imposes (the data fix "
+                             "it far better than T1 or κ alone; T1 is reported from it)"),
     FitParameter("wavelength_over_length", "1", False, 0.3, 2.0, 0.02, 1,
                  description="λ/L of the torque wave"),
     FitParameter("tip_um", "µm", False, 0.0, 3.0, 0.2, 1,
@@ -90,7 +92,7 @@ ALL_PARAMETERS: dict[str, FitParameter] = {p.name: p for p in (
 )}
 
 #: Fitted by default, in this order.
-DEFAULT_NAMES: tuple[str, ...] = ("kappa", "T1", "wavelength_over_length", "tip_um",
+DEFAULT_NAMES: tuple[str, ...] = ("kappa", "T1_over_kappa", "wavelength_over_length", "tip_um",
                                   "inactive_um", "T2_over_T1", "psi")
 
 #: Switched on by name.
@@ -109,7 +111,8 @@ def select_parameters(also=(), *, max_tip_um: float = 3.0,
     """
     from flagella.simulation.params import FilamentParams
 
-    have = {f.name for f in fields(FilamentParams)} | {"tip_um", "T2_over_T1"}
+    have = {f.name for f in fields(FilamentParams)} | {"tip_um", "T2_over_T1",
+                                                        "T1_over_kappa"}
     out = []
     for name in (*DEFAULT_NAMES, *also):
         if name not in ALL_PARAMETERS:
@@ -131,20 +134,22 @@ def select_parameters(also=(), *, max_tip_um: float = 3.0,
 def apply_values(base, values: dict, *, length0_um: float):
     """FilamentParams with the fitted ``values`` (natural units) applied.
 
-    ``tip_um`` sets ``length_um = length0_um + tip_um``; ``T2_over_T1`` sets T2; ψ is taken
-    modulo 2π.
+    ``tip_um`` sets ``length_um = length0_um + tip_um``; ``T1_over_kappa`` sets T1 (after
+    κ), then ``T2_over_T1`` sets T2; ψ is taken modulo 2π.
     """
     kw = {}
     for k, v in values.items():
         if k == "tip_um":
             kw["length_um"] = length0_um + v
-        elif k == "T2_over_T1":
+        elif k in ("T2_over_T1", "T1_over_kappa"):
             continue
         elif k == "psi":
             kw["psi"] = float(v % (2 * math.pi))
         else:
             kw[k] = float(v)
     p = base.replace(**kw)
+    if "T1_over_kappa" in values:
+        p = p.replace(T1=float(values["T1_over_kappa"]) * p.kappa)
     if "T2_over_T1" in values:
         p = p.replace(T2=float(values["T2_over_T1"]) * p.T1)
     return p
