@@ -1,0 +1,90 @@
+"""Benchmark of the model fit (flagella.fitting, issue 10, "Speed and scale").
+
+Prints ``name: value unit (target ...)`` lines and returns them as a dict:
+
+* one recording of 2,000 frames (4 s at 500 frames/s; the torque-free cell with a second
+  harmonic of its own wavelength, ``synthetic/balanced.py``) fitted in both stages on a
+  local Dask cluster of 2 workers: wall and CPU time of this process (target < 60 s wall on
+  2 cores);
+* the three real kymographs of ``../shared/data/human_tethered/`` fitted as a population by
+  the command line (``flagella fit A B C --out DIR``), wall time (target < 3 min).
+
+CPU time of the driver process (time.process_time) does not include the Dask workers;
+on a shared machine wall times are inflated by the other load.
+
+Run: ``PYTHONPATH=src .venv/bin/python benchmarks/bench_fit.py [--quick]`` (``--quick``
+skips the population).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+DATA = (HERE.parent / ".." / "shared" / "data" / "human_tethered").resolve()
+
+
+def _one_recording() -> dict:
+    from flagella.analysis.pipeline import analyze
+    from flagella.analysis.predictions import add_predictions
+    from flagella.distributed import dask_client
+    from flagella.fitting import fit_model
+    from flagella.synthetic.balanced import BalancedBeat, balanced_recording
+
+    beat = BalancedBeat(beat_hz=20.0, c1_per_um=0.15, c2_per_um=0.05,
+                        phi_rad=lambda t: 4.71 + 0.3 * np.sin(2 * np.pi * t / 3),
+                        wavelength_um=45.0, wavelength2_um=30.0, length_um=40.0,
+                        head_offset_um=5.0)
+    syn = balanced_recording(beat, duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
+                             seed=3)
+    t0, c0 = time.perf_counter(), time.process_time()
+    exp = add_predictions(analyze(syn.recording))
+    with dask_client(n_workers=2) as client:
+        t1 = time.perf_counter()
+        fit = fit_model(exp, client=client)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    a = fit.achieved
+    out = {"fit_2000_frames_wall_s": wall, "fit_2000_frames_cpu_driver_s": cpu,
+           "fit_only_wall_s": time.perf_counter() - t1,
+           "evaluations": fit.stage1["evaluations"] + fit.stage2.get("evaluations", 0),
+           "rotation_fit_over_truth": a["rotation_hz"] / syn.mean_rotation_hz,
+           "mode_distance": a["mode_distance"]}
+    print(f"fit of 2000 frames (analysis + both stages, 2 Dask workers): {wall:.1f} s wall, "
+          f"{cpu:.1f} s CPU in the driver (target < 60 s wall); fit alone "
+          f"{out['fit_only_wall_s']:.1f} s, {out['evaluations']} model runs; Ω fit/truth "
+          f"{out['rotation_fit_over_truth']:.3f}, mode distance {a['mode_distance']:.3f}")
+    return out
+
+
+def _population() -> dict:
+    cells = sorted(DATA.glob("*/curvature.npy"))
+    if len(cells) < 3:
+        print(f"population: skipped (no data at {DATA})")
+        return {}
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "flagella", "fit", *map(str, cells), "--out",
+                        tmp, "--flip-sign", "--fps", "500", "--workers", "2", "--quiet"],
+                       check=True, capture_output=True)
+        wall = time.perf_counter() - t0
+    print(f"population of {len(cells)} real kymographs (flagella fit A B C, 2 workers): "
+          f"{wall:.1f} s wall (target < 180 s)")
+    return {"population_3_cells_wall_s": wall}
+
+
+def main(argv: list[str] | None = None) -> dict:
+    argv = sys.argv[1:] if argv is None else argv
+    out = _one_recording()
+    if "--quick" not in argv:
+        out.update(_population())
+    return out
+
+
+if __name__ == "__main__":
+    main()
