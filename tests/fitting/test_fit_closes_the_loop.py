@@ -141,3 +141,19 @@ def test_batch_writes_a_population_and_resumes_after_a_kill(truth_run, tmp_path,
     assert "cell0.csv: already fitted" in err and "cell1.csv: already" not in err
     assert (out / "cell0" / "fit.json").stat().st_mtime_ns == before
     assert (out / "cell1" / "fit_report.html").is_file()
+
+
+def test_a_rotation_the_waveform_cannot_give_is_reported_as_a_conflict():
+    # a prescribed beat turned six times faster than its torque balance allows: no
+    # parameter set reproduces both, and fit.json must say so, with what Ω would need
+    from flagella.synthetic import SyntheticBeat, synthetic_recording
+
+    beat = SyntheticBeat(beat_hz=20.0, c1_per_um=0.15, c2_per_um=0.03, phi_rad=1.0,
+                         c0_per_um=0.0, wavelength_um=45.0, length_um=40.0, rotation_hz=-1.2)
+    exp = analyze(synthetic_recording(beat, duration_s=2.0, noise_um=0.01, seed=2).recording)
+    fit = fit_model(exp, max_evaluations=25, n_boot=50)
+    assert abs(fit.achieved["rotation_hz"] - (-1.2)) > 0.1
+    c = [c for c in fit.conflicts if c["kind"] == "rotation vs waveform"]
+    assert c and "needs C2/C1" in c[0]["message"]
+    assert c[0]["rotation_measured_hz"] == pytest.approx(-1.2, abs=0.05)
+    assert any("is not reached" in w for w in fit.warnings)

@@ -689,7 +689,8 @@ def _conflicts(obj, final, m, iref, rot, jac, r_fin, p_all, values, to_params, s
         dz = np.linalg.lstsq(kkt, rhs, rcond=None)[0][:-1]
     except np.linalg.LinAlgError:
         return out
-    vals = {**values, **{p.name: p.from_z(v) for p, v in zip(p_all, z + dz, strict=True)}}
+    zc = np.clip(z + dz, [p.z_bounds()[0] for p in p_all], [p.z_bounds()[1] for p in p_all])
+    vals = {**values, **{p.name: p.from_z(v) for p, v in zip(p_all, zc, strict=True)}}
     try:
         e = evaluate_model(to_params(vals), spec)
     except ParameterError as exc:  # the step leaves the model's valid range
