@@ -29,7 +29,7 @@ def recording():
 def test_fit_reproduces_modes_amplitudes_and_rotation(recording):
     rec, sim = recording
     exp = analyze(rec)
-    fit = fit_model(exp, max_evaluations=120)
+    fit = fit_model(exp, max_evaluations=60)
     a, t = fit.achieved, fit.targets
     assert a["mode_distance"] < 0.08
     assert a["c1_per_um"] == pytest.approx(t["c1_per_um"], rel=0.05)
