@@ -351,8 +351,9 @@ def _pairs(params: list[FitParameter], z: np.ndarray, cov: np.ndarray) -> list[d
     for i in range(len(params)):
         for j in range(i + 1, len(params)):
             rho = float(corr[i, j])
-            if not abs(rho) >= PAIR_CORRELATION:
-                continue
+            if not abs(rho) >= PAIR_CORRELATION or "T1_over_kappa" in (params[i].name,
+                                                                         params[j].name):
+                continue  # T1/κ is the optimiser's coordinate; pairs are of physical ones
             sub = cov[np.ix_([i, j], [i, j])]
             w, v = np.linalg.eigh(sub)
             d = v[:, 0] / np.max(np.abs(v[:, 0]))
@@ -366,7 +367,7 @@ def _pairs(params: list[FitParameter], z: np.ndarray, cov: np.ndarray) -> list[d
             else:
                 fi = f"log {pi.name}" if pi.log else pi.name
                 fj = f"log {pj.name}" if pj.log else pj.name
-                name = f"{d[0]:.2f} {fi} + {d[1]:.2f} {fj}"
+                name = f"{d[0]:.2f} {fi} {'+' if d[1] >= 0 else '−'} {abs(d[1]):.2f} {fj}"
                 value, lo, hi = val_z, val_z - 1.96 * sd_c, val_z + 1.96 * sd_c
             out.append({"pair": [pi.name, pj.name], "correlation": rho,
                         "determined_combination": name, "value": value, "low": lo,
