@@ -115,6 +115,9 @@ def test_every_fit_option_is_documented_with_its_default():
         assert f"(default: {default})" in " ".join(entry.split())
 
 
+# the local cluster's scheduler still binds its HTTP routes to 8787 when it is free
+# (flagella.distributed passes dashboard_address=None) and warns when another cluster has it
+@pytest.mark.filterwarnings("ignore:Port 8787 is already in use:UserWarning")
 def test_batch_writes_a_population_and_resumes_after_a_kill(truth_run, tmp_path, capsys):
     paths = []
     for i, (a, b) in enumerate(((0, 400), (400, 800))):
