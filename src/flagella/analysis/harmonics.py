@@ -10,8 +10,12 @@ The estimator (chosen by measurement, see ``docs/analysis.md``):
    paper's significant-mode reconstruction is available as an option
    (``AnalysisParams.harmonics_from = "modes"``), and so is the raw curvature (``"raw"``).
 2. Per window (W frames, every hop) the complex amplitudes A1, A2 at the window's
-   fundamental f and at 2f are evaluated (Hann-corrected direct DFT), and the noise power
-   at 2f is estimated from the same window at 1.5 f and 2.5 f, between the harmonics.
+   fundamental f and at 2f are evaluated (Hann-corrected direct DFT). The noise power at
+   f and 2f is measured on the rough part of the curvature along s (raw − smoothed),
+   which holds tracking noise but no beat, and scaled by the noise gain of the analysed
+   curvature relative to that probe (:func:`noise_gain`, from the three-point stencil's
+   noise covariance). The power between the harmonics (1.5 f, 2.5 f) is not used by
+   default: on real cells it holds the spectral skirts of the beat, which are not noise.
 3. A recording's amplitude is the RMS amplitude over windows with the noise power
    removed, ``C = √max(⟨|A|²⟩ − ⟨N⟩, 0)``, which is unbiased in power whatever the noise
    (a median of |A| is biased up by noise and cannot reach 0).
@@ -46,6 +50,7 @@ __all__ = [
     "smooth_along_s",
     "smoothing_matrix",
     "window_harmonics",
+    "noise_gain",
     "hac_mean",
     "overlap_factor",
     "amplitude_from_power",
@@ -129,8 +134,9 @@ class WindowHarmonics:
     a1, a2 : ndarray, shape (K, M), complex, 1/µm
         Cosine amplitudes at f and 2f (``a e^{iθ}`` for ``a cos(2π f t + θ)``, t from the
         window centre).
-    noise_power : ndarray, shape (K, M), (1/µm)²
-        Mean of |A|² at 1.5 f and 2.5 f: the power white noise adds to |A2|² (and |A1|²).
+    noise_power, noise_power1 : ndarray, shape (K, M), (1/µm)²
+        Estimated power that tracking noise adds to |A2|² and |A1|² (see
+        :func:`window_harmonics`).
     lag_windows : int
         ⌈W/hop⌉: windows closer than this share frames.
     dof : float
@@ -145,16 +151,47 @@ class WindowHarmonics:
     a1: np.ndarray
     a2: np.ndarray
     noise_power: np.ndarray
+    noise_power1: np.ndarray
     lag_windows: int
     dof: float
     overlap_factor: float
 
 
+def noise_gain(analysed: np.ndarray, probe: np.ndarray) -> np.ndarray:
+    """Noise power in the analysed curvature per unit noise power in the probe, per column.
+
+    Tracking noise on the midline points (independent, equal variance) enters the
+    three-point curvature as a second difference, covariance Σ ∝ D Dᵀ along s. The
+    curvature analysed is ``analysed @ c`` (smoothed, raw or mode-projected columns) and
+    the noise probe is ``probe @ c``, the rough part that the smoother removes
+    (I − S), which holds no beat. The ratio diag(A Σ Aᵀ)/diag(R Σ Rᵀ) turns the probe's
+    power at a frequency into the noise power the analysed curvature holds there.
+
+    Parameters
+    ----------
+    analysed, probe : ndarray, shape (M, M)
+        Linear operators along s acting on a kymograph's columns.
+
+    Returns
+    -------
+    ndarray, shape (M,)
+    """
+    m = analysed.shape[0]
+    d = np.zeros((m, m + 2))
+    j = np.arange(m)
+    d[j, j], d[j, j + 1], d[j, j + 2] = 1.0, -2.0, 1.0
+    sig = d @ d.T
+    num = np.einsum("ij,jk,ik->i", analysed, sig, analysed)
+    den = np.einsum("ij,jk,ik->i", probe, sig, probe)
+    return num / np.maximum(den, 1e-300)
+
+
 def window_harmonics(
     curvature: np.ndarray, *, fps: float, f_win_hz: np.ndarray, starts: np.ndarray,
-    window_frames: int,
+    window_frames: int, noise_probe: np.ndarray | None = None,
+    noise_gain: np.ndarray | None = None,
 ) -> WindowHarmonics:
-    """Amplitudes at 0, f, 2f, 1.5f, 2.5f of every window and column (batched matmul).
+    """Amplitudes at 0, f, 2f of every window and column, and the noise power (matmul).
 
     Parameters
     ----------
@@ -167,29 +204,49 @@ def window_harmonics(
         First frame of each window.
     window_frames : int
         W.
+    noise_probe : ndarray, shape (T, M), optional
+        The rough part of the raw curvature along s (raw − smoothed), which holds tracking
+        noise and no beat; its power at 2f times ``noise_gain`` is the noise power
+        (:func:`noise_gain`). Without it the noise power is that of the curvature itself at
+        1.5 f and 2.5 f (white noise; this also counts the spectral skirts of a real beat,
+        so it over-corrects real cells).
+    noise_gain : ndarray, shape (M,), optional
+        Needed with ``noise_probe``.
     """
     c = np.asarray(curvature, dtype=float)
     f = np.asarray(f_win_hz, dtype=float)
+    m = c.shape[1]
+    probe = noise_probe is not None
+    if probe:
+        c = np.concatenate([c, np.asarray(noise_probe, dtype=float)], axis=1)
+        mult = np.array([1.0, 2.0])
+    else:
+        mult = np.array([1.0, 2.0, 1.5, 2.5])
     idx = starts[:, None] + np.arange(window_frames)[None, :]
-    x = c[idx]  # (K, W, M)
+    x = c[idx]  # (K, W, M or 2M)
     w = np.hanning(window_frames + 2)[1:-1]
     t = (np.arange(window_frames) - (window_frames - 1) / 2) / fps
-    mult = np.array([1.0, 2.0, 1.5, 2.5])
     arg = -2 * np.pi * (f[:, None, None] * mult[None, :, None]) * t[None, None, :]
     scale = 2.0 / w.sum()
     re = np.matmul(np.cos(arg) * w, x) * scale
     im = np.matmul(np.sin(arg) * w, x) * scale
-    a = re + 1j * im  # (K, 4, M)
-    a0 = np.einsum("w,kwm->km", w / w.sum(), x)
+    a = re + 1j * im  # (K, H, M or 2M)
+    a0 = np.einsum("w,kwm->km", w / w.sum(), x[:, :, :m])
+    if probe:
+        gain = np.asarray(noise_gain, dtype=float)[None, :]
+        noise1 = np.abs(a[:, 0, m:]) ** 2 * gain
+        noise = np.abs(a[:, 1, m:]) ** 2 * gain
+    else:
+        noise = 0.5 * (np.abs(a[:, 2]) ** 2 + np.abs(a[:, 3]) ** 2)
+        noise1 = noise
     hop = int(starts[1] - starts[0]) if len(starts) > 1 else window_frames
     lag = max(1, math.ceil(window_frames / hop))
     g = overlap_factor(len(starts), window_frames=window_frames, hop_frames=hop)
     dof = max(1.0 / g - 1.0, 1.0)
-    noise = 0.5 * (np.abs(a[:, 2]) ** 2 + np.abs(a[:, 3]) ** 2)
     return WindowHarmonics(
         time_s=(starts + (window_frames - 1) / 2) / fps, fundamental_hz=f, a0=a0,
-        a1=a[:, 0], a2=a[:, 1], noise_power=noise, lag_windows=lag, dof=dof,
-        overlap_factor=g,
+        a1=a[:, 0, :m], a2=a[:, 1, :m], noise_power=noise, noise_power1=noise1,
+        lag_windows=lag, dof=dof, overlap_factor=g,
     )
 
 
@@ -375,9 +432,11 @@ class HarmonicProfile:
     wavelength2_ci95_um: tuple | None
     fundamental_hz: float
     fundamental_ci95_hz: tuple
-    method: str = ("amplitudes: sqrt(<|A|^2> - <noise power>) over windows, noise from 1.5f "
-                   "and 2.5f; intervals: Student-t on the standard error of a mean of disjoint "
-                   "windows; wavelengths: moving-block bootstrap over windows")
+    method: str = ("amplitudes: sqrt(<|A|^2> - <noise power>) over windows, noise from the "
+                   "rough part of the curvature along s; intervals: Student-t on the "
+                   "standard error of the window mean (variance from windows that share no "
+                   "frame, times the Hann overlap factor); wavelengths: moving-block "
+                   "bootstrap over windows")
 
 
 def _phase_slope(x: np.ndarray, s: np.ndarray, jref: int) -> np.ndarray:
@@ -425,7 +484,7 @@ def profile_from_windows(
     """
     s = np.asarray(s_um, dtype=float)
     lag, dof, g = wh.lag_windows, wh.dof, wh.overlap_factor
-    r1 = amplitude_from_power(np.abs(wh.a1) ** 2, wh.noise_power, lag=lag, dof=dof,
+    r1 = amplitude_from_power(np.abs(wh.a1) ** 2, wh.noise_power1, lag=lag, dof=dof,
                               level=level, factor=g)
     r2 = amplitude_from_power(np.abs(wh.a2) ** 2, wh.noise_power, lag=lag, dof=dof,
                               level=level, factor=g)
@@ -499,7 +558,9 @@ def harmonics_along_s(
     window_frames, hop_frames : int
         Spectrogram window and step, frames.
     smoothing_um, smoothing_order : float, int
-        Local-polynomial smoothing along s (:func:`smooth_along_s`; 0 µm: none).
+        Local-polynomial smoothing along s (:func:`smooth_along_s`; 0 µm: analyse the raw
+        curvature). The noise probe is always the rough part that a 12.6-µm (or
+        ``smoothing_um``) smoother removes.
     n_boot : int
         Bootstrap resamples for the wavelength intervals.
     seed : int
@@ -518,13 +579,22 @@ def harmonics_along_s(
     if not np.isfinite(c).all():
         raise AnalysisError("curvature holds NaN or inf; fill gaps before harmonics_along_s")
     s = (np.arange(1, c.shape[1] + 1) * ds_um) if s_um is None else np.asarray(s_um, float)
-    cs = smooth_along_s(c, ds_um=ds_um, width_um=smoothing_um, order=smoothing_order)
+    sm = smoothing_matrix(c.shape[1], ds_um=ds_um, width_um=smoothing_um or 12.6,
+                          order=smoothing_order)
+    cs = c @ sm.T if (sm is not None and smoothing_um > 0) else c
     starts = window_starts(c.shape[0], window_frames=window_frames, hop_frames=hop_frames)
     if f0_hz is None:
         f0_hz = fundamental_frequency(cs, fps=fps)
     idx = starts[:, None] + np.arange(window_frames)[None, :]
     cols = np.unique(np.linspace(0, c.shape[1] - 1, min(8, c.shape[1])).round().astype(int))
     f_win = window_fundamentals(cs[idx][:, :, cols], fps=fps, f_guess_hz=f0_hz)
-    wh = window_harmonics(cs, fps=fps, f_win_hz=f_win, starts=starts,
-                          window_frames=window_frames)
+    if sm is None:
+        wh = window_harmonics(cs, fps=fps, f_win_hz=f_win, starts=starts,
+                              window_frames=window_frames)
+    else:
+        eye = np.eye(c.shape[1])
+        gain = noise_gain(sm if smoothing_um > 0 else eye, eye - sm)
+        wh = window_harmonics(cs, fps=fps, f_win_hz=f_win, starts=starts,
+                              window_frames=window_frames, noise_probe=c - c @ sm.T,
+                              noise_gain=gain)
     return profile_from_windows(wh, s, k1_per_um=k1_per_um, n_boot=n_boot, seed=seed)

@@ -55,16 +55,30 @@ class AnalysisParams:
         ξ⊥/ξ∥ for the dissipated power (1.81, bull sperm).
     xi_par_fn_s_per_um2 : float
         ξ∥ in fN·s/µm² (0.69).
-    spectra_from_modes : bool
-        Take the harmonics (C1, C2, φ, ω0, λ) from the curvature rebuilt from the leading
-        modes, as the paper does ("the reconstructed curvature ... was used for further
-        analysis"), which filters white tracking noise. The means C0 always come from the
-        raw curvature, which a truncated mode set could drop.
+    harmonics_from : {"smoothed", "raw", "modes"}
+        The curvature the harmonics (C1, C2, φ, ω0, λ) are measured on. ``"smoothed"``
+        (default): the raw curvature smoothed along s by a local polynomial
+        (``smoothing_um``, ``smoothing_order``), which removes most tracking noise and
+        keeps any second harmonic of wavelength ≥ 10 µm; ``"raw"``: the raw curvature;
+        ``"modes"``: the paper's reconstruction from max(``min_reconstruction_modes``,
+        n_significant) shape modes ("the reconstructed curvature ... was used for further
+        analysis"), which drops any second harmonic that does not lie in those modes. In
+        every case the noise power at 2ω0 (from 1.5ω0 and 2.5ω0) is removed from C2's power
+        (see ``docs/analysis.md``). C0 always comes from the smoothed raw curvature.
+    smoothing_um : float
+        Width of the local-polynomial window along s, µm (0: no smoothing).
+    smoothing_order : int
+        Degree of the local polynomial.
     c0_band_um : float
         Mean curvature C0 per window is averaged over this arclength band around s0 (µm;
         the mean curvature varies slowly along s, tracking noise does not).
     min_reconstruction_modes : int
-        The reconstruction uses max(this, number of significant modes) modes (paper: 3).
+        With ``harmonics_from="modes"`` the reconstruction uses max(this, number of
+        significant modes) modes (paper: 3).
+    n_bootstrap : int
+        Moving-block bootstrap resamples (wavelength and R intervals).
+    confidence_level : float
+        Level of every interval in the summary (0.95).
     seed : int
         Seed of the random generator of the significance test.
     """
@@ -84,8 +98,12 @@ class AnalysisParams:
     significance_sigmas: float = 3.0
     phase_bins: int = 36
     limit_cycle_normalise: bool = True
-    spectra_from_modes: bool = True
+    harmonics_from: str = "smoothed"
+    smoothing_um: float = 12.6
+    smoothing_order: int = 6
     min_reconstruction_modes: int = 3
+    n_bootstrap: int = 200
+    confidence_level: float = 0.95
     c0_band_um: float = 4.5
     drag_ratio: float = 1.81
     xi_par_fn_s_per_um2: float = 0.69
@@ -110,6 +128,19 @@ class AnalysisParams:
             raise ParameterError(f"window_frames must be >= 16, got {self.window_frames}")
         if self.min_beat_hz >= self.max_beat_hz:
             raise ParameterError("min_beat_hz must be below max_beat_hz")
+        if self.harmonics_from not in ("smoothed", "raw", "modes"):
+            raise ParameterError(
+                f"harmonics_from must be 'smoothed', 'raw' or 'modes', got {self.harmonics_from!r}"
+            )
+        if not (math.isfinite(self.smoothing_um) and self.smoothing_um >= 0):
+            raise ParameterError(f"smoothing_um must be >= 0 µm, got {self.smoothing_um!r}")
+        if not (isinstance(self.smoothing_order, int) and 1 <= self.smoothing_order <= 10):
+            raise ParameterError(f"smoothing_order must be 1..10, got {self.smoothing_order!r}")
+        if not (isinstance(self.n_bootstrap, int) and self.n_bootstrap >= 20):
+            raise ParameterError(f"n_bootstrap must be an integer >= 20, got {self.n_bootstrap!r}")
+        if not 0.5 <= self.confidence_level < 1:
+            raise ParameterError(
+                f"confidence_level must be in [0.5, 1), got {self.confidence_level!r}")
         if not self.s0_um or any(s <= 0 for s in self.s0_um):
             raise ParameterError(f"s0_um must be positive arclengths, got {self.s0_um}")
 

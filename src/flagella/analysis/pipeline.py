@@ -18,12 +18,28 @@ from flagella.analysis.correlation import (
     cosine_similarity,
     second_harmonic_correlation,
 )
+from flagella.analysis.harmonics import (
+    HarmonicProfile,
+    amplitude_from_power,
+    block_bootstrap_indices,
+    noise_gain,
+    profile_from_windows,
+    smoothing_matrix,
+    window_harmonics,
+)
 from flagella.analysis.kymograph import Kymograph, kymograph_from_midlines
 from flagella.analysis.limit_cycle import LimitCycle, limit_cycle
 from flagella.analysis.modes import ShapeModes, shape_modes
 from flagella.analysis.params import AnalysisParams
 from flagella.analysis.power import DissipatedPower, dissipated_power
-from flagella.analysis.rotation import first_tracked_points, fit_tether, rotation_angle
+from flagella.analysis.rotation import (
+    constant_head_tether,
+    first_tracked_points,
+    fit_tether,
+    rotation_angle,
+    rotation_uncertainty,
+    tether_fit_problem,
+)
 from flagella.analysis.rotation import rotation_velocity as _rotation_velocity
 from flagella.analysis.spectral import (
     Spectrogram,
@@ -71,6 +87,15 @@ class AnalysisResult:
     stimulus : StimulusComparison or None
     summary : dict
     warnings : list of str
+    profile : HarmonicProfile or None
+        C0, C1, C2, φ along s with intervals and each harmonic's wavelength.
+    rotation_se_hz : float or None
+        Standard error of Ω(t) (an upper bound, see
+        :func:`~flagella.analysis.rotation.rotation_uncertainty`).
+    stability : dict
+        C2 at the reference s0 by estimator: ``n_modes`` (list), ``c2_modes_per_um``
+        (noise-corrected C2 from the first n modes), ``c2_raw_per_um``,
+        ``c2_smoothed_per_um``, ``noise_floor_raw_per_um``, ``noise_floor_smoothed_per_um``.
     """
 
     recording: Recording
@@ -95,6 +120,9 @@ class AnalysisResult:
     stimulus: StimulusComparison | None
     summary: dict
     warnings: list = field(default_factory=list)
+    profile: HarmonicProfile | None = None
+    rotation_se_hz: float | None = None
+    stability: dict = field(default_factory=dict)
 
     @property
     def time_s(self) -> np.ndarray:
@@ -210,7 +238,24 @@ def analyze(
         )
 
     n_rec = min(c.shape[1], max(p.min_reconstruction_modes, modes.n_significant))
-    c_spec = modes.reconstruct(n_rec) if p.spectra_from_modes else c
+    ds = float(s[1] - s[0]) if len(s) > 1 else p.ds_um
+    m_cols = c.shape[1]
+    eye = np.eye(m_cols)
+    sm = smoothing_matrix(m_cols, ds_um=ds, width_um=p.smoothing_um or 12.6,
+                          order=p.smoothing_order)
+    if sm is None:
+        warnings.append(
+            f"the analysed range has {m_cols} points, too few to smooth along s or to "
+            "probe the tracking noise there; the harmonics come from the raw curvature and "
+            "the noise power from the spectrum between the harmonics"
+        )
+    op = {"smoothed": sm if (sm is not None and p.smoothing_um > 0) else eye,
+          "raw": eye}.get(p.harmonics_from)
+    if op is None:
+        op = modes.modes[:, :n_rec] @ modes.modes[:, :n_rec].T
+    c_smooth = c @ sm.T if sm is not None else c
+    c_spec = c @ op.T
+    probe = None if sm is None else {"residual": c - c_smooth, "operator": eye - sm}
 
     say("spectra")
     f0 = fundamental_frequency(c_spec[:, cols], fps=fps, min_hz=p.min_beat_hz,
@@ -229,7 +274,16 @@ def analyze(
     for s0 in s0_list:
         specs[s0] = spectrogram(c_spec, s, s0, fps=fps, f0_hz=f0, k_per_um=k,
                                 window_frames=p.window_frames, hop_frames=p.hop_frames,
-                                mean_kymograph=c, c0_band_um=p.c0_band_um)
+                                mean_kymograph=c_smooth, c0_band_um=p.c0_band_um,
+                                f_win_hz=f_win)
+    say("harmonics along s")
+    wh = _window_harmonics(c_spec, op, probe, fps=fps, f_win=f_win, starts=starts,
+                           window_frames=p.window_frames)
+    hw = np.hanning(p.window_frames + 2)[1:-1]
+    c0_win = np.einsum("w,kwm->km", hw / hw.sum(), c_smooth[idx])
+    prof = profile_from_windows(wh, s, k1_per_um=k, c0_windows=c0_win, n_boot=p.n_bootstrap,
+                                seed=p.seed, level=p.confidence_level)
+    stability = _stability(c, sm, probe, modes, jref, f_win, starts, fps, p)
     sref = specs[ref]
 
     tether = None
@@ -239,39 +293,66 @@ def analyze(
     corr_other: dict[float, float] = {}
     corr_c0 = float("nan")
     power = None
+    rot_se = None
+    rot_mean_hw = None
+    corr_ci = None
     if recording.has_positions:
         say("rotation")
+        head_tether = constant_head_tether(recording.head_um)
         if tether_um is not None:
             tether = np.asarray(tether_um, dtype=float)
         elif recording.tether_um is not None:
             tether = recording.tether_um
+        elif head_tether is not None:
+            tether = head_tether
+            warnings.append(
+                f"the head position is the same in every frame, ({tether[0]:.2f}, "
+                f"{tether[1]:.2f}) µm: taken as the tether point"
+            )
         else:
             tether, radius, arc = fit_tether(first_tracked_points(recording.midlines_um))
-            tether_est = True
-            msg = (f"tether point estimated by a circle fit to the head-end positions: "
-                   f"({tether[0]:.2f}, {tether[1]:.2f}) µm, radius {radius:.2f} µm, arc "
-                   f"{np.degrees(arc):.0f}°")
-            if arc < 0.5:
-                msg += "; the arc is short, so the estimate is uncertain: pass --tether X,Y"
-            warnings.append(msg)
-        angle = rotation_angle(recording.midlines_um, tether)
-        omega = _rotation_velocity(angle, fps=fps, sigma_s=p.rotation_sigma_s)
-        t_frames = np.arange(n_t) / fps
-        omega_win = np.interp(sref.time_s, t_frames, omega)
-        if n_t / fps < 4 * p.rotation_sigma_s:
-            warnings.append(
-                f"the recording ({n_t / fps:.1f} s) is short compared with the 1-s smoothing "
-                "of the rotation angle; Ω(t) is nearly constant"
-            )
-        say("correlation")
-        corr = second_harmonic_correlation(omega_win / sref.fundamental_hz, sref.c2,
-                                           sref.phase_rad)
-        for s0, sp in specs.items():
-            if s0 != ref:
-                corr_other[s0] = cosine_similarity(
-                    np.interp(sp.time_s, t_frames, omega) / sp.fundamental_hz,
-                    sp.c2 * np.sin(sp.phase_rad + corr.phi0_rad))
-        corr_c0 = cosine_similarity(omega_win / sref.fundamental_hz, sref.c0)
+            problem = tether_fit_problem(radius, arc)
+            if problem is None:
+                tether_est = True
+                msg = (f"tether point estimated by a circle fit to the head-end positions: "
+                       f"({tether[0]:.2f}, {tether[1]:.2f}) µm, radius {radius:.2f} µm, arc "
+                       f"{np.degrees(arc):.0f}°")
+                if arc < 1.5:
+                    msg += "; the arc is short, so the estimate is uncertain: pass --tether X,Y"
+                warnings.append(msg)
+            else:
+                tether = None
+                warnings.append(
+                    f"the tether point cannot be estimated: {problem}. The rotation is not "
+                    "measured (rotation_hz and the correlation R are null); pass --tether X,Y "
+                    "if the tether point is known"
+                )
+                unavailable += ["rotation_hz", "correlation", "tether_um"]
+        if tether is not None:
+            angle = rotation_angle(recording.midlines_um, tether)
+            omega = _rotation_velocity(angle, fps=fps, sigma_s=p.rotation_sigma_s)
+            rot_se, rot_mean_hw = rotation_uncertainty(angle, fps=fps,
+                                                       sigma_s=p.rotation_sigma_s,
+                                                       level=p.confidence_level)
+            t_frames = np.arange(n_t) / fps
+            omega_win = np.interp(sref.time_s, t_frames, omega)
+            if n_t / fps < 4 * p.rotation_sigma_s:
+                warnings.append(
+                    f"the recording ({n_t / fps:.1f} s) is short compared with the 1-s "
+                    "smoothing of the rotation angle; Ω(t) is nearly constant"
+                )
+            say("correlation")
+            corr = second_harmonic_correlation(omega_win / sref.fundamental_hz, sref.c2,
+                                               sref.phase_rad)
+            for s0, sp in specs.items():
+                if s0 != ref:
+                    corr_other[s0] = cosine_similarity(
+                        np.interp(sp.time_s, t_frames, omega) / sp.fundamental_hz,
+                        sp.c2 * np.sin(sp.phase_rad + corr.phi0_rad))
+            corr_c0 = cosine_similarity(omega_win / sref.fundamental_hz, sref.c0)
+            corr_ci = _correlation_ci(omega_win / sref.fundamental_hz,
+                                      sref.c2 * np.sin(sref.phase_rad + corr.phi0_rad),
+                                      fps=fps, p=p)
         say("power")
         power = dissipated_power(kymo.points_um, kymo.points_s_um, fps=fps,
                                  xi_par=p.xi_par, xi_perp=p.xi_perp)
@@ -282,10 +363,27 @@ def analyze(
                                 phi0_rad=corr.phi0_rad if corr else 0.0)
 
     # --- summary -------------------------------------------------------------------------
-    phase, phase_sd = _circmean(sref.phase_rad, sref.c2)
-    mean_c_ref = float(np.mean(c[:, jref]))
+    _, phase_sd = _circmean(sref.phase_rad, sref.c2)
     c0_over_c2 = float(np.median(np.abs(sref.c0) / sref.c2))
     pv = lc.phase_velocity_hz[np.isfinite(lc.phase_velocity_hz)] if lc else np.array([])
+    j_of = {s0: int(np.argmin(np.abs(s - s0))) for s0 in s0_list}
+    jr = j_of[ref]
+    lvl = p.confidence_level
+    if not prof.c2_resolved[jr]:
+        warnings.append(
+            f"the second harmonic at s0 = {ref:g} µm (C2 = {prof.c2_per_um[jr]:.4f} 1/µm, "
+            f"{lvl:.0%} interval [{prof.c2_ci95_per_um[jr, 0]:.4f}, "
+            f"{prof.c2_ci95_per_um[jr, 1]:.4f}]) is not distinguishable from the noise floor "
+            f"({prof.noise_floor_per_um[jr]:.4f} 1/µm): it may be tracking noise"
+        )
+    fm = prof.fundamental_hz
+    f_ci = [f0 + prof.fundamental_ci95_hz[0] - fm, f0 + prof.fundamental_ci95_hz[1] - fm]
+    ci_note = (f"{lvl:.0%} intervals. Amplitudes: sqrt(<|A|^2> - <noise power>) over windows "
+               "(noise power from 1.5 and 2.5 times the window's fundamental); C0, C1, C2, "
+               "phase, fundamental: Student-t on the standard error of a window mean, from the "
+               "variance of windows that share no frame times the exact overlap factor of "
+               "Hann windows; wavelengths and R: moving-block bootstrap over windows; mean "
+               "rotation: analytic from the residual of the smoothed angle (an upper bound)")
     summary = {
         "source": src,
         "fps": fps,
@@ -297,26 +395,58 @@ def analyze(
             else kymo.tracked_length_um
         ),
         "fundamental_hz": f0,
-        "first_harmonic_amplitude_per_um": float(np.median(sref.c1)),
+        "fundamental_ci95_hz": f_ci,
+        "first_harmonic_amplitude_per_um": float(prof.c1_per_um[jr]),
+        "first_harmonic_ci95_per_um": prof.c1_ci95_per_um[jr].tolist(),
+        "first_harmonic_wavelength_um": prof.wavelength1_um,
+        "first_harmonic_wavelength_ci95_um": _lst(prof.wavelength1_ci95_um),
         "second_harmonic": {
-            "amplitude_per_um": float(np.median(sref.c2)),
-            "phase_rad": phase,
+            "amplitude_per_um": float(prof.c2_per_um[jr]),
+            "ci95_per_um": prof.c2_ci95_per_um[jr].tolist(),
+            "noise_floor_per_um": float(prof.noise_floor_per_um[jr]),
+            "resolved": bool(prof.c2_resolved[jr]),
+            "phase_rad": float(prof.phi_rad[jr]),
+            "phase_ci95_rad": prof.phi_ci95_rad[jr].tolist(),
             "phase_spread_rad": phase_sd,
             "intensity_per_um": float(np.mean(sref.c2 * np.sin(sref.phase_rad))),
+            "wavelength_um": prof.wavelength2_um,
+            "wavelength_ci95_um": _lst(prof.wavelength2_ci95_um),
             "s0_um": ref,
+            "estimator": p.harmonics_from,
+            "by_estimator": {
+                "smoothed_per_um": stability["c2_smoothed_per_um"],
+                "raw_per_um": stability["c2_raw_per_um"],
+                "modes_per_um": dict(zip([str(n) for n in stability["n_modes"]],
+                                         stability["c2_modes_per_um"], strict=True)),
+            },
         },
+        "c0_per_um": float(prof.c0_per_um[jr]),
+        "c0_ci95_per_um": prof.c0_ci95_per_um[jr].tolist(),
+        "intervals": ci_note,
         "harmonics_by_s0": {
             f"{s0:g}": {
                 "s0_um": sp.s0_um,
                 "fundamental_hz": float(np.median(sp.fundamental_hz)),
-                "c0_per_um": float(np.mean(sp.c0)),
-                "c1_per_um": float(np.median(sp.c1)),
-                "c2_per_um": float(np.median(sp.c2)),
-                "phase_rad": _circmean(sp.phase_rad, sp.c2)[0],
+                "c0_per_um": float(prof.c0_per_um[j_of[s0]]),
+                "c0_ci95_per_um": prof.c0_ci95_per_um[j_of[s0]].tolist(),
+                "c1_per_um": float(prof.c1_per_um[j_of[s0]]),
+                "c1_ci95_per_um": prof.c1_ci95_per_um[j_of[s0]].tolist(),
+                "c2_per_um": float(prof.c2_per_um[j_of[s0]]),
+                "c2_ci95_per_um": prof.c2_ci95_per_um[j_of[s0]].tolist(),
+                "c2_noise_floor_per_um": float(prof.noise_floor_per_um[j_of[s0]]),
+                "phase_rad": float(prof.phi_rad[j_of[s0]]),
+                "phase_ci95_rad": prof.phi_ci95_rad[j_of[s0]].tolist(),
             }
             for s0, sp in specs.items()
         },
-        "mean_curvature_per_um": mean_c_ref,
+        "harmonics_along_s": {
+            "s_um": prof.s_um, "c1_per_um": prof.c1_per_um,
+            "c1_ci95_per_um": prof.c1_ci95_per_um, "c2_per_um": prof.c2_per_um,
+            "c2_ci95_per_um": prof.c2_ci95_per_um, "phi_rad": prof.phi_rad,
+            "phi_ci95_rad": prof.phi_ci95_rad, "noise_floor_per_um": prof.noise_floor_per_um,
+        },
+        "mean_curvature_per_um": float(prof.c0_per_um[jr]),
+        "mean_curvature_ci95_per_um": prof.c0_ci95_per_um[jr].tolist(),
         "mean_curvature_profile_per_um": c.mean(axis=0),
         "mean_curvature_flagellum_per_um": float(np.mean(c)),
         "c0_over_c2": c0_over_c2,
@@ -324,14 +454,17 @@ def analyze(
         "wavelength_um": float(2 * np.pi / abs(k)) if k != 0 else None,
         "wavenumber_per_um": k,
         "rotation_hz": (
-            {"mean": float(np.mean(omega)), "std": float(np.std(omega))}
+            {"mean": float(np.mean(omega)), "std": float(np.std(omega)),
+             "ci95": [float(np.mean(omega)) - rot_mean_hw, float(np.mean(omega)) + rot_mean_hw],
+             "se_per_time_hz": rot_se}
             if omega is not None else None
         ),
         "tether_um": tether.tolist() if tether is not None else None,
         "tether_estimated": tether_est,
         "correlation": (
             {
-                "R": _f(corr.R), "phi0_rad": _f(corr.phi0_rad), "s0_um": ref,
+                "R": _f(corr.R), "R_ci95": corr_ci, "phi0_rad": _f(corr.phi0_rad),
+                "s0_um": ref,
                 "R_other_s0": {f"{s0:g}": _f(r) for s0, r in corr_other.items()},
                 "R_mean_curvature": _f(corr_c0),
                 "R_centred": _pearson(omega_win / sref.fundamental_hz,
@@ -371,4 +504,72 @@ def analyze(
         rotation_angle_rad=angle, rotation_hz=omega, rotation_at_windows_hz=omega_win,
         correlation=corr, correlation_other=corr_other, correlation_c0=corr_c0,
         power=power, stimulus=stim, summary=summary, warnings=warnings,
+        profile=prof, rotation_se_hz=rot_se, stability=stability,
     )
+
+
+def _lst(x) -> list | None:
+    return None if x is None else [float(v) for v in x]
+
+
+def _window_harmonics(c_spec, op, probe, *, fps, f_win, starts, window_frames):
+    """Window harmonics of ``c_spec = c @ op.T``, noise from the probe when there is one."""
+    if probe is None:
+        return window_harmonics(c_spec, fps=fps, f_win_hz=f_win, starts=starts,
+                                window_frames=window_frames)
+    return window_harmonics(c_spec, fps=fps, f_win_hz=f_win, starts=starts,
+                            window_frames=window_frames, noise_probe=probe["residual"],
+                            noise_gain=noise_gain(op, probe["operator"]))
+
+
+def _stability(c, sm, probe, modes, j, f_win, starts, fps, p) -> dict:
+    """Noise-corrected C2 at column j from the raw, smoothed and n-mode curvature."""
+    eye = np.eye(c.shape[1])
+    cols = [j]
+    pr = None if probe is None else {"residual": probe["residual"][:, cols],
+                                     "operator": probe["operator"]}
+
+    def c2_of(op: np.ndarray) -> tuple[float, float]:
+        x = c @ op[cols].T
+        if pr is None:
+            wh = window_harmonics(x, fps=fps, f_win_hz=f_win, starts=starts,
+                                  window_frames=p.window_frames)
+        else:
+            gain = noise_gain(op, pr["operator"])[cols]
+            wh = window_harmonics(x, fps=fps, f_win_hz=f_win, starts=starts,
+                                  window_frames=p.window_frames, noise_probe=pr["residual"],
+                                  noise_gain=gain)
+        r = amplitude_from_power(np.abs(wh.a2) ** 2, wh.noise_power, lag=wh.lag_windows,
+                                 dof=wh.dof, factor=wh.overlap_factor)
+        return float(r["amplitude"][0]), float(r["noise_floor"][0])
+
+    ns = list(range(1, min(c.shape[1], 12) + 1))
+    g = modes.modes
+    c2m = [c2_of(g[:, :n] @ g[:, :n].T)[0] for n in ns]
+    raw, nf_raw = c2_of(eye)
+    smo, nf_sm = c2_of(sm if sm is not None else eye)
+    return {"n_modes": ns, "c2_modes_per_um": c2m, "c2_raw_per_um": raw,
+            "c2_smoothed_per_um": smo, "noise_floor_raw_per_um": nf_raw,
+            "noise_floor_smoothed_per_um": nf_sm}
+
+
+def _correlation_ci(a: np.ndarray, b: np.ndarray, *, fps: float, p: AnalysisParams):
+    """Moving-block bootstrap interval of the cosine similarity R (φ0 held), or None.
+
+    Blocks span the correlation time of the smoothed rotation (window + 6σ); fewer than 4
+    blocks in the recording give no interval.
+    """
+    k = len(a)
+    block = int(np.ceil((p.window_frames + 6 * p.rotation_sigma_s * fps) / p.hop_frames))
+    if k < 4 * block:
+        return None
+    idx = block_bootstrap_indices(k, block=block, n_boot=p.n_bootstrap, seed=p.seed)
+    aa, bb = a[idx], b[idx]
+    den = np.sqrt(np.mean(aa**2, axis=1) * np.mean(bb**2, axis=1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.mean(aa * bb, axis=1) / den
+    r = r[np.isfinite(r)]
+    if len(r) < 20:
+        return None
+    lo, hi = np.percentile(r, [50 * (1 - p.confidence_level), 50 * (1 + p.confidence_level)])
+    return [float(lo), float(hi)]

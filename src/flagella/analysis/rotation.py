@@ -7,7 +7,20 @@ from scipy.ndimage import gaussian_filter1d
 
 from flagella.errors import InputError
 
-__all__ = ["first_tracked_points", "fit_tether", "rotation_angle", "rotation_velocity"]
+__all__ = [
+    "first_tracked_points",
+    "fit_tether",
+    "tether_fit_problem",
+    "constant_head_tether",
+    "rotation_angle",
+    "rotation_velocity",
+    "rotation_uncertainty",
+]
+
+#: Smallest arc (rad) and radius (µm) of head-end positions from which a circle fit can
+#: locate the tether point; below either the "circle" is tracking jitter.
+MIN_TETHER_ARC_RAD = 0.5
+MIN_TETHER_RADIUS_UM = 1.0
 
 
 def first_tracked_points(midlines_um: np.ndarray) -> np.ndarray:
@@ -74,6 +87,43 @@ def fit_tether(points_um: np.ndarray) -> tuple[np.ndarray, float, float]:
     return c + mean, r, float(ang.max() - ang.min())
 
 
+def tether_fit_problem(radius_um: float, arc_rad: float) -> str | None:
+    """Why a circle fit of head-end positions cannot locate the tether (None: it can).
+
+    The head end of a tethered cell lies a few µm from the tether (head + neck), so a fit
+    radius below ``MIN_TETHER_RADIUS_UM`` is a circle through tracking jitter, and an arc
+    below ``MIN_TETHER_ARC_RAD`` does not fix the centre.
+    """
+    if not np.isfinite(radius_um) or radius_um < MIN_TETHER_RADIUS_UM:
+        return (f"the circle through the head-end positions has a radius of {radius_um:.2f} µm "
+                f"(< {MIN_TETHER_RADIUS_UM:g} µm): the head end does not turn about a tether, "
+                "it only jitters")
+    if not np.isfinite(arc_rad) or arc_rad < MIN_TETHER_ARC_RAD:
+        return (f"the head end covers an arc of {np.degrees(arc_rad):.0f}° "
+                f"(< {np.degrees(MIN_TETHER_ARC_RAD):.0f}°), too small for a circle fit")
+    return None
+
+
+def constant_head_tether(head_um: np.ndarray | None, *, tol_um: float = 1e-3) -> np.ndarray | None:
+    """The head position when it is the same in every frame (then it is the tether), else None.
+
+    Parameters
+    ----------
+    head_um : ndarray, shape (T, 2), µm, or None
+        Per-frame head positions (e.g. a midline CSV's ``head_x_um,head_y_um``).
+    tol_um : float
+        Largest deviation from the mean still called constant, µm.
+    """
+    if head_um is None:
+        return None
+    h = np.asarray(head_um, dtype=float)
+    h = h[np.isfinite(h).all(axis=1)]
+    if len(h) < 2:
+        return None
+    m = h.mean(axis=0)
+    return m if float(np.max(np.abs(h - m))) <= tol_um else None
+
+
 def rotation_angle(midlines_um: np.ndarray, tether_um: np.ndarray) -> np.ndarray:
     """Unwrapped angle α(t) (rad) between the x axis and the tether → first-point vector.
 
@@ -121,3 +171,40 @@ def rotation_velocity(angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0
     smooth = gaussian_filter1d(ext, sigma, order=0, mode="nearest")
     d = np.gradient(smooth)[pad : pad + len(a)]
     return d * fps / (2 * np.pi)
+
+
+def rotation_uncertainty(
+    angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0, level: float = 0.95
+) -> tuple[float, float]:
+    """Standard error of Ω(t) and half-width of the interval of its mean, Hz.
+
+    The residual r = α − (Gaussian-smoothed α) (beat wobble and tracking jitter) is
+    treated as white noise of variance var(r), an upper bound for the jitter alone since
+    the wobble at the beat frequency is deterministic. Ω(t) is a derivative-of-Gaussian
+    filter of α, so its standard error is √var(r)·‖g′‖·fps/2π; the mean rotation is
+    (ᾱ(end) − ᾱ(0))/(2π·duration) up to the ends, so its standard error is
+    √(2 var(r)·‖g‖²)/(2π·duration), ‖g‖² = 1/(2√π σ) (σ in frames).
+
+    Returns
+    -------
+    se_hz : float
+        Standard error of Ω at one time.
+    mean_half_width_hz : float
+        Half-width (``level``, normal quantile) of the interval of the mean rotation.
+    """
+    from scipy.stats import norm
+
+    a = np.asarray(angle_rad, dtype=float)
+    sigma = sigma_s * fps
+    pad = min(len(a) - 1, int(4 * sigma + 0.5) + 2)
+    left = 2 * a[0] - a[1 : pad + 1][::-1]
+    right = 2 * a[-1] - a[-pad - 1 : -1][::-1]
+    ext = np.concatenate([left, a, right])
+    smooth = gaussian_filter1d(ext, sigma, order=0, mode="nearest")[pad : pad + len(a)]
+    var = float(np.var(a - smooth))
+    g2 = 1.0 / (2 * np.sqrt(np.pi) * sigma)
+    gp2 = 1.0 / (4 * np.sqrt(np.pi) * sigma**3)
+    se = np.sqrt(var * gp2) * fps / (2 * np.pi)
+    duration = (len(a) - 1) / fps if len(a) > 1 else np.inf
+    se_mean = np.sqrt(2 * var * g2) / (2 * np.pi * duration)
+    return float(se), float(norm.ppf(0.5 + level / 2) * se_mean)

@@ -198,6 +198,14 @@ class Spectrogram:
         Frequencies of ``power``.
     power : ndarray, shape (K, F)
         Hann-window power spectrum per window (normalised to its maximum for plots).
+    noise_power : ndarray, shape (K,), (1/µm)²
+        |A|² at 1.5 f and 2.5 f (mean), between the harmonics: the power white noise adds
+        at f and 2f.
+    c1_se, c2_se : ndarray, shape (K,), 1/µm
+        Standard error of each window's C1, C2 from the noise, √(N̄/2) with N̄ the mean of
+        ``noise_power`` over windows (tracking noise is stationary).
+    phase_se_rad : ndarray, shape (K,)
+        Standard error of each window's φ, √(4 N̄/(2 C1²) + N̄/(2 C2²)) (φ = 2θ1 − θ2 + k s0).
     """
 
     s0_um: float
@@ -210,6 +218,10 @@ class Spectrogram:
     phase_rad: np.ndarray
     freq_hz: np.ndarray
     power: np.ndarray
+    noise_power: np.ndarray | None = None
+    c1_se: np.ndarray | None = None
+    c2_se: np.ndarray | None = None
+    phase_se_rad: np.ndarray | None = None
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -294,6 +306,7 @@ def spectrogram(
     hop_frames: int = 30,
     mean_kymograph: np.ndarray | None = None,
     c0_band_um: float = 0.0,
+    f_win_hz: np.ndarray | None = None,
 ) -> Spectrogram:
     """Sliding-window harmonic analysis of C(t, s0) (Methods, "Curvature spectrogram").
 
@@ -317,6 +330,8 @@ def spectrogram(
     c0_band_um : float
         C0 is the window mean of ``mean_kymograph`` averaged over arclengths within
         ±c0_band_um/2 of s0 (0: the column at s0 only), which lowers its noise.
+    f_win_hz : ndarray, shape (K,), optional
+        Fundamental of each window, Hz (default: searched at s0 around ``f0_hz``).
     """
     c = np.asarray(kymograph, dtype=float)
     j = int(np.argmin(np.abs(np.asarray(s_um) - s0_um)))
@@ -324,9 +339,18 @@ def spectrogram(
     starts = window_starts(c.shape[0], window_frames=window_frames, hop_frames=hop_frames)
     idx = starts[:, None] + np.arange(window_frames)[None, :]
     x = c[idx, j]  # (K, W)
-    f = window_fundamentals(x, fps=fps, f_guess_hz=f0_hz)
-    amps = harmonic_amplitudes(x, np.stack([np.zeros_like(f), f, 2 * f], axis=1), fps=fps)
+    if f_win_hz is None:
+        f = window_fundamentals(x, fps=fps, f_guess_hz=f0_hz)
+    else:
+        f = np.asarray(f_win_hz, dtype=float)
+    amps = harmonic_amplitudes(
+        x, np.stack([np.zeros_like(f), f, 2 * f, 1.5 * f, 2.5 * f], axis=1), fps=fps)
     a0, a1, a2 = amps[:, 0], amps[:, 1], amps[:, 2]
+    noise = 0.5 * (np.abs(amps[:, 3]) ** 2 + np.abs(amps[:, 4]) ** 2)
+    nbar = float(np.mean(noise))
+    se = np.full(len(f), np.sqrt(nbar / 2))
+    with np.errstate(divide="ignore"):
+        phase_se = np.sqrt(4 * (nbar / 2) / np.abs(a1) ** 2 + (nbar / 2) / np.abs(a2) ** 2)
     if mean_kymograph is not None:
         band = np.abs(np.asarray(s_um) - s0) <= c0_band_um / 2 + 1e-9
         xm = np.asarray(mean_kymograph, dtype=float)[:, band].mean(axis=1)[idx]
@@ -345,4 +369,8 @@ def spectrogram(
         phase_rad=_wrap(local + k_per_um * s0),
         freq_hz=np.fft.rfftfreq(window_frames, 1.0 / fps),
         power=spec / spec.max(),
+        noise_power=noise,
+        c1_se=se,
+        c2_se=se.copy(),
+        phase_se_rad=phase_se,
     )
