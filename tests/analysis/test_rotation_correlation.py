@@ -116,3 +116,34 @@ def test_population_phase_statistics_are_circular():
     s = population_summary(t)["phi_rad"]
     assert abs(abs(s["mean"]) - np.pi) < 1e-9  # not 0, the arithmetic mean
     assert s["std"] == pytest.approx(np.sqrt(-2 * np.log(np.cos(0.1))), rel=1e-9)
+
+
+def test_constant_head_columns_of_a_midline_csv_are_the_tether(tmp_path):
+    from flagella.io.midlines import read_recording, write_midline_csv
+
+    beat = SyntheticBeat(rotation_hz=0.35)
+    syn = synthetic_recording(beat, duration_s=4, tether_um=(3.0, -2.0), noise_um=0.02, seed=5)
+    head = np.tile([3.0, -2.0], (syn.recording.midlines_um.shape[0], 1))
+    path = tmp_path / "cell.csv"
+    write_midline_csv(path, syn.recording.midlines_um, head_um=head, fps=500.0)
+    res = analyze(read_recording(path))
+    np.testing.assert_allclose(res.tether_um, [3.0, -2.0], atol=1e-6)
+    assert not res.tether_estimated
+    assert res.summary["rotation_hz"]["mean"] == pytest.approx(0.35, abs=5e-3)
+    assert any("taken as the tether point" in w for w in res.warnings)
+
+
+def test_a_head_end_that_only_jitters_gives_no_rotation():
+    beat = SyntheticBeat(rotation_hz=0.0)
+    syn = synthetic_recording(beat, duration_s=3, noise_um=0.05, seed=6)
+    from dataclasses import replace
+
+    res = analyze(replace(syn.recording, tether_um=None, head_um=None))
+    assert res.summary["rotation_hz"] is None and res.rotation_hz is None
+    assert "rotation_hz" in res.summary["unavailable"]
+    assert any("tether point cannot be estimated" in w for w in res.warnings)
+
+    # with the tether known, the rotation is measured as ≈ 0 with an interval holding 0
+    s = analyze(syn.recording).summary["rotation_hz"]
+    assert s["ci95"][0] <= 0.0 <= s["ci95"][1]
+    assert abs(s["mean"]) < 0.01

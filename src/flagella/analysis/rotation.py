@@ -181,9 +181,10 @@ def rotation_uncertainty(
     The residual r = α − (Gaussian-smoothed α) (beat wobble and tracking jitter) is
     treated as white noise of variance var(r), an upper bound for the jitter alone since
     the wobble at the beat frequency is deterministic. Ω(t) is a derivative-of-Gaussian
-    filter of α, so its standard error is √var(r)·‖g′‖·fps/2π; the mean rotation is
-    (ᾱ(end) − ᾱ(0))/(2π·duration) up to the ends, so its standard error is
-    √(2 var(r)·‖g‖²)/(2π·duration), ‖g‖² = 1/(2√π σ) (σ in frames).
+    filter of α, so its standard error is √var(r)·‖g′‖·fps/2π. The point-reflection
+    padding makes the smoothed angle equal the measured one at the first and last frame,
+    so the mean rotation is (α(end) − α(0))/(2π·duration) and its standard error
+    √(2 var(r))/(2π·duration).
 
     Returns
     -------
@@ -202,9 +203,8 @@ def rotation_uncertainty(
     ext = np.concatenate([left, a, right])
     smooth = gaussian_filter1d(ext, sigma, order=0, mode="nearest")[pad : pad + len(a)]
     var = float(np.var(a - smooth))
-    g2 = 1.0 / (2 * np.sqrt(np.pi) * sigma)
     gp2 = 1.0 / (4 * np.sqrt(np.pi) * sigma**3)
     se = np.sqrt(var * gp2) * fps / (2 * np.pi)
     duration = (len(a) - 1) / fps if len(a) > 1 else np.inf
-    se_mean = np.sqrt(2 * var * g2) / (2 * np.pi * duration)
+    se_mean = np.sqrt(2 * var) / (2 * np.pi * duration)
     return float(se), float(norm.ppf(0.5 + level / 2) * se_mean)
