@@ -56,6 +56,7 @@ __all__ = [
     "amplitude_from_power",
     "circular_mean_ci",
     "block_bootstrap_indices",
+    "block_bootstrap_sums",
     "harmonics_along_s",
     "profile_from_windows",
 ]
@@ -381,6 +382,29 @@ def block_bootstrap_indices(
     return idx[:, :n]
 
 
+def block_bootstrap_sums(
+    x: np.ndarray, *, block: int, n_boot: int, seed: int = 0
+) -> np.ndarray:
+    """Moving-block bootstrap replicates of ``x.sum(axis=0)`` (from cumulative sums).
+
+    Each replicate adds round(K/block) blocks of ``block`` consecutive rows, drawn with
+    replacement, and is rescaled to K rows.
+
+    Returns
+    -------
+    ndarray, shape (n_boot,) + x.shape[1:]
+    """
+    x = np.asarray(x)
+    k = x.shape[0]
+    block = max(1, min(int(block), k))
+    n_blocks = max(1, int(round(k / block)))
+    cs = np.concatenate([np.zeros((1,) + x.shape[1:], dtype=x.dtype), np.cumsum(x, axis=0)])
+    rng = np.random.default_rng(seed)
+    first = rng.integers(0, k - block + 1, size=(n_boot, n_blocks))
+    sums = (cs[first + block] - cs[first]).sum(axis=1)
+    return sums * (k / (n_blocks * block))
+
+
 @dataclass(frozen=True)
 class HarmonicProfile:
     """The local harmonics at every arclength, with 95 % intervals.
@@ -498,9 +522,10 @@ def profile_from_windows(
     x2 = wh.a2 * np.conj(wh.a2[:, jref : jref + 1])
     k1 = float(_phase_slope(x1.sum(axis=0), s, jref))
     k2 = float(_phase_slope(x2.sum(axis=0), s, jref))
-    idx = block_bootstrap_indices(x1.shape[0], block=2 * lag, n_boot=n_boot, seed=seed)
-    k1b = _phase_slope(x1[idx].sum(axis=1), s, jref)
-    k2b = _phase_slope(x2[idx].sum(axis=1), s, jref)
+    k1b = _phase_slope(block_bootstrap_sums(x1, block=2 * lag, n_boot=n_boot, seed=seed),
+                       s, jref)
+    k2b = _phase_slope(block_bootstrap_sums(x2, block=2 * lag, n_boot=n_boot, seed=seed + 1),
+                       s, jref)
     kphi = k1 if k1_per_um is None else float(k1_per_um)
     local = np.angle(wh.a1**2 * np.conj(wh.a2))
     phi, hw = circular_mean_ci(local, np.abs(wh.a2), lag=lag, dof=dof, level=level,

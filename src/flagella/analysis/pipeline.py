@@ -38,9 +38,9 @@ from flagella.analysis.rotation import (
     fit_tether,
     rotation_angle,
     rotation_uncertainty,
+    smoothed_rotation_angle,
     tether_fit_problem,
 )
-from flagella.analysis.rotation import rotation_velocity as _rotation_velocity
 from flagella.analysis.spectral import (
     Spectrogram,
     fundamental_frequency,
@@ -330,10 +330,12 @@ def analyze(
                 unavailable += ["rotation_hz", "correlation", "tether_um"]
         if tether is not None:
             angle = rotation_angle(recording.midlines_um, tether)
-            omega = _rotation_velocity(angle, fps=fps, sigma_s=p.rotation_sigma_s)
+            smooth_angle = smoothed_rotation_angle(angle, fps=fps, sigma_s=p.rotation_sigma_s)
+            omega = np.gradient(smooth_angle) * fps / (2 * np.pi)  # = rotation_velocity
             rot_se, rot_mean_hw = rotation_uncertainty(angle, fps=fps,
                                                        sigma_s=p.rotation_sigma_s,
-                                                       level=p.confidence_level)
+                                                       level=p.confidence_level,
+                                                       smoothed_rad=smooth_angle)
             t_frames = np.arange(n_t) / fps
             omega_win = np.interp(sref.time_s, t_frames, omega)
             if n_t / fps < 4 * p.rotation_sigma_s:
@@ -525,32 +527,24 @@ def _window_harmonics(c_spec, op, probe, *, fps, f_win, starts, window_frames):
 def _stability(c, sm, probe, modes, j, f_win, starts, fps, p) -> dict:
     """Noise-corrected C2 at column j from the raw, smoothed and n-mode curvature."""
     eye = np.eye(c.shape[1])
-    cols = [j]
-    pr = None if probe is None else {"residual": probe["residual"][:, cols],
-                                     "operator": probe["operator"]}
-
-    def c2_of(op: np.ndarray) -> tuple[float, float]:
-        x = c @ op[cols].T
-        if pr is None:
-            wh = window_harmonics(x, fps=fps, f_win_hz=f_win, starts=starts,
-                                  window_frames=p.window_frames)
-        else:
-            gain = noise_gain(op, pr["operator"])[cols]
-            wh = window_harmonics(x, fps=fps, f_win_hz=f_win, starts=starts,
-                                  window_frames=p.window_frames, noise_probe=pr["residual"],
-                                  noise_gain=gain)
-        r = amplitude_from_power(np.abs(wh.a2) ** 2, wh.noise_power, lag=wh.lag_windows,
-                                 dof=wh.dof, factor=wh.overlap_factor)
-        return float(r["amplitude"][0]), float(r["noise_floor"][0])
-
-    ns = list(range(1, min(c.shape[1], 12) + 1))
     g = modes.modes
-    c2m = [c2_of(g[:, :n] @ g[:, :n].T)[0] for n in ns]
-    raw, nf_raw = c2_of(eye)
-    smo, nf_sm = c2_of(sm if sm is not None else eye)
-    return {"n_modes": ns, "c2_modes_per_um": c2m, "c2_raw_per_um": raw,
-            "c2_smoothed_per_um": smo, "noise_floor_raw_per_um": nf_raw,
-            "noise_floor_smoothed_per_um": nf_sm}
+    ns = list(range(1, min(c.shape[1], 12) + 1))
+    ops = [eye, sm if sm is not None else eye] + [g[:, :n] @ g[:, :n].T for n in ns]
+    x = c @ np.stack([op[j] for op in ops], axis=1)  # (T, n_ops): column j of each
+    if probe is None:
+        wh = window_harmonics(x, fps=fps, f_win_hz=f_win, starts=starts,
+                              window_frames=p.window_frames)
+    else:
+        gain = np.array([noise_gain(op, probe["operator"])[j] for op in ops])
+        res = np.repeat(probe["residual"][:, j : j + 1], len(ops), axis=1)
+        wh = window_harmonics(x, fps=fps, f_win_hz=f_win, starts=starts,
+                              window_frames=p.window_frames, noise_probe=res, noise_gain=gain)
+    r = amplitude_from_power(np.abs(wh.a2) ** 2, wh.noise_power, lag=wh.lag_windows,
+                             dof=wh.dof, factor=wh.overlap_factor)
+    amp, nf = r["amplitude"].tolist(), r["noise_floor"].tolist()
+    return {"n_modes": ns, "c2_modes_per_um": amp[2:], "c2_raw_per_um": amp[0],
+            "c2_smoothed_per_um": amp[1], "noise_floor_raw_per_um": nf[0],
+            "noise_floor_smoothed_per_um": nf[1]}
 
 
 def _correlation_ci(a: np.ndarray, b: np.ndarray, *, fps: float, p: AnalysisParams):

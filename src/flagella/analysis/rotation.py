@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
+from scipy.signal import fftconvolve
 
 from flagella.errors import InputError
 
@@ -14,6 +14,7 @@ __all__ = [
     "constant_head_tether",
     "rotation_angle",
     "rotation_velocity",
+    "smoothed_rotation_angle",
     "rotation_uncertainty",
 ]
 
@@ -160,6 +161,17 @@ def rotation_velocity(angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0
     -------
     ndarray, shape (T,), Hz
     """
+    smooth = smoothed_rotation_angle(angle_rad, fps=fps, sigma_s=sigma_s)
+    return np.gradient(smooth) * fps / (2 * np.pi)
+
+
+def smoothed_rotation_angle(angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0
+                            ) -> np.ndarray:
+    """α(t) smoothed by a Gaussian of s.d. ``sigma_s`` with point-reflection padding, rad.
+
+    The same kernel as ``scipy.ndimage.gaussian_filter1d`` (truncated at 4σ), applied by
+    FFT convolution.
+    """
     a = np.asarray(angle_rad, dtype=float)
     sigma = sigma_s * fps
     pad = min(len(a) - 1, int(4 * sigma + 0.5) + 2)  # kernel radius + the gradient stencil
@@ -168,13 +180,17 @@ def rotation_velocity(angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0
     ext = np.concatenate([left, a, right])
     # smooth, then differentiate: the normalised kernel keeps a steady rotation exact
     # (a truncated derivative-of-Gaussian kernel would scale it by ~0.9995)
-    smooth = gaussian_filter1d(ext, sigma, order=0, mode="nearest")
-    d = np.gradient(smooth)[pad : pad + len(a)]
-    return d * fps / (2 * np.pi)
+    radius = int(4.0 * sigma + 0.5)
+    x = np.arange(-radius, radius + 1)
+    kernel = np.exp(-0.5 * (x / sigma) ** 2)
+    kernel /= kernel.sum()
+    smooth = fftconvolve(np.pad(ext, radius, mode="edge"), kernel, mode="valid")
+    return smooth[pad : pad + len(a)]
 
 
 def rotation_uncertainty(
-    angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0, level: float = 0.95
+    angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0, level: float = 0.95,
+    smoothed_rad: np.ndarray | None = None,
 ) -> tuple[float, float]:
     """Standard error of Ω(t) and half-width of the interval of its mean, Hz.
 
@@ -197,11 +213,9 @@ def rotation_uncertainty(
 
     a = np.asarray(angle_rad, dtype=float)
     sigma = sigma_s * fps
-    pad = min(len(a) - 1, int(4 * sigma + 0.5) + 2)
-    left = 2 * a[0] - a[1 : pad + 1][::-1]
-    right = 2 * a[-1] - a[-pad - 1 : -1][::-1]
-    ext = np.concatenate([left, a, right])
-    smooth = gaussian_filter1d(ext, sigma, order=0, mode="nearest")[pad : pad + len(a)]
+    if smoothed_rad is None:
+        smoothed_rad = smoothed_rotation_angle(a, fps=fps, sigma_s=sigma_s)
+    smooth = np.asarray(smoothed_rad, dtype=float)
     var = float(np.var(a - smooth))
     gp2 = 1.0 / (4 * np.sqrt(np.pi) * sigma**3)
     se = np.sqrt(var * gp2) * fps / (2 * np.pi)

@@ -154,11 +154,11 @@ def harmonic_amplitudes(x: np.ndarray, f_hz: np.ndarray, *, fps: float) -> np.nd
     n_w = x.shape[1]
     w = np.hanning(n_w + 2)[1:-1]  # strictly positive Hann of length W
     t = (np.arange(n_w) - (n_w - 1) / 2) / fps
-    ph = np.exp(-2j * np.pi * f[:, :, None] * t[None, None, :]) * w  # (K, H, W)
+    arg = -2 * np.pi * f[:, :, None] * t[None, None, :]  # (K, H, W)
+    xm = x[:, :, None] if x.ndim == 2 else x
+    a = np.matmul(np.cos(arg) * w, xm) + 1j * np.matmul(np.sin(arg) * w, xm)
     if x.ndim == 2:
-        a = np.einsum("khw,kw->kh", ph, x)
-    else:
-        a = np.einsum("khw,kwm->khm", ph, x)
+        a = a[:, :, 0]
     scale = np.where(f == 0, 1.0, 2.0) / w.sum()
     a = a * (scale if x.ndim == 2 else scale[..., None])
     return a[:, 0] if squeeze else a
