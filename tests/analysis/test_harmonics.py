@@ -5,19 +5,18 @@ points, missing tip points, and no second harmonic at all."""
 
 import numpy as np
 import pytest
+from _truths import Truth, midlines
 
 from flagella.analysis.harmonics import (
     block_bootstrap_indices,
-    harmonics_along_s,
     hac_mean,
+    harmonics_along_s,
     overlap_factor,
     smooth_along_s,
 )
 from flagella.analysis.kymograph import kymograph_from_midlines
 from flagella.analysis.pipeline import analyze
 from flagella.io.recording import Recording
-
-from _truths import Truth, midlines
 
 
 def _wrap(a):

@@ -95,7 +95,8 @@ class AnalysisResult:
     stability : dict
         C2 at the reference s0 by estimator: ``n_modes`` (list), ``c2_modes_per_um``
         (noise-corrected C2 from the first n modes), ``c2_raw_per_um``,
-        ``c2_smoothed_per_um``, ``noise_floor_raw_per_um``, ``noise_floor_smoothed_per_um``.
+        ``c2_smoothed_per_um``, ``noise_floor_raw_per_um``, ``noise_floor_smoothed_per_um``
+        (n from 1 to every column).
     """
 
     recording: Recording
@@ -283,6 +284,7 @@ def analyze(
     c0_win = np.einsum("w,kwm->km", hw / hw.sum(), c_smooth[idx])
     prof = profile_from_windows(wh, s, k1_per_um=k, c0_windows=c0_win, n_boot=p.n_bootstrap,
                                 seed=p.seed, level=p.confidence_level)
+    specs = {s0: _with_noise(sp, wh, int(np.argmin(np.abs(s - s0)))) for s0, sp in specs.items()}
     stability = _stability(c, sm, probe, modes, jref, f_win, starts, fps, p)
     sref = specs[ref]
 
@@ -524,11 +526,24 @@ def _window_harmonics(c_spec, op, probe, *, fps, f_win, starts, window_frames):
                             noise_gain=noise_gain(op, probe["operator"]))
 
 
+def _with_noise(sp: Spectrogram, wh, j: int) -> Spectrogram:
+    """The spectrogram with per-window standard errors from the pipeline's noise estimate."""
+    from dataclasses import replace
+
+    n2 = float(np.mean(wh.noise_power[:, j]))
+    n1 = float(np.mean(wh.noise_power1[:, j]))
+    with np.errstate(divide="ignore"):
+        ph = np.sqrt(4 * (n1 / 2) / sp.c1**2 + (n2 / 2) / sp.c2**2)
+    k = len(sp.c2)
+    return replace(sp, noise_power=wh.noise_power[:, j], c1_se=np.full(k, np.sqrt(n1 / 2)),
+                   c2_se=np.full(k, np.sqrt(n2 / 2)), phase_se_rad=ph)
+
+
 def _stability(c, sm, probe, modes, j, f_win, starts, fps, p) -> dict:
     """Noise-corrected C2 at column j from the raw, smoothed and n-mode curvature."""
     eye = np.eye(c.shape[1])
     g = modes.modes
-    ns = list(range(1, min(c.shape[1], 12) + 1))
+    ns = list(range(1, c.shape[1] + 1))
     ops = [eye, sm if sm is not None else eye] + [g[:, :n] @ g[:, :n].T for n in ns]
     x = c @ np.stack([op[j] for op in ops], axis=1)  # (T, n_ops): column j of each
     if probe is None:

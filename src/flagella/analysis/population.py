@@ -27,6 +27,20 @@ _SCALARS = {
     "rotation_hz": lambda s: (s["rotation_hz"] or {}).get("mean"),
     "R": lambda s: (s["correlation"] or {}).get("R"),
     "R_mean_curvature": lambda s: (s["correlation"] or {}).get("R_mean_curvature"),
+    "c2_ci95_low_per_um": lambda s: s["second_harmonic"]["ci95_per_um"][0],
+    "c2_ci95_high_per_um": lambda s: s["second_harmonic"]["ci95_per_um"][1],
+    "c2_noise_floor_per_um": lambda s: s["second_harmonic"]["noise_floor_per_um"],
+    "c2_resolved": lambda s: s["second_harmonic"]["resolved"],
+    "c1_ci95_low_per_um": lambda s: s["first_harmonic_ci95_per_um"][0],
+    "c1_ci95_high_per_um": lambda s: s["first_harmonic_ci95_per_um"][1],
+    "phi_ci95_low_rad": lambda s: s["second_harmonic"]["phase_ci95_rad"][0],
+    "phi_ci95_high_rad": lambda s: s["second_harmonic"]["phase_ci95_rad"][1],
+    "c1_wavelength_um": lambda s: s["first_harmonic_wavelength_um"],
+    "c2_wavelength_um": lambda s: s["second_harmonic"]["wavelength_um"],
+    "rotation_ci95_low_hz": lambda s: (s["rotation_hz"] or {}).get("ci95", [None])[0],
+    "rotation_ci95_high_hz": lambda s: (s["rotation_hz"] or {}).get("ci95", [None, None])[1],
+    "R_ci95_low": lambda s: ((s["correlation"] or {}).get("R_ci95") or [None])[0],
+    "R_ci95_high": lambda s: ((s["correlation"] or {}).get("R_ci95") or [None, None])[1],
     "n_significant_modes": lambda s: s["modes"]["n_significant"],
     "variance_modes_1_2": lambda s: float(np.sum(s["modes"]["variance_fraction"][:2])),
 }
@@ -76,6 +90,26 @@ def population_summary(table) -> dict:
     return out
 
 
+def _interval_panel(ax, ok) -> None:
+    """C2 of each recording with its 95 % interval and noise floor (issue 8)."""
+    need = ("c2_per_um", "c2_ci95_low_per_um", "c2_ci95_high_per_um")
+    if not all(c in ok for c in need) or not len(ok):
+        ax.set_axis_off()
+        return
+    c2 = ok["c2_per_um"].to_numpy(dtype=float, na_value=np.nan)
+    lo = ok["c2_ci95_low_per_um"].to_numpy(dtype=float, na_value=np.nan)
+    hi = ok["c2_ci95_high_per_um"].to_numpy(dtype=float, na_value=np.nan)
+    y = np.arange(len(c2))
+    ax.errorbar(c2, y, xerr=[c2 - lo, hi - c2], fmt="o", color="#d62728", ms=4, capsize=2)
+    if "c2_noise_floor_per_um" in ok:
+        ax.plot(ok["c2_noise_floor_per_um"].to_numpy(dtype=float, na_value=np.nan), y, "|",
+                color="#7f7f7f", ms=10, label="noise floor")
+        ax.legend(fontsize=7)
+    ax.set_yticks(y, [str(r) for r in ok["recording"]], fontsize=7)
+    ax.set_xlabel("C2 (1/µm), 95 % interval")
+    ax.set_title("second harmonic per recording", fontsize=9)
+
+
 def _population_figure(table, path: Path) -> None:
     import matplotlib
 
@@ -86,14 +120,18 @@ def _population_figure(table, path: Path) -> None:
     panels = [("R", "R(Ω/ω0, C2 sin φ_eff) (Fig. 3b)"), ("c0_over_c2", "|C0|/|C2| (Suppl. 5)"),
               ("fundamental_hz", "fundamental (Hz)"), ("rotation_hz", "rotation Ω (Hz)")]
     stim = "fundamental_hz_before" in ok.columns
-    fig, axes = plt.subplots(1, len(panels) + (3 if stim else 0),
-                             figsize=(3.2 * (len(panels) + (3 if stim else 0)), 3),
+    n_extra = 1 + (3 if stim else 0)
+    fig, axes = plt.subplots(1, len(panels) + n_extra,
+                             figsize=(3.2 * (len(panels) + n_extra), 3),
                              constrained_layout=True)
+    _interval_panel(axes[len(panels)], ok)
     for ax, (col, title) in zip(axes, panels, strict=False):
         v = ok[col].to_numpy(dtype=float, na_value=np.nan) if col in ok else np.array([])
         v = v[np.isfinite(v)]
         if len(v):
             ax.hist(v, bins=max(5, len(v) // 2), color="#888")
+            ax.set_xlabel(title.split(" (")[0] if "(" in title else title, fontsize=8)
+            ax.set_ylabel("recordings")
         else:
             ax.text(0.5, 0.5, "unavailable\n(no positions)", ha="center", va="center",
                     transform=ax.transAxes, color="#888")
@@ -101,7 +139,7 @@ def _population_figure(table, path: Path) -> None:
             ax.set_yticks([])
         ax.set_title(title, fontsize=9)
     if stim:
-        for ax, q in zip(axes[len(panels):], ("fundamental_hz", "rotation_hz",
+        for ax, q in zip(axes[len(panels) + 1:], ("fundamental_hz", "rotation_hz",
                                               "second_harmonic_intensity_per_um"),
                          strict=False):
             if f"{q}_before" in ok:

@@ -64,6 +64,10 @@ def timeseries_table(result):  # -> pandas.DataFrame
         cols[f"c2_per_um_{tag}"] = sp.c2
         cols[f"phase_rad_{tag}"] = sp.phase_rad
         cols[f"phase_local_rad_{tag}"] = sp.phase_local_rad
+        for name, col in (("c1_se", "c1_se_per_um"), ("c2_se", "c2_se_per_um"),
+                          ("phase_se_rad", "phase_se_rad")):  # per-window standard errors
+            if getattr(sp, name, None) is not None:
+                cols[f"{col}_{tag}"] = getattr(sp, name)
         cols[f"second_harmonic_intensity_per_um_{tag}"] = sp.c2 * np.sin(sp.phase_rad + phi0)
     return pd.DataFrame(cols)
 

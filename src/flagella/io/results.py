@@ -4,9 +4,11 @@ units (an :class:`xarray.Dataset` written to NetCDF-4/HDF5 through h5netcdf).
 Dimensions: ``frame`` (T), ``point`` (N raw points), ``xy`` (2), ``s`` (kymograph
 arclength), ``s_points`` (resampled points), ``s0`` (spectrogram arclengths), ``window``
 (K), ``freq`` (spectrogram frequencies), ``mode``, ``alpha`` (phase bins), ``chi``
-(histogram bins). Units are in each variable's ``units`` attribute; the summary is stored
-as JSON in the ``summary_json`` attribute. The raw input (midlines or kymograph, fps,
-tether) is kept so that ``flagella analyze results.nc`` re-runs the analysis.
+(histogram bins), ``bound`` (low/high of a 95 % interval), ``n_modes`` (the estimator
+stability). ``profile_*`` hold the harmonics along s (issue 8). Units are in each
+variable's ``units`` attribute; the summary is stored as JSON in the ``summary_json``
+attribute. The raw input (midlines or kymograph, fps, tether) is kept so that
+``flagella analyze results.nc`` re-runs the analysis.
 """
 
 from __future__ import annotations
@@ -64,6 +66,35 @@ def result_to_dataset(result):  # -> xr.Dataset
                        ("c2", "1/um"), ("phase_rad", "rad"), ("phase_local_rad", "rad")):
         v[f"spec_{name}"] = (("s0", "window"), np.stack([getattr(sp, name) for sp in specs]),
                              {"units": unit})
+    for name, unit in (("noise_power", "(1/um)^2"), ("c1_se", "1/um"), ("c2_se", "1/um"),
+                       ("phase_se_rad", "rad")):
+        if all(getattr(sp, name) is not None for sp in specs):
+            v[f"spec_{name}"] = (("s0", "window"), np.stack([getattr(sp, name) for sp in specs]),
+                                 {"units": unit, "long_name": "per-window standard error"
+                                  if name != "noise_power" else "noise power at 2f"})
+    pr = getattr(r, "profile", None)
+    if pr is not None:
+        c["bound"] = ("bound", ["low", "high"], {"long_name": "95 % interval bounds"})
+        lam = {"wavelength1_um": pr.wavelength1_um, "wavelength2_um": pr.wavelength2_um}
+        for name, unit in (("c0_per_um", "1/um"), ("c1_per_um", "1/um"), ("c2_per_um", "1/um"),
+                           ("phi_rad", "rad"), ("noise_floor_per_um", "1/um")):
+            v[f"profile_{name}"] = ("s", getattr(pr, name),
+                                    {"units": unit, "long_name": f"{name} along s"})
+        for name, unit in (("c0_ci95_per_um", "1/um"), ("c1_ci95_per_um", "1/um"),
+                           ("c2_ci95_per_um", "1/um"), ("phi_ci95_rad", "rad")):
+            v[f"profile_{name}"] = (("s", "bound"), getattr(pr, name), {"units": unit})
+        v["profile_c2_resolved"] = ("s", pr.c2_resolved.astype("int8"),
+                                    {"units": "1", "long_name": "C2 interval excludes 0"})
+        v["profile_wavelengths"] = ((), 0, {
+            **{k: (val if val is not None else np.nan) for k, val in lam.items()},
+            "units": "um", "long_name": "each harmonic's wavelength from its phase slope"})
+    st = getattr(r, "stability", None)
+    if st:
+        c["n_modes"] = ("n_modes", st["n_modes"], {"units": "1"})
+        v["stability_c2_modes"] = ("n_modes", st["c2_modes_per_um"], {
+            "units": "1/um", "c2_raw_per_um": st["c2_raw_per_um"],
+            "c2_smoothed_per_um": st["c2_smoothed_per_um"],
+            "long_name": "noise-corrected C2 at the reference s0 from the first n modes"})
     v["spectrogram_power"] = (("s0", "window", "freq"), np.stack([sp.power for sp in specs]),
                               {"units": "1", "long_name": "normalised to maximum"})
     c["psd_freq_hz"] = ("psd_freq", r.spectra["freq_hz"], {"units": "Hz"})

@@ -174,6 +174,11 @@ def fig_rotation(res):
     sp = res.spectrograms[res.reference_s0_um]
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), constrained_layout=True)
     axes[0].plot(res.time_s, res.rotation_hz, color=_BLUE)
+    if res.rotation_se_hz:
+        band = 1.96 * res.rotation_se_hz
+        axes[0].fill_between(res.time_s, res.rotation_hz - band, res.rotation_hz + band,
+                             color=_BLUE, alpha=0.25, lw=0, label="95 % band")
+        axes[0].legend(fontsize=8)
     axes[0].axhline(0, color=_GREY, lw=0.5)
     axes[0].set_xlabel("time (s)")
     axes[0].set_ylabel("Ω (Hz, CCW +)")
@@ -347,6 +352,102 @@ def fig_theory(res):
     return fig
 
 
+def fig_second_harmonic_time(res):
+    """C2(t) and φ(t) per window with 95 % bands (noise), and Ω(t) with its band."""
+    sp = res.spectrograms[res.reference_s0_um]
+    n = 3 if res.rotation_hz is not None else 2
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n), sharex=True, constrained_layout=True)
+    sh = res.summary["second_harmonic"]
+    axes[0].plot(sp.time_s, sp.c2, color=_RED, lw=1)
+    if sp.c2_se is not None:
+        axes[0].fill_between(sp.time_s, np.maximum(sp.c2 - 1.96 * sp.c2_se, 0),
+                             sp.c2 + 1.96 * sp.c2_se, color=_RED, alpha=0.25, lw=0,
+                             label="95 % band per window")
+    axes[0].axhline(sh["amplitude_per_um"], color="k", lw=0.8, label="recording C2")
+    lo, hi = sh["ci95_per_um"]
+    axes[0].axhspan(lo, hi, color="k", alpha=0.1, label="its 95 % interval")
+    axes[0].axhline(sh["noise_floor_per_um"], color=_GREY, ls=":", label="noise floor")
+    axes[0].set_ylabel("C2 (1/µm)")
+    axes[0].legend(fontsize=7, ncol=4)
+    axes[0].set_title(f"Second harmonic at s0 = {sp.s0_um:.1f} µm per window "
+                      f"(measured on: {sh['estimator']})", fontsize=10)
+    axes[1].plot(sp.time_s, sp.phase_rad, ".", ms=3, color=_RED)
+    if sp.phase_se_rad is not None:
+        se = np.minimum(sp.phase_se_rad, np.pi)
+        axes[1].errorbar(sp.time_s, sp.phase_rad, yerr=1.96 * se, fmt="none", color=_RED,
+                         alpha=0.3, lw=0.6)
+    axes[1].set_ylim(-np.pi, np.pi)
+    axes[1].set_ylabel("φ (rad)")
+    if n == 3:
+        axes[2].plot(res.time_s, res.rotation_hz, color=_BLUE)
+        if res.rotation_se_hz:
+            b = 1.96 * res.rotation_se_hz
+            axes[2].fill_between(res.time_s, res.rotation_hz - b, res.rotation_hz + b,
+                                 color=_BLUE, alpha=0.25, lw=0)
+        axes[2].set_ylabel("Ω (Hz)")
+    axes[-1].set_xlabel("time (s)")
+    return fig
+
+
+def fig_harmonics_along_s(res):
+    """C1(s), C2(s) with 95 % intervals and noise floor; φ(s); each harmonic's wavelength."""
+    pr = res.profile
+    if pr is None:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    s = pr.s_um
+    for y, ci, col, lab in ((pr.c1_per_um, pr.c1_ci95_per_um, _BLUE, "C1"),
+                            (pr.c2_per_um, pr.c2_ci95_per_um, _RED, "C2")):
+        axes[0].plot(s, y, color=col, label=lab)
+        axes[0].fill_between(s, ci[:, 0], ci[:, 1], color=col, alpha=0.25, lw=0)
+    axes[0].plot(s, pr.noise_floor_per_um, color=_GREY, ls=":", label="noise floor (C2)")
+    axes[0].set_xlabel("s (µm)")
+    axes[0].set_ylabel("amplitude (1/µm)")
+    axes[0].legend(fontsize=8)
+
+    def lam(v, ci):
+        if v is None:
+            return "—"
+        return f"{v:.1f} µm" + (f" [{ci[0]:.1f}, {ci[1]:.1f}]" if ci else "")
+
+    axes[0].set_title(f"Harmonics along s: λ1 = {lam(pr.wavelength1_um, pr.wavelength1_ci95_um)}"
+                      f", λ2 = {lam(pr.wavelength2_um, pr.wavelength2_ci95_um)}", fontsize=9)
+    ok = pr.c2_resolved
+    axes[1].plot(s[ok], pr.phi_rad[ok], "o", ms=3, color=_RED, label="C2 resolved")
+    axes[1].plot(s[~ok], pr.phi_rad[~ok], "o", ms=3, mfc="none", color=_GREY,
+                 label="C2 not resolved")
+    hw = 0.5 * (pr.phi_ci95_rad[:, 1] - pr.phi_ci95_rad[:, 0])
+    axes[1].errorbar(s, pr.phi_rad, yerr=hw, fmt="none", color=_RED, alpha=0.4, lw=0.7)
+    axes[1].set_ylim(-np.pi, np.pi)
+    axes[1].set_xlabel("s (µm)")
+    axes[1].set_ylabel("φ(s) = φ_local + k1 s (rad)")
+    axes[1].set_title("Second-harmonic phase along s (eq. 5's single k: constant φ)",
+                      fontsize=9)
+    axes[1].legend(fontsize=8)
+    return fig
+
+
+def fig_estimator_stability(res):
+    """C2 at s0 against the number of modes of the reconstruction, raw and smoothed."""
+    st = res.stability
+    if not st:
+        return None
+    fig, ax = plt.subplots(figsize=(6.5, 3.4), constrained_layout=True)
+    ax.plot(st["n_modes"], st["c2_modes_per_um"], "o-", color=_RED,
+            label="from the first n modes")
+    ax.axhline(st["c2_raw_per_um"], color="k", ls="--", label="raw curvature")
+    ax.axhline(st["c2_smoothed_per_um"], color=_BLUE, label="smoothed along s (default)")
+    ax.axhline(st["noise_floor_raw_per_um"], color=_GREY, ls=":", label="noise floor (raw)")
+    n_sig = res.modes.n_significant
+    ax.axvline(max(res.params.min_reconstruction_modes, n_sig), color=_GREY, lw=0.6)
+    ax.set_xlabel("modes in the reconstruction (| : the paper's max(3, n_significant))")
+    ax.set_ylabel("noise-corrected C2 (1/µm)")
+    ax.set_title(f"Stability of C2 at s0 = {res.reference_s0_um:g} µm against the estimator",
+                 fontsize=10)
+    ax.legend(fontsize=8)
+    return fig
+
+
 #: (file stem, caption, function) in report order.
 FIGURES: list[tuple[str, str, Callable]] = [
     ("snapshots", "Tracked midlines over one beat with the tether point.", fig_snapshots),
@@ -365,6 +466,15 @@ FIGURES: list[tuple[str, str, Callable]] = [
     ("correlation", "R at two arclengths and its phase offset (Suppl. Fig. 4).",
      fig_correlation),
     ("c0_ratio", "|C0|/|C2| (Suppl. Fig. 5).", fig_c0_ratio),
+    ("second_harmonic_time", "C2(t) and φ(t) per window with 95 % bands from the noise, the "
+                             "recording's C2 with its interval and noise floor, and Ω(t) with "
+                             "its band.", fig_second_harmonic_time),
+    ("harmonics_along_s", "C1(s), C2(s) with 95 % intervals, φ(s), and each harmonic's "
+                          "wavelength from its phase slope along s (issue 8).",
+     fig_harmonics_along_s),
+    ("estimator_stability", "C2 against the number of modes of the reconstruction, the raw "
+                            "and the smoothed curvature (noise-corrected).",
+     fig_estimator_stability),
     ("power", "Dissipated power along the flagellum (Suppl. Figs. 8, 9).", fig_power),
     ("theory", "Measured rotation and resistive-force predictions.", fig_theory),
     ("stimulus", "Before and after the stimulus (Fig. 3c–g).", fig_stimulus),

@@ -28,6 +28,13 @@ def _fmt(v) -> str:
     return html.escape(str(v))
 
 
+def _ci(v) -> str:
+    """`` [low, high]`` (95 % interval) or nothing."""
+    if not v or any(x is None for x in v):
+        return ""
+    return f" [{v[0]:.4g}, {v[1]:.4g}]"
+
+
 def _rows(summary: dict) -> list[tuple[str, str]]:
     s = summary
     sh = s.get("second_harmonic") or {}
@@ -40,17 +47,30 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
         ("frames / fps / duration", f"{s['n_frames']} / {s['fps']:g} Hz / "
                                     f"{s['duration_s']:.2f} s"),
         ("analysed arclength", f"{s['tracked_length_um']:.1f} µm"),
-        ("fundamental ω0", f"{s['fundamental_hz']:.3f} Hz"),
-        ("wavelength λ", f"{_fmt(s.get('wavelength_um'))} µm"),
-        ("C1 (first harmonic)", f"{s['first_harmonic_amplitude_per_um']:.4f} 1/µm"),
-        (f"C2, φ (second harmonic, s0 = {_fmt(sh.get('s0_um'))} µm)",
-         f"{_fmt(sh.get('amplitude_per_um'))} 1/µm, {_fmt(sh.get('phase_rad'))} rad"),
-        ("mean curvature C0", f"{s['mean_curvature_per_um']:.4g} 1/µm"),
+        ("fundamental ω0", f"{s['fundamental_hz']:.3f} Hz{_ci(s.get('fundamental_ci95_hz'))}"),
+        ("wavelength λ (fundamental, from k)", f"{_fmt(s.get('wavelength_um'))} µm"),
+        ("wavelength of each harmonic (phase slope along s)",
+         f"first {_fmt(s.get('first_harmonic_wavelength_um'))} µm"
+         f"{_ci(s.get('first_harmonic_wavelength_ci95_um'))}, second "
+         f"{_fmt(sh.get('wavelength_um'))} µm{_ci(sh.get('wavelength_ci95_um'))}"),
+        ("C1 (first harmonic)", f"{s['first_harmonic_amplitude_per_um']:.4f} 1/µm"
+                                f"{_ci(s.get('first_harmonic_ci95_per_um'))}"),
+        (f"C2 (second harmonic, s0 = {_fmt(sh.get('s0_um'))} µm)",
+         f"{_fmt(sh.get('amplitude_per_um'))} 1/µm{_ci(sh.get('ci95_per_um'))}; noise floor "
+         f"{_fmt(sh.get('noise_floor_per_um'))} 1/µm"
+         + ("" if sh.get("resolved", True) else " — not distinguishable from noise")),
+        ("φ (second-harmonic phase)",
+         f"{_fmt(sh.get('phase_rad'))} rad{_ci(sh.get('phase_ci95_rad'))}"),
+        ("harmonics measured on", _fmt(sh.get("estimator"))),
+        ("mean curvature C0", f"{s['mean_curvature_per_um']:.4g} 1/µm"
+                              f"{_ci(s.get('mean_curvature_ci95_per_um'))}"),
         ("|C0|/|C2|", _fmt(s.get("c0_over_c2"))),
         ("curvature RMS", f"{s['curvature_rms_per_um']:.4f} 1/µm"),
         ("rotation Ω (mean ± s.d.)",
-         f"{_fmt(rot.get('mean'))} ± {_fmt(rot.get('std'))} Hz" if rot else "unavailable"),
-        ("correlation R (φ0)", f"{_fmt(cor.get('R'))} ({_fmt(cor.get('phi0_rad'))} rad)"
+         f"{_fmt(rot.get('mean'))} ± {_fmt(rot.get('std'))} Hz{_ci(rot.get('ci95'))}"
+         if rot else "not measured"),
+        ("correlation R (φ0)", f"{_fmt(cor.get('R'))}{_ci(cor.get('R_ci95'))} "
+                               f"({_fmt(cor.get('phi0_rad'))} rad)"
          if cor else "unavailable"),
         ("significant modes / variance of modes 1–2",
          f"{s['modes']['n_significant']} / "
@@ -59,6 +79,8 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
          if pv else "—"),
         ("dissipated power", f"{_fmt(pw.get('dissipated_fw'))} fW" if pw else "unavailable"),
     ]
+    if s.get("intervals"):
+        rows.append(("[low, high]", s["intervals"]))
     pred = s.get("predicted_rotation_hz")
     if pred:
         rows.append(("predicted Ω: torque balance (harmonics / midlines)",
@@ -134,11 +156,13 @@ def write_population_report(table, summary: dict, out_dir: str | os.PathLike) ->
     """
     out = Path(out_dir)
     cols = [c for c in ("fundamental_hz", "wavelength_um", "c1_per_um", "c2_per_um",
-                        "phi_rad", "c0_over_c2", "rotation_hz", "R") if c in table.columns]
+                        "c2_ci95_low_per_um", "c2_ci95_high_per_um", "c2_wavelength_um",
+                        "phi_rad", "c0_over_c2", "rotation_hz", "R", "R_ci95_low",
+                        "R_ci95_high") if c in table.columns]
     stats = "".join(
         f"<tr><th>{html.escape(c)}</th><td>{_fmt(summary[c]['mean'])} ± "
         f"{_fmt(summary[c]['std'])} (n = {summary[c]['n']})</td></tr>"
-        for c in cols if c in summary)
+        for c in cols if c in summary and "ci95" not in c)
     head = "".join(f"<th>{html.escape(c)}</th>" for c in ["recording", "status", *cols])
     rows = []
     for _, r in table.iterrows():
