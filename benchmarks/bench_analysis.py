@@ -5,6 +5,12 @@ intervals of issue 8 included) at >= 20,000 frames/s on one core (< 0.5 s); the 
 in under 20 s. Both wall and CPU time (``time.process_time``) are printed: on a shared
 machine the CPU time is the meaningful one. Numba kernels are compiled (and cached)
 before timing. Run: ``python benchmarks/bench_analysis.py``.
+
+``python benchmarks/bench_analysis.py --bias-table`` instead measures the bias of C2 and
+φ at s0 = 25 µm for each estimator (``harmonics_from``) on the synthetic truths of
+``tests/analysis/_truths.py`` (second harmonic with its own wavenumber, amplitudes growing
+along s, tracking noise on the midline points, missing tip points), the table in
+``docs/analysis.md``.
 """
 
 from __future__ import annotations
@@ -54,5 +60,53 @@ def main() -> dict:
     return out
 
 
+def bias_table(seeds: int = 3) -> list[dict]:
+    """C2/true and φ − true at 25 µm per estimator, k2/k1 and noise (mean, s.d. over seeds)."""
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "analysis"))
+    from _truths import Truth, midlines
+
+    from flagella.analysis.params import AnalysisParams
+    from flagella.analysis.pipeline import analyze
+    from flagella.io.recording import Recording
+
+    rows = []
+    print("| k2/k1 | noise (µm) | estimator | C2 / true (mean ± s.d.) | φ − true (rad) |")
+    print("|---|---|---|---|---|")
+    for k2r in (0.5, 1.0, 1 / 0.6, 2.0):
+        for noise in (0.0, 0.02, 0.05):
+            tr = Truth(k2_over_k1=k2r)
+            res: dict = {"smoothed": [], "raw": [], "modes": []}
+            for seed in range(seeds):
+                m = midlines(tr, duration_s=6, noise_um=noise, tip_missing=2, seed=seed)
+                rec = Recording(fps=500.0, midlines_um=m, tether_um=np.zeros(2))
+                for est in res:
+                    summ = analyze(rec, AnalysisParams(harmonics_from=est)).summary
+                    sh = summ["second_harmonic"]
+                    s0 = summ["harmonics_by_s0"][f"{sh['s0_um']:g}"]["s0_um"]  # column
+                    res[est].append((sh["amplitude_per_um"] / tr.c2(s0),
+                                     float(np.angle(np.exp(1j * (sh["phase_rad"]
+                                                                 - tr.phi(s0)))))))
+            for est, v in res.items():
+                a = np.array(v)
+                row = {"k2_over_k1": k2r, "noise_um": noise, "estimator": est,
+                       "c2_ratio_mean": a[:, 0].mean(), "c2_ratio_sd": a[:, 0].std(),
+                       "phi_err_mean": a[:, 1].mean(), "phi_err_max": np.abs(a[:, 1]).max()}
+                rows.append(row)
+                print(f"| {k2r:.2f} | {noise:.2f} | {est} | {row['c2_ratio_mean']:.3f} ± "
+                      f"{row['c2_ratio_sd']:.3f} | {row['phi_err_mean']:+.3f} (max "
+                      f"{row['phi_err_max']:.3f}) |", flush=True)
+    return rows
+
+
 if __name__ == "__main__":
-    main()
+    import sys
+
+    if "--bias-table" in sys.argv:
+        bias_table()
+    else:
+        main()

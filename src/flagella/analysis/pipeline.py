@@ -416,6 +416,7 @@ def analyze(
             "wavelength_um": prof.wavelength2_um,
             "wavelength_ci95_um": _lst(prof.wavelength2_ci95_um),
             "s0_um": ref,
+            "s0_column_um": float(s[jr]),
             "estimator": p.harmonics_from,
             "by_estimator": {
                 "smoothed_per_um": stability["c2_smoothed_per_um"],
