@@ -87,9 +87,10 @@ def fig_spectrogram(res):
                              gridspec_kw={"height_ratios": [2, 1]})
     fmax = min(sp.freq_hz[-1], 4.5 * res.fundamental_hz)
     keep = sp.freq_hz <= fmax
-    axes[0].imshow(np.log10(sp.power[:, keep].T + 1e-6), aspect="auto", origin="lower",
-                   extent=[sp.time_s[0], sp.time_s[-1], 0, sp.freq_hz[keep][-1]],
-                   cmap="magma", vmin=-4, vmax=0)
+    im = axes[0].imshow(np.log10(sp.power[:, keep].T + 1e-6), aspect="auto", origin="lower",
+                        extent=[sp.time_s[0], sp.time_s[-1], 0, sp.freq_hz[keep][-1]],
+                        cmap="magma", vmin=-4, vmax=0)
+    fig.colorbar(im, ax=axes[0], label="log10 power (normalised)")
     axes[0].plot(sp.time_s, sp.fundamental_hz, color="w", lw=0.6)
     axes[0].plot(sp.time_s, 2 * sp.fundamental_hz, color="w", lw=0.6, ls="--")
     axes[0].set_ylabel("frequency (Hz)")
@@ -110,7 +111,9 @@ def fig_modes(res):
     m = res.modes
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), constrained_layout=True)
     s = res.kymograph.s_um
-    for n, col in zip(range(min(3, m.modes.shape[1])), (_BLUE, _RED, _GREEN), strict=False):
+    # a mode holding < 0.1 % of the variance is noise (e.g. beyond the rank of the data)
+    drawn = [n for n in range(min(3, m.modes.shape[1])) if m.variance_fraction[n] >= 1e-3]
+    for n, col in zip(drawn, (_BLUE, _RED, _GREEN), strict=False):
         axes[0].plot(s, m.modes[:, n], color=col,
                      label=f"Γ{n + 1} ({100 * m.variance_fraction[n]:.1f} %)")
     axes[0].set_xlabel("arclength s (µm)")
@@ -151,8 +154,9 @@ def fig_limit_cycle(res):
         return None
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
     e = lc.chi1_edges
-    axes[0].imshow(lc.hist.T, origin="lower", extent=[e[0], e[-1], e[0], e[-1]],
-                   cmap="viridis")
+    im = axes[0].imshow(lc.hist.T, origin="lower", extent=[e[0], e[-1], e[0], e[-1]],
+                        cmap="viridis")
+    fig.colorbar(im, ax=axes[0], label="probability density (µm²)")
     axes[0].set_xlabel("χ1 (1/µm)")
     axes[0].set_ylabel("χ2 (1/µm)")
     axes[0].set_title("P(χ1, χ2) (Fig. 2d)", fontsize=10)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import html
 import os
+import re
 from pathlib import Path
 
 from flagella.io.atomic import atomic_path, write_text
@@ -26,6 +27,30 @@ def _fmt(v) -> str:
     if isinstance(v, float):
         return f"{v:.4g}"
     return html.escape(str(v))
+
+
+def _source_label(source: str) -> str:
+    """The input's folder and file name, so that identically named inputs (e.g. many
+    ``curvature.npy``) get distinguishable titles."""
+    p = Path(str(source))
+    return f"{p.parent.name}/{p.name}" if p.parent.name else p.name
+
+
+_QC_FILES = ("tracking/quality.csv", "tracking/tracking_contact_sheet.png",
+             "tracking/midlines.csv")
+
+
+def _tracking_links(out: Path) -> list[str]:
+    """Relative links to the tracking QC files beside the report, when present.
+
+    The report may be written in a staging folder (``.NAME.staging-*`` beside the final
+    folder NAME, see ``io/outputs.py``); the tracking files are then in the final folder.
+    """
+    roots = [out]
+    m = re.match(r"^\.(.+)\.staging-", out.name)
+    if m:
+        roots.append(out.parent / m.group(1))
+    return [f for f in _QC_FILES if any((r / f).exists() for r in roots)]
 
 
 def _ci(v) -> str:
@@ -118,7 +143,7 @@ def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None
         plt.close(fig)
         items.append((path.relative_to(out).as_posix(), caption))
     s = result.summary
-    title = title or f"flagella analysis — {Path(str(s.get('source', ''))).name}"
+    title = title or f"flagella analysis — {_source_label(s.get('source', ''))}"
     warn = "".join(f"<li class='warn'>{html.escape(w)}</li>" for w in s.get("warnings", []))
     unav = ", ".join(s.get("unavailable", []))
     body = [f"<h1>{html.escape(title)}</h1>",
@@ -131,7 +156,11 @@ def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None
     if warn:
         body.append(f"<h2>Warnings</h2><ul>{warn}</ul>")
     if unav:
-        body.append(f"<p>Unavailable without positions: {html.escape(unav)}.</p>")
+        body.append(f"<p>Unavailable: {html.escape(unav)}.</p>")
+    qc = _tracking_links(out)
+    if qc:
+        body.append("<h2>Tracking quality</h2><ul>" + "".join(
+            f"<li><a href='{html.escape(h)}'>{html.escape(h)}</a></li>" for h in qc) + "</ul>")
     body.append("<h2>Figures</h2>")
     for src, cap in items:
         body.append(f"<figure><img src='{src}' alt='{html.escape(cap)}'>"
