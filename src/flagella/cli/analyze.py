@@ -31,6 +31,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--window-frames", type=int, help="spectrogram window W, frames (250)")
     p.add_argument("--hop-frames", type=int, help="spectrogram step, frames (30)")
     p.add_argument("--rotation-sigma-s", type=float, help="smoothing of the rotation angle, s (1)")
+    p.add_argument("--harmonics-from", choices=("smoothed", "raw", "modes"),
+                   help="curvature the harmonics are measured on (default smoothed; modes: "
+                   "the paper's significant-mode reconstruction; see docs/analysis.md)")
     p.add_argument("--stimulus-s", type=float, help="stimulus time (s): before/after comparison")
     p.add_argument("--flip-sign", action="store_true",
                    help="negate a kymograph's curvature (for sources with the opposite sign)")
@@ -52,7 +55,8 @@ def _params(args):
     kw = {}
     for name, attr in (("s0_um", "s0_um"), ("reference_s0_um", "reference_s0_um"),
                        ("ds_um", "ds_um"), ("window_frames", "window_frames"),
-                       ("hop_frames", "hop_frames"), ("rotation_sigma_s", "rotation_sigma_s")):
+                       ("hop_frames", "hop_frames"), ("rotation_sigma_s", "rotation_sigma_s"),
+                       ("harmonics_from", "harmonics_from")):
         v = getattr(args, attr, None)
         if v is not None:
             kw[name] = tuple(v) if name == "s0_um" else v
