@@ -41,6 +41,7 @@ from flagella.analysis.spectral import (
     fundamental_frequency,
     window_fundamentals,
     window_starts,
+    windows_of,
 )
 from flagella.errors import AnalysisError, ParameterError
 
@@ -223,8 +224,7 @@ def window_harmonics(
         mult = np.array([1.0, 2.0])
     else:
         mult = np.array([1.0, 2.0, 1.5, 2.5])
-    idx = starts[:, None] + np.arange(window_frames)[None, :]
-    x = c[idx]  # (K, W, M or 2M)
+    x = windows_of(c, starts, window_frames)  # (K, W, M or 2M), a view
     w = np.hanning(window_frames + 2)[1:-1]
     t = (np.arange(window_frames) - (window_frames - 1) / 2) / fps
     arg = -2 * np.pi * (f[:, None, None] * mult[None, :, None]) * t[None, None, :]
@@ -610,9 +610,9 @@ def harmonics_along_s(
     starts = window_starts(c.shape[0], window_frames=window_frames, hop_frames=hop_frames)
     if f0_hz is None:
         f0_hz = fundamental_frequency(cs, fps=fps)
-    idx = starts[:, None] + np.arange(window_frames)[None, :]
     cols = np.unique(np.linspace(0, c.shape[1] - 1, min(8, c.shape[1])).round().astype(int))
-    f_win = window_fundamentals(cs[idx][:, :, cols], fps=fps, f_guess_hz=f0_hz)
+    f_win = window_fundamentals(windows_of(cs[:, cols], starts, window_frames), fps=fps,
+                                f_guess_hz=f0_hz)
     if sm is None:
         wh = window_harmonics(cs, fps=fps, f_win_hz=f_win, starts=starts,
                               window_frames=window_frames)

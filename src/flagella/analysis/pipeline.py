@@ -49,6 +49,7 @@ from flagella.analysis.spectral import (
     wavenumber,
     window_fundamentals,
     window_starts,
+    windows_of,
 )
 from flagella.analysis.stimulus import StimulusComparison, compare_stimulus
 from flagella.errors import InputError
@@ -255,7 +256,7 @@ def analyze(
     if op is None:
         op = modes.modes[:, :n_rec] @ modes.modes[:, :n_rec].T
     c_smooth = c @ sm.T if sm is not None else c
-    c_spec = c @ op.T
+    c_spec = c_smooth if op is sm else c @ op.T
     probe = None if sm is None else {"residual": c - c_smooth, "operator": eye - sm}
 
     say("spectra")
@@ -280,8 +281,12 @@ def analyze(
     say("harmonics along s")
     wh = _window_harmonics(c_spec, op, probe, fps=fps, f_win=f_win, starts=starts,
                            window_frames=p.window_frames)
-    hw = np.hanning(p.window_frames + 2)[1:-1]
-    c0_win = np.einsum("w,kwm->km", hw / hw.sum(), c_smooth[idx])
+    if c_spec is c_smooth:
+        c0_win = wh.a0
+    else:
+        hw = np.hanning(p.window_frames + 2)[1:-1]
+        c0_win = np.einsum("w,kwm->km", hw / hw.sum(),
+                           windows_of(c_smooth, starts, p.window_frames))
     prof = profile_from_windows(wh, s, k1_per_um=k, c0_windows=c0_win, n_boot=p.n_bootstrap,
                                 seed=p.seed, level=p.confidence_level)
     specs = {s0: _with_noise(sp, wh, int(np.argmin(np.abs(s - s0)))) for s0, sp in specs.items()}

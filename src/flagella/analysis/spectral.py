@@ -30,6 +30,7 @@ __all__ = [
     "spectrogram",
     "wavenumber",
     "window_starts",
+    "windows_of",
 ]
 
 
@@ -164,6 +165,20 @@ def harmonic_amplitudes(x: np.ndarray, f_hz: np.ndarray, *, fps: float) -> np.nd
     return a[:, 0] if squeeze else a
 
 
+def windows_of(x: np.ndarray, starts: np.ndarray, window_frames: int) -> np.ndarray:
+    """The windows ``x[s : s + W]`` for each start, shape (K, W, ...).
+
+    A strided view (no copy) when the starts are evenly spaced, else a copy.
+    """
+    x = np.asarray(x)
+    st = np.asarray(starts, dtype=int)
+    if len(st) > 1 and np.all(np.diff(st) == st[1] - st[0]) and st[1] > st[0]:
+        v = np.lib.stride_tricks.sliding_window_view(x, window_frames, axis=0)
+        v = v[st[0] : st[-1] + 1 : st[1] - st[0]]  # (K, ..., W)
+        return np.moveaxis(v, -1, 1)
+    return x[st[:, None] + np.arange(window_frames)[None, :]]
+
+
 def window_starts(
     n_frames: int, *, window_frames: int, hop_frames: int, source: str = "the recording"
 ) -> np.ndarray:
@@ -279,8 +294,7 @@ def wavenumber(
     k_per_window : ndarray, shape (K,)
     """
     c = np.asarray(kymograph, dtype=float)
-    idx = starts[:, None] + np.arange(window_frames)[None, :]
-    win = c[idx]  # (K, W, M)
+    win = windows_of(c, starts, window_frames)  # (K, W, M)
     a1 = harmonic_amplitudes(win, f_hz, fps=fps)  # (K, M)
     theta = np.unwrap(np.angle(a1), axis=1)
     wgt = np.abs(a1)
