@@ -362,6 +362,13 @@ def analyze(
             corr_ci = _correlation_ci(omega_win / sref.fundamental_hz,
                                       sref.c2 * np.sin(sref.phase_rad + corr.phi0_rad),
                                       fps=fps, p=p)
+            if corr_ci is None:
+                need = ((4 * _r_block(fps, p) - 1) * p.hop_frames + p.window_frames) / fps
+                warnings.append(
+                    f"no interval for R: the recording ({n_t / fps:.1f} s) holds fewer than 4 "
+                    f"independent stretches of the {p.rotation_sigma_s:g}-s smoothed rotation "
+                    f"(needs >= {need:.0f} s)"
+                )
         say("power")
         power = dissipated_power(kymo.points_um, kymo.points_s_um, fps=fps,
                                  xi_par=p.xi_par, xi_perp=p.xi_perp)
@@ -568,14 +575,20 @@ def _stability(c, sm, probe, modes, j, f_win, starts, fps, p) -> dict:
             "noise_floor_smoothed_per_um": nf[1]}
 
 
+def _r_block(fps: float, p: AnalysisParams) -> int:
+    """Windows per bootstrap block for R."""
+    span = p.window_frames + 2 * np.sqrt(np.pi) * p.rotation_sigma_s * fps
+    return int(np.ceil(span / p.hop_frames))
+
+
 def _correlation_ci(a: np.ndarray, b: np.ndarray, *, fps: float, p: AnalysisParams):
     """Moving-block bootstrap interval of the cosine similarity R (φ0 held), or None.
 
-    Blocks span the correlation time of the smoothed rotation (window + 6σ); fewer than 4
-    blocks in the recording give no interval.
+    Blocks span the window plus the correlation length of the Gaussian-smoothed rotation
+    (2√π σ); fewer than 4 blocks in the recording give no interval.
     """
     k = len(a)
-    block = int(np.ceil((p.window_frames + 6 * p.rotation_sigma_s * fps) / p.hop_frames))
+    block = _r_block(fps, p)
     if k < 4 * block:
         return None
     idx = block_bootstrap_indices(k, block=block, n_boot=p.n_bootstrap, seed=p.seed)
