@@ -119,6 +119,8 @@ def _population_figure(table, path: Path) -> None:
     ok = table[table["status"] == "ok"]
     panels = [("R", "R(Ω/ω0, C2 sin φ_eff) (Fig. 3b)"), ("c0_over_c2", "|C0|/|C2| (Suppl. 5)"),
               ("fundamental_hz", "fundamental (Hz)"), ("rotation_hz", "rotation Ω (Hz)")]
+    xlabels = {"R": "R", "c0_over_c2": "|C0|/|C2|", "fundamental_hz": "ω0 (Hz)",
+               "rotation_hz": "Ω (Hz)"}
     stim = "fundamental_hz_before" in ok.columns
     n_extra = 1 + (3 if stim else 0)
     fig, axes = plt.subplots(1, len(panels) + n_extra,
@@ -130,7 +132,7 @@ def _population_figure(table, path: Path) -> None:
         v = v[np.isfinite(v)]
         if len(v):
             ax.hist(v, bins=max(5, len(v) // 2), color="#888")
-            ax.set_xlabel(title.split(" (")[0] if "(" in title else title, fontsize=8)
+            ax.set_xlabel(xlabels[col], fontsize=8)
             ax.set_ylabel("recordings")
         else:
             ax.text(0.5, 0.5, "unavailable\n(no positions)", ha="center", va="center",
