@@ -9,10 +9,10 @@ from _truths import Truth, midlines
 
 from flagella.analysis.harmonics import (
     block_bootstrap_indices,
-    hac_mean,
     harmonics_along_s,
     overlap_factor,
     smooth_along_s,
+    window_mean_se,
 )
 from flagella.analysis.kymograph import kymograph_from_midlines
 from flagella.analysis.pipeline import analyze
@@ -133,7 +133,7 @@ def test_standard_error_of_a_window_mean_matches_white_noise_theory():
     for _ in range(200):
         x = rng.standard_normal(n_t)
         win = x[starts[:, None] + np.arange(w)] @ (hann / hann.sum())
-        m, se = hac_mean(win, lag=int(np.ceil(w / hop)), factor=g)
+        m, se = window_mean_se(win, lag=int(np.ceil(w / hop)), factor=g)
         means.append(m)
         ses.append(se)
     assert np.mean(ses) == pytest.approx(np.std(means), rel=0.15)

@@ -20,7 +20,7 @@ The estimator (chosen by measurement, see ``docs/analysis.md``):
    removed, ``C = √max(⟨|A|²⟩ − ⟨N⟩, 0)``, which is unbiased in power whatever the noise
    (a median of |A| is biased up by noise and cannot reach 0).
 4. Intervals: the standard error of a window mean is that of a mean over disjoint
-   windows (windows ⌈W/hop⌉ apart share no frame; see :func:`hac_mean`), with a
+   windows (windows ⌈W/hop⌉ apart share no frame; see :func:`window_mean_se`), with a
    Student-t quantile on (number of disjoint windows − 1) degrees of freedom; amplitude
    intervals are those of the power mapped through √max(·, 0), so an interval reaches 0
    when the second harmonic is not distinguishable from the noise floor.
@@ -52,7 +52,7 @@ __all__ = [
     "smoothing_matrix",
     "window_harmonics",
     "noise_gain",
-    "hac_mean",
+    "window_mean_se",
     "overlap_factor",
     "amplitude_from_power",
     "circular_mean_ci",
@@ -269,7 +269,7 @@ def overlap_factor(n_windows: int, *, window_frames: int, hop_frames: int) -> fl
     return float(np.sum((1 - np.abs(lags) / k) * rho) / k)
 
 
-def hac_mean(x: np.ndarray, *, lag: int, factor: float | None = None
+def window_mean_se(x: np.ndarray, *, lag: int, factor: float | None = None
              ) -> tuple[np.ndarray, np.ndarray]:
     """Mean over axis 0 and a standard error that respects the windows' overlap.
 
@@ -332,7 +332,7 @@ def amplitude_from_power(
     ``excess_power`` (⟨|A|² − N⟩), each of shape ``power.shape[1:]``; ``resolved`` is
     True where the lower end of the power interval is above 0.
     """
-    m, se = hac_mean(np.asarray(power) - np.asarray(noise), lag=lag, factor=factor)
+    m, se = window_mean_se(np.asarray(power) - np.asarray(noise), lag=lag, factor=factor)
     q = _tq(dof, level)
     lo, hi = m - q * se, m + q * se
     return {
@@ -352,7 +352,7 @@ def circular_mean_ci(
     """Weighted circular mean over axis 0 and the half-width of its interval, rad.
 
     The interval is that of the component of ``w e^{iθ}`` perpendicular to the mean
-    direction (HAC standard error), divided by the mean resultant length.
+    direction (standard error of :func:`window_mean_se`), divided by the mean resultant length.
 
     Returns
     -------
@@ -363,7 +363,7 @@ def circular_mean_ci(
     zm = z.mean(axis=0)
     mean = np.angle(zm)
     perp = (z * np.exp(-1j * mean)).imag
-    _, se = hac_mean(perp, lag=lag, factor=factor)
+    _, se = window_mean_se(perp, lag=lag, factor=factor)
     with np.errstate(divide="ignore", invalid="ignore"):
         hw = _tq(dof, level) * se / np.abs(zm)
     hw = np.where(np.isfinite(hw) & (hw < np.pi / 2), hw, np.pi)
@@ -513,7 +513,7 @@ def profile_from_windows(
     r2 = amplitude_from_power(np.abs(wh.a2) ** 2, wh.noise_power, lag=lag, dof=dof,
                               level=level, factor=g)
     c0w = wh.a0 if c0_windows is None else np.asarray(c0_windows, dtype=float)
-    m0, se0 = hac_mean(c0w, lag=lag, factor=g)
+    m0, se0 = window_mean_se(c0w, lag=lag, factor=g)
     q = _tq(dof, level)
     # wavenumbers from cross-spectra with a reference column near the middle
     m = len(s)
@@ -531,7 +531,7 @@ def profile_from_windows(
     phi, hw = circular_mean_ci(local, np.abs(wh.a2), lag=lag, dof=dof, level=level,
                                factor=g)
     phi = np.angle(np.exp(1j * (phi + kphi * s)))
-    fm, fse = hac_mean(wh.fundamental_hz, lag=lag, factor=g)
+    fm, fse = window_mean_se(wh.fundamental_hz, lag=lag, factor=g)
     return HarmonicProfile(
         s_um=s,
         c0_per_um=m0, c1_per_um=r1["amplitude"], c2_per_um=r2["amplitude"],
