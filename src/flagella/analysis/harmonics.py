@@ -19,11 +19,12 @@ The estimator (chosen by measurement, see ``docs/analysis.md``):
 3. A recording's amplitude is the RMS amplitude over windows with the noise power
    removed, ``C = √max(⟨|A|²⟩ − ⟨N⟩, 0)``, which is unbiased in power whatever the noise
    (a median of |A| is biased up by noise and cannot reach 0).
-4. Intervals: the standard error of a window mean is that of a mean over disjoint
-   windows (windows ⌈W/hop⌉ apart share no frame; see :func:`window_mean_se`), with a
-   Student-t quantile on (number of disjoint windows − 1) degrees of freedom; amplitude
-   intervals are those of the power mapped through √max(·, 0), so an interval reaches 0
-   when the second harmonic is not distinguishable from the noise floor.
+4. Intervals: the standard error of a window mean is √(v·g), v one window's variance
+   estimated from windows that share no frame (⌈W/hop⌉ apart) and g the exact variance
+   factor of a mean of overlapping Hann windows for white noise (:func:`window_mean_se`,
+   :func:`overlap_factor`), with a Student-t quantile on 1/g − 1 degrees of freedom;
+   amplitude intervals are those of the power mapped through √max(·, 0), so an interval
+   reaches 0 when the second harmonic is not distinguishable from the noise floor.
 5. Each harmonic's wavenumber comes from the phase of its cross-spectrum with a reference
    column, Σ_windows A(s) A*(s_ref), unwrapped along s and fitted by a weighted line;
    its interval from a moving-block bootstrap over windows.
