@@ -3,11 +3,25 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
+from scipy.signal import fftconvolve
 
 from flagella.errors import InputError
 
-__all__ = ["first_tracked_points", "fit_tether", "rotation_angle", "rotation_velocity"]
+__all__ = [
+    "first_tracked_points",
+    "fit_tether",
+    "tether_fit_problem",
+    "constant_head_tether",
+    "rotation_angle",
+    "rotation_velocity",
+    "smoothed_rotation_angle",
+    "rotation_uncertainty",
+]
+
+#: Smallest arc (rad) and radius (µm) of head-end positions from which a circle fit can
+#: locate the tether point; below either the "circle" is tracking jitter.
+MIN_TETHER_ARC_RAD = 0.5
+MIN_TETHER_RADIUS_UM = 1.0
 
 
 def first_tracked_points(midlines_um: np.ndarray) -> np.ndarray:
@@ -74,6 +88,43 @@ def fit_tether(points_um: np.ndarray) -> tuple[np.ndarray, float, float]:
     return c + mean, r, float(ang.max() - ang.min())
 
 
+def tether_fit_problem(radius_um: float, arc_rad: float) -> str | None:
+    """Why a circle fit of head-end positions cannot locate the tether (None: it can).
+
+    The head end of a tethered cell lies a few µm from the tether (head + neck), so a fit
+    radius below ``MIN_TETHER_RADIUS_UM`` is a circle through tracking jitter, and an arc
+    below ``MIN_TETHER_ARC_RAD`` does not fix the centre.
+    """
+    if not np.isfinite(radius_um) or radius_um < MIN_TETHER_RADIUS_UM:
+        return (f"the circle through the head-end positions has a radius of {radius_um:.2f} µm "
+                f"(< {MIN_TETHER_RADIUS_UM:g} µm): the head end does not turn about a tether, "
+                "it only jitters")
+    if not np.isfinite(arc_rad) or arc_rad < MIN_TETHER_ARC_RAD:
+        return (f"the head end covers an arc of {np.degrees(arc_rad):.0f}° "
+                f"(< {np.degrees(MIN_TETHER_ARC_RAD):.0f}°), too small for a circle fit")
+    return None
+
+
+def constant_head_tether(head_um: np.ndarray | None, *, tol_um: float = 1e-3) -> np.ndarray | None:
+    """The head position when it is the same in every frame (then it is the tether), else None.
+
+    Parameters
+    ----------
+    head_um : ndarray, shape (T, 2), µm, or None
+        Per-frame head positions (e.g. a midline CSV's ``head_x_um,head_y_um``).
+    tol_um : float
+        Largest deviation from the mean still called constant, µm.
+    """
+    if head_um is None:
+        return None
+    h = np.asarray(head_um, dtype=float)
+    h = h[np.isfinite(h).all(axis=1)]
+    if len(h) < 2:
+        return None
+    m = h.mean(axis=0)
+    return m if float(np.max(np.abs(h - m))) <= tol_um else None
+
+
 def rotation_angle(midlines_um: np.ndarray, tether_um: np.ndarray) -> np.ndarray:
     """Unwrapped angle α(t) (rad) between the x axis and the tether → first-point vector.
 
@@ -110,6 +161,17 @@ def rotation_velocity(angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0
     -------
     ndarray, shape (T,), Hz
     """
+    smooth = smoothed_rotation_angle(angle_rad, fps=fps, sigma_s=sigma_s)
+    return np.gradient(smooth) * fps / (2 * np.pi)
+
+
+def smoothed_rotation_angle(angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0
+                            ) -> np.ndarray:
+    """α(t) smoothed by a Gaussian of s.d. ``sigma_s`` with point-reflection padding, rad.
+
+    The same kernel as ``scipy.ndimage.gaussian_filter1d`` (truncated at 4σ), applied by
+    FFT convolution.
+    """
     a = np.asarray(angle_rad, dtype=float)
     sigma = sigma_s * fps
     pad = min(len(a) - 1, int(4 * sigma + 0.5) + 2)  # kernel radius + the gradient stencil
@@ -118,6 +180,45 @@ def rotation_velocity(angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0
     ext = np.concatenate([left, a, right])
     # smooth, then differentiate: the normalised kernel keeps a steady rotation exact
     # (a truncated derivative-of-Gaussian kernel would scale it by ~0.9995)
-    smooth = gaussian_filter1d(ext, sigma, order=0, mode="nearest")
-    d = np.gradient(smooth)[pad : pad + len(a)]
-    return d * fps / (2 * np.pi)
+    radius = int(4.0 * sigma + 0.5)
+    x = np.arange(-radius, radius + 1)
+    kernel = np.exp(-0.5 * (x / sigma) ** 2)
+    kernel /= kernel.sum()
+    smooth = fftconvolve(np.pad(ext, radius, mode="edge"), kernel, mode="valid")
+    return smooth[pad : pad + len(a)]
+
+
+def rotation_uncertainty(
+    angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0, level: float = 0.95,
+    smoothed_rad: np.ndarray | None = None,
+) -> tuple[float, float]:
+    """Standard error of Ω(t) and half-width of the interval of its mean, Hz.
+
+    The residual r = α − (Gaussian-smoothed α) (beat wobble and tracking jitter) is
+    treated as white noise of variance var(r), an upper bound for the jitter alone since
+    the wobble at the beat frequency is deterministic. Ω(t) is a derivative-of-Gaussian
+    filter of α, so its standard error is √var(r)·‖g′‖·fps/2π. The point-reflection
+    padding makes the smoothed angle equal the measured one at the first and last frame,
+    so the mean rotation is (α(end) − α(0))/(2π·duration) and its standard error
+    √(2 var(r))/(2π·duration).
+
+    Returns
+    -------
+    se_hz : float
+        Standard error of Ω at one time.
+    mean_half_width_hz : float
+        Half-width (``level``, normal quantile) of the interval of the mean rotation.
+    """
+    from scipy.stats import norm
+
+    a = np.asarray(angle_rad, dtype=float)
+    sigma = sigma_s * fps
+    if smoothed_rad is None:
+        smoothed_rad = smoothed_rotation_angle(a, fps=fps, sigma_s=sigma_s)
+    smooth = np.asarray(smoothed_rad, dtype=float)
+    var = float(np.var(a - smooth))
+    gp2 = 1.0 / (4 * np.sqrt(np.pi) * sigma**3)
+    se = np.sqrt(var * gp2) * fps / (2 * np.pi)
+    duration = (len(a) - 1) / fps if len(a) > 1 else np.inf
+    se_mean = np.sqrt(2 * var) / (2 * np.pi * duration)
+    return float(se), float(norm.ppf(0.5 + level / 2) * se_mean)

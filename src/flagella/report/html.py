@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import html
 import os
+import re
 from pathlib import Path
 
 from flagella.io.atomic import atomic_path, write_text
@@ -28,6 +29,37 @@ def _fmt(v) -> str:
     return html.escape(str(v))
 
 
+def _source_label(source: str) -> str:
+    """The input's folder and file name, so that identically named inputs (e.g. many
+    ``curvature.npy``) get distinguishable titles."""
+    p = Path(str(source))
+    return f"{p.parent.name}/{p.name}" if p.parent.name else p.name
+
+
+_QC_FILES = ("tracking/quality.csv", "tracking/tracking_contact_sheet.png",
+             "tracking/midlines.csv")
+
+
+def _tracking_links(out: Path) -> list[str]:
+    """Relative links to the tracking QC files beside the report, when present.
+
+    The report may be written in a staging folder (``.NAME.staging-*`` beside the final
+    folder NAME, see ``io/outputs.py``); the tracking files are then in the final folder.
+    """
+    roots = [out]
+    m = re.match(r"^\.(.+)\.staging-", out.name)
+    if m:
+        roots.append(out.parent / m.group(1))
+    return [f for f in _QC_FILES if any((r / f).exists() for r in roots)]
+
+
+def _ci(v) -> str:
+    """`` [low, high]`` (95 % interval) or nothing."""
+    if not v or any(x is None for x in v):
+        return ""
+    return f" [{v[0]:.4g}, {v[1]:.4g}]"
+
+
 def _rows(summary: dict) -> list[tuple[str, str]]:
     s = summary
     sh = s.get("second_harmonic") or {}
@@ -40,17 +72,30 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
         ("frames / fps / duration", f"{s['n_frames']} / {s['fps']:g} Hz / "
                                     f"{s['duration_s']:.2f} s"),
         ("analysed arclength", f"{s['tracked_length_um']:.1f} µm"),
-        ("fundamental ω0", f"{s['fundamental_hz']:.3f} Hz"),
-        ("wavelength λ", f"{_fmt(s.get('wavelength_um'))} µm"),
-        ("C1 (first harmonic)", f"{s['first_harmonic_amplitude_per_um']:.4f} 1/µm"),
-        (f"C2, φ (second harmonic, s0 = {_fmt(sh.get('s0_um'))} µm)",
-         f"{_fmt(sh.get('amplitude_per_um'))} 1/µm, {_fmt(sh.get('phase_rad'))} rad"),
-        ("mean curvature C0", f"{s['mean_curvature_per_um']:.4g} 1/µm"),
+        ("fundamental ω0", f"{s['fundamental_hz']:.3f} Hz{_ci(s.get('fundamental_ci95_hz'))}"),
+        ("wavelength λ (fundamental, from k)", f"{_fmt(s.get('wavelength_um'))} µm"),
+        ("wavelength of each harmonic (phase slope along s)",
+         f"first {_fmt(s.get('first_harmonic_wavelength_um'))} µm"
+         f"{_ci(s.get('first_harmonic_wavelength_ci95_um'))}, second "
+         f"{_fmt(sh.get('wavelength_um'))} µm{_ci(sh.get('wavelength_ci95_um'))}"),
+        ("C1 (first harmonic)", f"{s['first_harmonic_amplitude_per_um']:.4f} 1/µm"
+                                f"{_ci(s.get('first_harmonic_ci95_per_um'))}"),
+        (f"C2 (second harmonic, s0 = {_fmt(sh.get('s0_um'))} µm)",
+         f"{_fmt(sh.get('amplitude_per_um'))} 1/µm{_ci(sh.get('ci95_per_um'))}; noise floor "
+         f"{_fmt(sh.get('noise_floor_per_um'))} 1/µm"
+         + ("" if sh.get("resolved", True) else " — not distinguishable from noise")),
+        ("φ (second-harmonic phase)",
+         f"{_fmt(sh.get('phase_rad'))} rad{_ci(sh.get('phase_ci95_rad'))}"),
+        ("harmonics measured on", _fmt(sh.get("estimator"))),
+        ("mean curvature C0", f"{s['mean_curvature_per_um']:.4g} 1/µm"
+                              f"{_ci(s.get('mean_curvature_ci95_per_um'))}"),
         ("|C0|/|C2|", _fmt(s.get("c0_over_c2"))),
         ("curvature RMS", f"{s['curvature_rms_per_um']:.4f} 1/µm"),
         ("rotation Ω (mean ± s.d.)",
-         f"{_fmt(rot.get('mean'))} ± {_fmt(rot.get('std'))} Hz" if rot else "unavailable"),
-        ("correlation R (φ0)", f"{_fmt(cor.get('R'))} ({_fmt(cor.get('phi0_rad'))} rad)"
+         f"{_fmt(rot.get('mean'))} ± {_fmt(rot.get('std'))} Hz{_ci(rot.get('ci95'))}"
+         if rot else "not measured"),
+        ("correlation R (φ0)", f"{_fmt(cor.get('R'))}{_ci(cor.get('R_ci95'))} "
+                               f"({_fmt(cor.get('phi0_rad'))} rad)"
          if cor else "unavailable"),
         ("significant modes / variance of modes 1–2",
          f"{s['modes']['n_significant']} / "
@@ -59,6 +104,8 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
          if pv else "—"),
         ("dissipated power", f"{_fmt(pw.get('dissipated_fw'))} fW" if pw else "unavailable"),
     ]
+    if s.get("intervals"):
+        rows.append(("[low, high]", s["intervals"]))
     pred = s.get("predicted_rotation_hz")
     if pred:
         rows.append(("predicted Ω: torque balance (harmonics / midlines)",
@@ -96,7 +143,7 @@ def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None
         plt.close(fig)
         items.append((path.relative_to(out).as_posix(), caption))
     s = result.summary
-    title = title or f"flagella analysis — {Path(str(s.get('source', ''))).name}"
+    title = title or f"flagella analysis — {_source_label(s.get('source', ''))}"
     warn = "".join(f"<li class='warn'>{html.escape(w)}</li>" for w in s.get("warnings", []))
     unav = ", ".join(s.get("unavailable", []))
     body = [f"<h1>{html.escape(title)}</h1>",
@@ -109,7 +156,11 @@ def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None
     if warn:
         body.append(f"<h2>Warnings</h2><ul>{warn}</ul>")
     if unav:
-        body.append(f"<p>Unavailable without positions: {html.escape(unav)}.</p>")
+        body.append(f"<p>Unavailable: {html.escape(unav)}.</p>")
+    qc = _tracking_links(out)
+    if qc:
+        body.append("<h2>Tracking quality</h2><ul>" + "".join(
+            f"<li><a href='{html.escape(h)}'>{html.escape(h)}</a></li>" for h in qc) + "</ul>")
     body.append("<h2>Figures</h2>")
     for src, cap in items:
         body.append(f"<figure><img src='{src}' alt='{html.escape(cap)}'>"
@@ -134,11 +185,13 @@ def write_population_report(table, summary: dict, out_dir: str | os.PathLike) ->
     """
     out = Path(out_dir)
     cols = [c for c in ("fundamental_hz", "wavelength_um", "c1_per_um", "c2_per_um",
-                        "phi_rad", "c0_over_c2", "rotation_hz", "R") if c in table.columns]
+                        "c2_ci95_low_per_um", "c2_ci95_high_per_um", "c2_wavelength_um",
+                        "phi_rad", "c0_over_c2", "rotation_hz", "R", "R_ci95_low",
+                        "R_ci95_high") if c in table.columns]
     stats = "".join(
         f"<tr><th>{html.escape(c)}</th><td>{_fmt(summary[c]['mean'])} ± "
         f"{_fmt(summary[c]['std'])} (n = {summary[c]['n']})</td></tr>"
-        for c in cols if c in summary)
+        for c in cols if c in summary and "ci95" not in c)
     head = "".join(f"<th>{html.escape(c)}</th>" for c in ["recording", "status", *cols])
     rows = []
     for _, r in table.iterrows():
