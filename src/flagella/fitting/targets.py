@@ -6,10 +6,11 @@ come from :func:`waveform_targets`, which is applied identically to the recordin
 kymograph and to every simulated one (so a bias the estimator shares between the two
 cancels in the comparison).
 
-Today the harmonics come from :mod:`flagella.analysis.spectral` (the sliding-window DFT of
-the mode-filtered kymograph at each arclength of the profile). When the unbiased local
-estimator ``flagella.analysis.harmonics.harmonics_along_s`` lands, only
-:func:`_harmonic_windows` changes (see its docstring).
+The harmonics come from :mod:`flagella.analysis.spectral` (the sliding-window DFT at each
+arclength of the profile) applied to the kymograph smoothed along s with
+:func:`flagella.analysis.harmonics.smooth_along_s`, the analysis' default estimator
+(``harmonics_from="smoothed"``, docs/analysis.md): unlike a truncated mode reconstruction
+it keeps a second harmonic whose wavelength differs from the fundamental's.
 
 Units: s µm (from the first tracked point), curvature 1/µm, φ rad, frequencies Hz.
 """
@@ -20,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flagella.analysis.harmonics import smooth_along_s
 from flagella.analysis.spectral import (
     fundamental_frequency,
     spectrogram,
@@ -32,8 +34,6 @@ from flagella.errors import AnalysisError
 __all__ = ["WaveformTargets", "waveform_targets", "align_modes", "mode_distance_n",
            "bootstrap_deviations"]
 
-#: Modes used to filter the kymograph before the harmonic analysis (the pipeline's minimum).
-RECONSTRUCTION_MODES = 4
 
 
 @dataclass(frozen=True)
@@ -121,11 +121,7 @@ def _modes(c: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _harmonic_windows(c_spec, s_um, s_profile, *, fps, f0, k, window_frames, hop_frames,
                       c_raw):
-    """Per-window C1, C2, φ at each profile arclength: arrays (K, P) and window times.
-
-    Switch point for issue 8: replace the loop by ``harmonics_along_s(curvature, fps=fps,
-    ds_um=...)`` and return its per-window (or per-block) C1, C2, φ on ``s_profile``.
-    """
+    """Per-window C1, C2, φ at each profile arclength: arrays (K, P) and window times."""
     c1, c2, ph = [], [], []
     sp = None
     for s0 in s_profile:
@@ -175,9 +171,10 @@ def waveform_targets(
         window_frames = max(16, n_t // 2)
         hop_frames = max(1, min(hop_frames, n_t // 20))
     vec, ev, _ = _modes(c, n_modes)
-    n_rec = min(RECONSTRUCTION_MODES, c.shape[1])
-    amp = c @ vec[:, :n_rec]
-    c_spec = amp @ vec[:, :n_rec].T
+    # The analysis' default estimator (docs/analysis.md): the raw curvature smoothed along s,
+    # which keeps a second harmonic of any wavelength >= 15 µm (a mode reconstruction drops
+    # the part of it that does not lie in the leading modes) and removes most tracking noise.
+    c_spec = smooth_along_s(c, ds_um=float(np.median(np.diff(s))))
     if s_profile_um is None:
         s_profile_um = np.linspace(s[0] + 0.3 * (s[-1] - s[0]), s[0] + 0.9 * (s[-1] - s[0]), 6)
     sp_s = np.asarray(s_profile_um, dtype=float)
