@@ -36,6 +36,9 @@ def register(subparsers) -> None:
                    help="frame rate of midlines.csv in Hz (default 500)")
     p.add_argument("--integrator", choices=("fast", "reference"), default=None,
                    help="fast (overdamped BDF2, default) or reference (velocity-Verlet)")
+    p.add_argument("--discretisation", choices=("converged", "paper"), default=None,
+                   help="converged (inextensible filament, default) or paper (the "
+                        "Supplementary Notes' bead chain, b = 1.8 µm)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--out", type=Path, required=True, help="output folder")
@@ -59,6 +62,8 @@ def build_inputs(args: argparse.Namespace):
         params, options = load_config(args.config, params=params, options=options)
     if args.integrator:
         options = options.replace(integrator=args.integrator)
+    if getattr(args, "discretisation", None):
+        options = options.replace(discretisation=args.discretisation)
     params, options = apply_overrides(params, options, parse_set(args.sets))
     return params, options
 
@@ -88,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
         )
     s = result.summary()
     line = (f"simulated {s['simulated_beats']:.1f} beats in {s['wall_time_s']:.2f} s "
-            f"({options.integrator}): Ω = {s['rotation_hz']:.4g} Hz, ⟨C⟩ = "
+            f"({options.discretisation}): Ω = {s['rotation_hz']:.4g} Hz, ⟨C⟩ = "
             f"{s['mean_curvature_per_um']:.4g} 1/µm, P_g = {s['power_generated_fw']:.4g} fW, "
             f"P_d = {s['power_dissipated_fw']:.4g} fW")
     if args.free:

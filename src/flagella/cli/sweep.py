@@ -29,6 +29,8 @@ def register(subparsers) -> None:
                    help="LocalCluster workers (default: number of cores)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
                    help="change a base parameter or integrator option for every point")
+    p.add_argument("--discretisation", choices=("converged", "paper"), default=None,
+                   help="converged (default) or paper (the bead chain of the paper)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -40,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
 
     changes = parse_set(args.sets)
     _, options = apply_overrides(FilamentParams(), SimOptions(), changes)
+    if getattr(args, "discretisation", None):
+        options = options.replace(discretisation=args.discretisation)
     param_names = set(FilamentParams().to_dict())
     overrides = {k: v for k, v in changes.items() if k in param_names}
     table = run_sweep(args.name, args.out, scheduler=args.scheduler, points=args.points,

@@ -150,7 +150,8 @@ def build_model(
     s = np.arange(n) * b0
     zpar = np.full(n, params.xi_par_nN * b0)
     zperp = np.full(n, params.xi_perp_nN * b0)
-    head = params.head_drag_ratio * params.xi_perp_nN * b0
+    head = (params.head_drag_ratio * params.xi_perp_nN * b0
+            if params.head_drag_nNs_per_um is None else params.head_drag_nNs_per_um)
     zpar[0] += head
     zperp[0] += head
     # joint j stands for the arclength [s_j − b/2, s_j + b/2]; its torque is weighted by the

@@ -43,6 +43,9 @@ __all__ = [
 ]
 
 Integrator = Literal["fast", "reference"]
+Discretisation = Literal["converged", "paper"]
+#: FilamentParams fields that may be None (absent from TOML)
+_OPTIONAL_PARAMS = ("head_drag_nNs_per_um", "second_harmonic_wavelength_um")
 Stepper = Literal["bdf2", "ros2"]
 Backend = Literal["numba", "numpy"]
 
@@ -104,6 +107,14 @@ class FilamentParams:
         implied by ξ∥; see docs/simulation.md). Matters only for free swimming.
     psi_rate : float, rad/s
         Drift of the phase, ψ(t) = psi + psi_rate·t (0; Fig. 4e/Movie 2 steer with it).
+    head_drag_nNs_per_um : float or None, nN·s/µm
+        Isotropic drag of the head, a physical parameter independent of the resolution.
+        None (default): the converged model uses ``head_drag_ratio·ξ⊥·1.8 µm`` (2.25e-5 for
+        Fig. 4a, the paper's head); the paper discretisation keeps its
+        ``head_drag_ratio·ξ⊥·b`` (which shrinks with b). A value is used as is by both.
+    second_harmonic_wavelength_um : float or None, µm
+        Wavelength 2π/k2 of the second harmonic, T2 sin(k2 s − 2ω0 t + ψ). None (default):
+        the fundamental's wavelength (eq. 5 as printed).
     """
 
     kappa: float = 1.9
@@ -122,10 +133,14 @@ class FilamentParams:
     tether_stiffness: float = 10.0
     head_drag_ratio: float = 10.0
     psi_rate: float = 0.0
+    head_drag_nNs_per_um: float | None = None
+    second_harmonic_wavelength_um: float | None = None
 
     def __post_init__(self) -> None:
         owner = "FilamentParams"
         for f in fields(self):
+            if f.name in _OPTIONAL_PARAMS and getattr(self, f.name) is None:
+                continue
             object.__setattr__(self, f.name, _finite(owner, f.name, getattr(self, f.name)))
         positive = {
             "kappa": "bending rigidity (nN µm²)",
@@ -153,6 +168,15 @@ class FilamentParams:
                 f"(length_um={self.length_um} µm); the inactive head/midpiece must be shorter "
                 "than the filament"
             )
+        if self.head_drag_nNs_per_um is not None and self.head_drag_nNs_per_um < 0:
+            raise ParameterError(
+                f"{owner}.head_drag_nNs_per_um must be >= 0 (nN·s/µm), got "
+                f"{self.head_drag_nNs_per_um}")
+        if (self.second_harmonic_wavelength_um is not None
+                and self.second_harmonic_wavelength_um <= 0):
+            raise ParameterError(
+                f"{owner}.second_harmonic_wavelength_um must be > 0 (µm) or None, got "
+                f"{self.second_harmonic_wavelength_um}")
         if self.head_drag_ratio < 0:
             raise ParameterError(
                 f"{owner}.head_drag_ratio must be >= 0, got {self.head_drag_ratio}"
@@ -218,8 +242,8 @@ class FilamentParams:
         """The mirror-image beat (y → −y): both torque amplitudes change sign."""
         return replace(self, T1=-self.T1, T2=-self.T2)
 
-    def to_dict(self) -> dict[str, float]:
-        """Plain dict of the fields (for JSON/TOML)."""
+    def to_dict(self) -> dict[str, float | None]:
+        """Plain dict of the fields (for JSON/TOML; the optional ones may be None)."""
         return asdict(self)
 
 
@@ -229,6 +253,18 @@ class SimOptions:
 
     Parameters
     ----------
+    discretisation : {"converged", "paper"}
+        ``"converged"`` (default): the inextensible filament in tangent-angle coordinates
+        (:mod:`flagella.simulation.converged`), resolution chosen for Ω and ⟨C⟩ within 1 %
+        of the continuum limit. ``"paper"``: the Supplementary Notes' bead chain (b = 1.8 µm,
+        bonds 10 nN/µm), exactly as before; ``integrator``, ``fast_stepper``, the Newton
+        and reference-step options apply to it only.
+    n_segments : int or None
+        Converged model: number of segments (None: automatic, or ``round(L/bond_um)`` when
+        ``bond_um`` differs from 1.8; see :func:`flagella.simulation.converged.n_segments_for`).
+    error_estimate : bool
+        Converged model: also run a companion with half the segments and report the
+        Richardson estimate of the discretisation error in the summary (True).
     integrator : {"fast", "reference"}
         ``"fast"``: overdamped (massless) limit, ROS2 linearly implicit (W-method) step with
         the banded analytic Jacobian of the elastic forces. ``"reference"``: the paper's
@@ -263,6 +299,9 @@ class SimOptions:
         :class:`~flagella.errors.SimulationError` (0.5).
     """
 
+    discretisation: Discretisation = "converged"
+    n_segments: int | None = None
+    error_estimate: bool = True
     integrator: Integrator = "fast"
     backend: Backend = "numba"
     fast_stepper: Stepper = "bdf2"
@@ -278,6 +317,19 @@ class SimOptions:
 
     def __post_init__(self) -> None:
         owner = "SimOptions"
+        if self.discretisation not in ("converged", "paper"):
+            raise ParameterError(
+                f"{owner}.discretisation must be 'converged' or 'paper', got "
+                f"{self.discretisation!r}")
+        if self.n_segments is not None:
+            v = self.n_segments
+            if isinstance(v, bool) or not isinstance(v, int | float) or v != int(v) or v < 2:
+                raise ParameterError(
+                    f"{owner}.n_segments must be an integer >= 2 or None, got {v!r}")
+            object.__setattr__(self, "n_segments", int(v))
+        if not isinstance(self.error_estimate, bool):
+            raise ParameterError(
+                f"{owner}.error_estimate must be true or false, got {self.error_estimate!r}")
         if self.integrator not in ("fast", "reference"):
             raise ParameterError(
                 f"{owner}.integrator must be 'fast' or 'reference', got {self.integrator!r}"
@@ -358,17 +410,25 @@ _OPTION_NAMES = tuple(f.name for f in fields(SimOptions))
 
 def _coerce(name: str, text: str, target: type | None) -> Any:
     t = text.strip()
-    if name in ("integrator", "backend", "fast_stepper"):
+    if name in ("integrator", "backend", "fast_stepper", "discretisation"):
         return t.strip("'\"")
-    if t.lower() in ("none", "null") and name == "max_step_s":
+    if t.lower() in ("none", "null") and name in ("max_step_s", "n_segments",
+                                                   *_OPTIONAL_PARAMS):
         return None
+    if name == "error_estimate":
+        if t.lower() in ("true", "1", "yes"):
+            return True
+        if t.lower() in ("false", "0", "no"):
+            return False
+        raise ParameterError(f"--set {name}={text!r}: {name} needs true or false")
     try:
         v = float(t)
     except ValueError:
         raise ParameterError(
             f"--set {name}={text!r}: {name} needs a number (e.g. {name}=0.5)"
         ) from None
-    if name in ("steps_per_beat", "samples_per_beat", "transient_beats", "newton_max"):
+    if name in ("steps_per_beat", "samples_per_beat", "transient_beats", "newton_max",
+                "n_segments"):
         if v != int(v):
             raise ParameterError(f"--set {name}={text!r}: {name} needs an integer")
         return int(v)
@@ -453,11 +513,14 @@ def load_config(
 
 def params_to_toml(params: FilamentParams, options: SimOptions | None = None) -> str:
     """TOML text that :func:`load_config` reads back to the same values."""
-    lines = [f"{k} = {float(v)!r}" for k, v in params.to_dict().items()]
+    lines = [f"{k} = {float(v)!r}" for k, v in params.to_dict().items() if v is not None]
     if options is not None:
         lines.append("\n[options]")
         for k, v in asdict(options).items():
             if v is None:
                 continue
-            lines.append(f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"')
+            if isinstance(v, bool):
+                lines.append(f"{k} = {'true' if v else 'false'}")
+            else:
+                lines.append(f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"')
     return "\n".join(lines) + "\n"

@@ -91,12 +91,24 @@ class SimulationResult:
         ok = np.isfinite(self.beads_um).all(axis=(1, 2))
         return int(ok.sum())
 
+    def discretisation_info(self) -> dict:
+        """``{mode, n_segments, rotation_rel_error_estimate, mean_curvature_rel_error_estimate,
+        ...}``: which discretisation ran and (converged model) its estimated error."""
+        if "discretisation" in self.extras:
+            return dict(self.extras["discretisation"])
+        return {"mode": "paper", "n_segments": self.model.n - 1,
+                "bond_um": self.model.b0, "bond_stiffness": self.params.bond_stiffness,
+                "rotation_rel_error_estimate": None,
+                "mean_curvature_rel_error_estimate": None}
+
     def summary(self) -> dict:
         """The scalar results (plus run information) as a JSON-ready dict."""
         out: dict = {
             "complete": self.complete,
             "error": self.error,
-            "integrator": self.options.integrator,
+            "discretisation": self.discretisation_info(),
+            "integrator": (self.options.integrator
+                           if self.options.discretisation == "paper" else "sbdf2"),
             "backend": self.options.backend,
             "free": self.free,
             "wall_time_s": self.wall_time_s,
@@ -248,6 +260,12 @@ def run_simulation(
     """
     params = params or FilamentParams()
     options = options or SimOptions()
+    if options.discretisation == "converged":
+        from flagella.simulation.converged_run import run_converged
+
+        return run_converged(params, duration_s=duration_s, fps=fps, free=free,
+                             options=options, progress=progress, initial_um=initial_um,
+                             record_frames=record_frames)
     model = build_model(params, free=free, ramp_s=options.ramp_beats / params.beat_hz)
     frames, window, n_beats, samples = time_grids(params, options, duration_s, fps)
     if not record_frames:
@@ -271,11 +289,7 @@ def run_simulation(
         _warm_up(options.integrator)
 
     # all output times (frames after t=0, window samples), in order
-    t_all = np.concatenate([frames[1:], samples])
-    kind = np.concatenate([np.zeros(len(frames) - 1, int), np.ones(len(samples), int)])
-    idx = np.concatenate([np.arange(1, len(frames)), np.arange(len(samples))])
-    order = np.argsort(t_all, kind="stable")
-    t_all, kind, idx = t_all[order], kind[order], idx[order]
+    t_all, kind, idx = _output_plan(frames, samples)
     beads = np.full((len(frames), model.n, 2), np.nan)
     beads[0] = x
     samp = np.full((len(samples), model.n, 2), np.nan)
@@ -402,6 +416,16 @@ def run_simulation(
         acc=acc, window=window, n_beats=n_beats, energy_change=e_end - e_start,
     )
     return res
+
+
+def _output_plan(frames: np.ndarray, samples: np.ndarray):
+    """All output times (frames after t = 0, then window samples) in order, with their kind
+    (0 frame, 1 sample) and index."""
+    t_all = np.concatenate([frames[1:], samples])
+    kind = np.concatenate([np.zeros(len(frames) - 1, int), np.ones(len(samples), int)])
+    idx = np.concatenate([np.arange(1, len(frames)), np.arange(len(samples))])
+    order = np.argsort(t_all, kind="stable")
+    return t_all[order], kind[order], idx[order]
 
 
 def _energy(model: Model, x: np.ndarray, v: np.ndarray, integrator: str) -> float:

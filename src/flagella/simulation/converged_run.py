@@ -1,0 +1,235 @@
+"""Driver of the converged (tangent-angle) model, with the same outputs as the bead model.
+
+:func:`run_converged` is what :func:`flagella.simulation.run.run_simulation` calls for
+``options.discretisation == "converged"``. Each run also integrates a coarser companion
+(half the segments) and reports the Richardson estimate of its own discretisation error
+(``result.discretisation``; ``summary.json`` key ``discretisation``).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from flagella.errors import ParameterError
+from flagella.simulation import _angle_kernels as A
+from flagella.simulation.converged import (
+    AngleModel,
+    angles_from_nodes,
+    build_angle_model,
+    check_resolution,
+    elastic_energy_angles,
+    n_segments_for,
+    run_angle,
+)
+from flagella.simulation.model import build_model
+from flagella.simulation.observables import compute_observables
+from flagella.simulation.params import FilamentParams, SimOptions
+
+__all__ = ["run_converged", "CONVERGENCE_ORDER"]
+
+#: measured order of the error in 1/N (docs/simulation.md, "Resolution"); used to turn the
+#: difference to the coarser companion into an error estimate
+CONVERGENCE_ORDER = 2.0
+
+#: order of the SBDF step (docs/simulation.md, "Converged model: time step")
+ORDER = 3
+
+_WARM = False
+
+
+def _warm_up() -> None:
+    global _WARM
+    if _WARM:
+        return
+    prm = FilamentParams(length_um=5.4, inactive_um=1.0)
+    for free in (False, True):
+        m = build_angle_model(prm, free=free, nseg=4)
+        q = np.zeros(m.nq)
+        run_angle(m, q, q.copy(), q.copy(), q.copy(), 0, 0, 3, 1e-4, np.array([1e-4]),
+                  np.empty((1, 5, 2)), np.zeros((4, 5)), np.zeros(1), accumulate=True)
+    _WARM = True
+
+
+def _integrate(model: AngleModel, options: SimOptions, *, frames, samples, window, t_end,
+               q0, progress: bool):
+    """Integrate one resolution; returns a dict of arrays and status."""
+    from flagella.simulation.run import _output_plan
+
+    prm = model.params
+    f0 = prm.beat_hz
+    spb = options.steps_per_beat
+    h = 1.0 / (f0 * spb)
+    n_total = int(round(t_end / h))
+    if n_total * h < t_end - 1e-12:
+        n_total += 1
+    t_all, kind, idx = _output_plan(frames, samples)
+    nn = model.nseg + 1
+    beads = np.full((len(frames), nn, 2), np.nan)
+    samp = np.full((len(samples), nn, 2), np.nan)
+    q = q0.copy()
+    qm1 = q.copy()
+    qm2 = q.copy()
+    qd = np.zeros_like(q)
+    x0 = np.empty((1, nn, 2))
+    A.nodes(q, model.a, model.nseg, model.nq - model.nseg, x0[0])
+    beads[0] = x0[0]
+    if samples[0] == 0.0:
+        samp[0] = x0[0]
+    nw0 = options.transient_beats * spb
+    nw1 = nw0 + int(round((window[1] - window[0]) * f0)) * spb
+    bounds = sorted({0, n_total, nw0, nw1, *range(0, n_total, spb)})
+    bounds = [b for b in bounds if b <= n_total]
+    acc = np.zeros((4, nn))
+    acc_head = np.zeros(1)
+    e0 = e1 = None
+    status, t_fail, nprev, pos = A.STATUS_OK, 0.0, 0, 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(t_end * f0, 3), unit="beat", file=sys.stderr,
+                   desc="simulate (converged)", leave=False)
+    for c in range(len(bounds) - 1):
+        i0, i1 = bounds[c], bounds[c + 1]
+        if i0 == nw0:
+            e0 = elastic_energy_angles(model, q)
+        inside = nw0 <= i0 and i1 <= nw1
+        c1 = i1 * h
+        hi = pos
+        while hi < len(t_all) and t_all[hi] <= c1 + 1e-12 * max(1.0, c1):
+            hi += 1
+        t_out = np.ascontiguousarray(t_all[pos:hi])
+        x_out = np.empty((hi - pos, nn, 2))
+        status, t_reached, nprev = run_angle(
+            model, q, qm1, qm2, qd, nprev, i0, i1 - i0, h, t_out, x_out, acc, acc_head,
+            accumulate=inside, order=ORDER, backend=options.backend)
+        good = t_out <= t_reached + 1e-12 if status != A.STATUS_OK else slice(None)
+        for kk, ii, xx in zip(kind[pos:hi][good], idx[pos:hi][good], x_out[good],
+                              strict=True):
+            (samp if kk else beads)[ii] = xx
+        pos = hi
+        if status != A.STATUS_OK:
+            t_fail = t_reached
+            break
+        if i1 == nw1:
+            e1 = elastic_energy_angles(model, q)
+        if bar is not None:
+            bar.update(round((i1 - i0) / spb, 6))
+    if bar is not None:
+        bar.close()
+    return dict(beads=beads, samp=samp, acc=acc, acc_head=float(acc_head[0]), e0=e0, e1=e1,
+                status=status, t_fail=t_fail, steps=n_total if status == A.STATUS_OK else 0,
+                q=q)
+
+
+def _observables(model: AngleModel, run: dict, *, samples, window, n_beats, options):
+    geo = build_model(model.params.replace(bond_um=model.delta), free=model.free)
+    acc = run["acc"].copy()
+    acc_tot = acc.copy()
+    acc_tot[0, 0] += run["acc_head"]
+    obs = compute_observables(
+        geo, samples_t=samples, samples_x=run["samp"],
+        samples_per_beat=options.samples_per_beat, acc=acc_tot, window=window,
+        n_beats=n_beats, energy_change=run["e1"] - run["e0"])
+    # node-lumped: the end nodes stand for half a segment; give profiles per length
+    dur = window[1] - window[0]
+    for name, row in (("p_dissipated", 0), ("p_dissipated_normal", 2),
+                      ("p_dissipated_tangential", 3)):
+        prof = acc[row] / dur / model.delta
+        prof[0] *= 2.0
+        prof[-1] *= 2.0
+        setattr(obs, name, prof)
+    return geo, obs
+
+
+def run_converged(params: FilamentParams, *, duration_s: float, fps: float, free: bool,
+                  options: SimOptions, progress: bool, initial_um, record_frames: bool):
+    """The converged model's run (see :func:`flagella.simulation.run.run_simulation`)."""
+    from flagella.simulation.run import SimulationResult, time_grids
+
+    nseg = n_segments_for(params, options)
+    check_resolution(nseg)
+    ramp = options.ramp_beats / params.beat_hz
+    model = build_angle_model(params, free=free, nseg=nseg, ramp_s=ramp)
+    frames, window, n_beats, samples = time_grids(params, options, duration_s, fps)
+    if not record_frames:
+        frames = frames[:1]
+    t_end = max(float(frames[-1]) if record_frames else window[1], window[1])
+    if initial_um is None:
+        q0 = np.zeros(model.nq)
+        if free:
+            q0[:2] = model.anchor
+    else:
+        x = np.array(initial_um, dtype=float)
+        if x.shape != (nseg + 1, 2) or not np.isfinite(x).all():
+            raise ParameterError(
+                f"initial_um must be finite with shape ({nseg + 1}, 2) (the nodes of "
+                f"{nseg} segments), got {np.shape(initial_um)}")
+        seg = np.linalg.norm(np.diff(x, axis=0), axis=1)
+        if np.abs(seg / model.delta - 1).max() > 1e-6:
+            raise ParameterError(
+                f"initial_um: the converged model is inextensible; node spacing must be "
+                f"L/N = {model.delta:.6g} µm, got {seg.min():.6g} … {seg.max():.6g}")
+        q0 = angles_from_nodes(model, x)
+    if options.backend == "numba":
+        _warm_up()
+    wall0 = time.perf_counter()
+    cpu0 = time.process_time()
+    run = _integrate(model, options, frames=frames, samples=samples, window=window,
+                     t_end=t_end, q0=q0, progress=progress)
+    wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0
+    geo = build_model(params.replace(bond_um=model.delta), free=free)
+    ok = run["status"] == A.STATUS_OK
+    res = SimulationResult(
+        params=params, options=options, free=free, model=geo, time_s=frames,
+        beads_um=run["beads"], fps=float(fps), wall_time_s=wall, n_steps=run["steps"],
+        simulated_beats=(t_end if ok else run["t_fail"]) * params.beat_hz)
+    res.extras["cpu_time_s"] = cpu
+    seen = run["beads"][np.isfinite(run["beads"]).all(axis=(1, 2))]
+    if len(seen):
+        from flagella.simulation.model import turning_angles
+
+        res.extras["max_turning_angle_rad"] = float(np.abs(turning_angles(seen)).max())
+    disc = {"mode": "converged", "n_segments": nseg, "segment_um": model.delta,
+            "steps_per_beat": options.steps_per_beat,
+            "rotation_rel_error_estimate": float("nan"),
+            "mean_curvature_rel_error_estimate": float("nan")}
+    res.extras["discretisation"] = disc
+    if not ok:
+        res.complete = False
+        res.error = (
+            f"simulation failed at t = {run['t_fail']:.6g} s (beat "
+            f"{run['t_fail'] * params.beat_hz:.2f}): non-finite state or a singular implicit "
+            f"system (converged model, {nseg} segments); refine the step "
+            f"(steps_per_beat={options.steps_per_beat})")
+        return res
+    _, res.observables = _observables(model, run, samples=samples, window=window,
+                                      n_beats=n_beats, options=options)
+    if options.error_estimate and nseg >= 8:
+        coarse = build_angle_model(params, free=free, nseg=nseg // 2, ramp_s=ramp)
+        q0c = np.zeros(coarse.nq)
+        if free:
+            q0c[:2] = coarse.anchor
+        if initial_um is None:
+            rc = _integrate(coarse, options, frames=frames[:1], samples=samples,
+                            window=window, t_end=window[1], q0=q0c, progress=False)
+            if rc["status"] == A.STATUS_OK:
+                _, oc = _observables(coarse, rc, samples=samples, window=window,
+                                     n_beats=n_beats, options=options)
+                fac = 1.0 / ((nseg / (nseg // 2)) ** CONVERGENCE_ORDER - 1.0)
+                o = res.observables
+                for key, attr in (("rotation_rel_error_estimate", "rotation_hz"),
+                                  ("mean_curvature_rel_error_estimate",
+                                   "mean_curvature_per_um")):
+                    fine, crs = getattr(o, attr), getattr(oc, attr)
+                    disc[key] = (float(abs(fine - crs) * fac / abs(fine)) if fine != 0
+                                 else float("nan"))
+                disc["companion_n_segments"] = nseg // 2
+                disc["companion_rotation_hz"] = oc.rotation_hz
+                disc["companion_mean_curvature_per_um"] = oc.mean_curvature_per_um
+    res.extras["cpu_time_s"] = time.process_time() - cpu0
+    return res
