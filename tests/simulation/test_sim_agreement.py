@@ -18,7 +18,7 @@ TWO_BEATS = int(round(2 / P.beat_hz * 500)) + 1  # frames at 500 fps
 
 @cache
 def run(integrator: str, mass_pg: float = 11.0, steps_per_beat: int = 200):
-    opts = SimOptions(integrator=integrator, steps_per_beat=steps_per_beat)
+    opts = SimOptions(discretisation="paper", integrator=integrator, steps_per_beat=steps_per_beat)
     if steps_per_beat > 200:
         opts = opts.replace(newton_tol_um=1e-8, newton_max=30)
     return simulate(P.replace(bead_mass_pg=mass_pg), duration_s=DURATION, options=opts)

@@ -45,7 +45,7 @@ def test_simulate_writes_every_output(tmp_path, capsys):
     p, o = load_config(out / "params.toml")
     assert p == FilamentParams(T2=0.13)
     power = pd.read_csv(out / "power.csv", comment="#")
-    assert power["P_g_fW_per_um"].sum() * (41 / 23) == pytest.approx(
+    assert power["P_g_fW_per_um"].sum() * s["bond_rest_um"] == pytest.approx(
         s["power_generated_fw"], rel=1e-6)
 
 
@@ -71,7 +71,8 @@ def test_free_swimming_and_reference_outputs(tmp_path):
         (["--set", "wavelength_over_length=0"], "wavelength_over_length"),
         (["--preset", "fig9"], "fig9"),
         (["--duration-s", "0.05"], "duration_s"),
-        (["--integrator", "reference", "--set", "max_step_s=1e-5"], "unstable"),
+        (["--discretisation", "paper", "--integrator", "reference", "--set",
+          "max_step_s=1e-5"], "unstable"),
     ],
 )
 def test_bad_parameters_exit_2_with_a_message(tmp_path, capsys, argv, text):
@@ -90,7 +91,8 @@ def test_unknown_config_key_exits_2(tmp_path, capsys):
 def test_blow_up_is_reported_and_partial_output_kept(tmp_path, capsys):
     out = tmp_path / "boom"
     rc = main(["simulate", "--out", str(out), "--duration-s", "0.5", "--no-progress",
-               "--no-figures", "--set", "bond_stiffness=0.02", "--set", "T1=3"])
+               "--no-figures", "--discretisation", "paper", "--set", "bond_stiffness=0.02",
+               "--set", "T1=3"])
     assert rc == 2
     err = capsys.readouterr().err
     assert "blew up at t =" in err and "complete: false" in err

@@ -155,7 +155,8 @@ def test_verlet_converges_at_order_two_to_the_exact_linear_solution():
 
 def test_bdf2_self_convergence_on_the_nonlinear_beat():
     """Differences between successive halvings of the step fall by ~4 (order 2)."""
-    opts = SimOptions(transient_beats=1, ramp_beats=1.0, newton_tol_um=1e-9, newton_max=30)
+    opts = SimOptions(discretisation="paper", transient_beats=1, ramp_beats=1.0,
+                      newton_tol_um=1e-9, newton_max=30)
     tips = []
     for spb in (100, 200, 400, 800):
         r = simulate(PARAMS.replace(T1=0.65, T2=0.13), duration_s=2 / 30, fps=300,

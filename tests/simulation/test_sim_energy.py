@@ -16,7 +16,8 @@ P = FilamentParams(T2=0.3 * 0.65)  # Fig. 4b: a strong second harmonic
 @cache
 def run(integrator="fast", steps_per_beat=200, free=False):
     return simulate(P, duration_s=0.4, free=free,
-                    options=SimOptions(integrator=integrator, steps_per_beat=steps_per_beat))
+                    options=SimOptions(discretisation="paper", integrator=integrator,
+                                       steps_per_beat=steps_per_beat))
 
 
 def test_fast_integrator_power_balance_within_two_percent_and_converging():

@@ -8,16 +8,17 @@ from functools import cache
 import numpy as np
 import pytest
 
-from flagella.simulation.params import FilamentParams
+from flagella.simulation.params import FilamentParams, SimOptions
 from flagella.simulation.run import simulate
 
 P = FilamentParams()
+PAPER = SimOptions(discretisation="paper")  # these tests are of the bead model
 
 
 @cache
 def swim(T2: float = P.T2, psi: float = P.psi, duration: float = 0.6, psi_rate: float = 0.0):
     return simulate(P.replace(T2=T2, psi=psi, psi_rate=psi_rate), duration_s=duration,
-                    free=True).observables
+                    free=True, options=PAPER).observables
 
 
 def test_free_swimmer_swims_on_a_circle_consistent_with_its_turning_rate():
@@ -40,7 +41,7 @@ def test_pure_first_harmonic_swims_straight():
 
 def test_mirrored_and_phase_flipped_beats_curve_the_other_way():
     o = swim()
-    om = simulate(P.mirrored(), duration_s=0.6, free=True).observables
+    om = simulate(P.mirrored(), duration_s=0.6, free=True, options=PAPER).observables
     assert om.path_curvature_per_um == pytest.approx(-o.path_curvature_per_um, rel=1e-8)
     assert om.speed_um_per_s == pytest.approx(o.speed_um_per_s, rel=1e-10)
     # ψ → ψ + π is the mirror image half a beat later
@@ -56,7 +57,7 @@ def test_a_drifting_phase_steers_the_cell():
     a = np.column_stack([np.ones(8), np.sin(psis), np.cos(psis)])
     c_const, *_ = np.linalg.lstsq(a, k_const, rcond=None)
     rate = 2 * np.pi / 3.0
-    r = simulate(P.replace(psi=0.0, psi_rate=rate), duration_s=3.2, free=True)
+    r = simulate(P.replace(psi=0.0, psi_rate=rate), duration_s=3.2, free=True, options=PAPER)
     o = r.observables
     d = np.diff(o.path_um, axis=0)
     turn = np.diff(np.unwrap(np.arctan2(d[:, 1], d[:, 0]))) / np.linalg.norm(d[1:], axis=1)

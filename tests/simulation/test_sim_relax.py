@@ -19,7 +19,7 @@ def test_overdamped_relaxation_is_monotone_and_ends_straight():
     x0 = arc_state(model, C0)
     # slowest bending mode of a pinned-free filament: τ = ξ⊥ L⁴ / (κ 3.927⁴) ≈ 8 ms
     r = simulate(PASSIVE, duration_s=0.2, fps=2000, initial_um=x0,
-                 options=SimOptions(transient_beats=1, ramp_beats=0.0))
+                 options=SimOptions(discretisation="paper", transient_beats=1, ramp_beats=0.0))
     e = np.array([elastic_energy(model, x) for x in r.beads_um])
     assert e[0] > 0
     # strictly falling until it reaches the round-off floor

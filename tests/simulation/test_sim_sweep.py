@@ -30,7 +30,7 @@ def test_sweep_grids():
 
 def test_a_failed_point_is_a_row_not_a_crash():
     row = run_point({"T1": 1.38, "kappa": 2.3, "beat_hz": 28.0, "T2": 0.3 * 1.38,
-                     "wavelength_over_length": 0.6}, 5, {})
+                     "wavelength_over_length": 0.6}, 5, {"discretisation": "paper"})
     assert row["complete"] is False and "folds the chain" in row["error"]
     assert np.isnan(row["rotation_hz"])
 

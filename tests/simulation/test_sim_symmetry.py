@@ -12,16 +12,17 @@ from flagella.simulation.params import FilamentParams, SimOptions
 from flagella.simulation.run import simulate
 
 P = FilamentParams()
+PAPER = SimOptions(discretisation="paper")  # these tests are of the bead model
 
 
 @cache
 def obs(T2: float, psi: float, duration: float = 0.4):
-    return simulate(P.replace(T2=T2, psi=psi), duration_s=duration).observables
+    return simulate(P.replace(T2=T2, psi=psi), duration_s=duration, options=PAPER).observables
 
 
 def test_mirrored_beat_is_the_mirror_image_and_turns_the_other_way():
-    a = simulate(P, duration_s=0.2)
-    b = simulate(P.mirrored(), duration_s=0.2)
+    a = simulate(P, duration_s=0.2, options=PAPER)
+    b = simulate(P.mirrored(), duration_s=0.2, options=PAPER)
     np.testing.assert_allclose(b.beads_um[..., 0], a.beads_um[..., 0], atol=1e-9)
     np.testing.assert_allclose(b.beads_um[..., 1], -a.beads_um[..., 1], atol=1e-9)
     oa, ob = a.observables, b.observables
@@ -63,7 +64,7 @@ def test_pure_first_harmonic_does_not_turn_the_cell():
     p0 = P.replace(T2=0.0)
     fps = 600.0  # half a period (1/60 s) is 10 frames
     for tol, bound in ((1e-5, 1e-7), (1e-8, 1e-13)):
-        opts = SimOptions(transient_beats=20, newton_tol_um=tol)
+        opts = SimOptions(discretisation="paper", transient_beats=20, newton_tol_um=tol)
         a = simulate(p0, duration_s=2.0, fps=fps, options=opts)
         k = int(round(40.5 / P.beat_hz * fps))
         mirror = a.beads_um[k] * np.array([1.0, -1.0])
@@ -72,6 +73,6 @@ def test_pure_first_harmonic_does_not_turn_the_cell():
         wa, wb = a.observables.rotation_hz, b.observables.rotation_hz
         assert abs(wa) < bound and abs(wb) < bound, (tol, wa, wb)
     # the same with the inertial reference integrator (no Newton iteration at all)
-    ref = simulate(p0, duration_s=1.0, options=SimOptions(integrator="reference",
-                                                          transient_beats=20))
+    ref = simulate(p0, duration_s=1.0, options=PAPER.replace(integrator="reference",
+                                                            transient_beats=20))
     assert abs(ref.observables.rotation_hz) < 1e-12

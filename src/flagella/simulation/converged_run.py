@@ -195,7 +195,7 @@ def run_converged(params: FilamentParams, *, duration_s: float, fps: float, free
 
         res.extras["max_turning_angle_rad"] = float(np.abs(turning_angles(seen)).max())
     disc = {"mode": "converged", "n_segments": nseg, "segment_um": model.delta,
-            "steps_per_beat": options.steps_per_beat,
+            "steps_per_beat": options.steps_per_beat, "stepper": f"sbdf{ORDER}",
             "rotation_rel_error_estimate": float("nan"),
             "mean_curvature_rel_error_estimate": float("nan")}
     res.extras["discretisation"] = disc

@@ -107,8 +107,7 @@ class SimulationResult:
             "complete": self.complete,
             "error": self.error,
             "discretisation": self.discretisation_info(),
-            "integrator": (self.options.integrator
-                           if self.options.discretisation == "paper" else "sbdf2"),
+            "integrator": self.options.integrator,
             "backend": self.options.backend,
             "free": self.free,
             "wall_time_s": self.wall_time_s,

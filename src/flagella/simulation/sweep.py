@@ -132,16 +132,31 @@ def run_point(params: dict[str, float], beats: int, options: dict[str, Any]) -> 
     res = run_simulation(prm, duration_s=beats / prm.beat_hz, fps=prm.beat_hz,
                          options=opts, record_frames=False)
     row: dict[str, Any] = {"complete": res.complete, "error": res.error or ""}
-    row.update({k: float(v) for k, v in prm.to_dict().items()})
+    row.update({k: (float(v) if v is not None else math.nan)
+                for k, v in prm.to_dict().items()})
     row["T_star"] = prm.torque_ratio
     obs = res.observables.scalars() if res.observables is not None else {}
     for k in ("rotation_hz", "mean_curvature_per_um", "beat_frequency_hz",
               "power_generated_fw", "power_dissipated_fw", "energy_balance_rel"):
         row[k] = float(obs.get(k, math.nan))
     row["max_turning_angle_rad"] = res.extras.get("max_turning_angle_rad", math.nan)
+    disc = res.discretisation_info()
+    row["discretisation"] = disc["mode"]
+    row["n_segments"] = disc["n_segments"]
+    for k in ("rotation_rel_error_estimate", "mean_curvature_rel_error_estimate"):
+        row[k] = math.nan if disc.get(k) is None else float(disc[k])
     row["beats"] = beats
     row["wall_time_s"] = time.perf_counter() - t0
     return row
+
+
+_ROW_KEYS = ("complete", "error", "rotation_hz", "mean_curvature_per_um")
+
+
+def _is_row(row: Any) -> bool:
+    """A stored point file holds a finished row (a dict with the row's keys), not ``{}`` or
+    ``[1, 2]`` left by a damaged write."""
+    return isinstance(row, dict) and all(k in row for k in _ROW_KEYS)
 
 
 def _run_batch(batch: list[tuple[str, dict, int, dict]]) -> list[tuple[str, dict]]:
@@ -210,10 +225,12 @@ def run_sweep(
         f = pdir / f"{pid}.json"
         if f.exists():
             try:
-                rows[pid] = json.loads(f.read_text(encoding="utf-8"))
+                row = json.loads(f.read_text(encoding="utf-8"))
+            except (json.JSONDecodeError, UnicodeDecodeError, OSError):
+                row = None  # a damaged file: recompute the point
+            if _is_row(row):
+                rows[pid] = row
                 continue
-            except (json.JSONDecodeError, UnicodeDecodeError):
-                pass  # a damaged file: recompute the point
         todo.append((pid, prm, beats, opt_dict))
     t0 = time.perf_counter()
     write_json(out / "sweep.json", {"name": name, "status": "running", "n_points": len(jobs),
