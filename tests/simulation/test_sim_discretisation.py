@@ -89,3 +89,13 @@ def test_optional_parameters_validate():
         FilamentParams(second_harmonic_wavelength_um=-1.0)
     with pytest.raises(ParameterError, match="head_drag_nNs_per_um"):
         FilamentParams(head_drag_nNs_per_um=-1.0)
+
+
+def test_second_harmonic_wavelength_in_the_paper_mode():
+    a = simulate(P, duration_s=0.2, options=PAPER)
+    b = simulate(P.replace(second_harmonic_wavelength_um=P.wavelength_um), duration_s=0.2,
+                 options=PAPER)
+    assert (a.beads_um == b.beads_um).all()
+    c = simulate(P.replace(second_harmonic_wavelength_um=0.5 * P.wavelength_um),
+                 duration_s=0.2, options=PAPER)
+    assert abs(c.observables.rotation_hz - a.observables.rotation_hz) > 1e-3

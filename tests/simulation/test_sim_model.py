@@ -100,8 +100,8 @@ def test_compiled_forces_match_numpy():
     n = model.n
     R, il2, T, F = np.empty((n - 1, 2)), np.empty(n - 1), np.empty(n), np.empty((n, 2))
     for t in (0.005, 0.05):  # inside and after the ramp
-        smax = K.eval_forces(x, t, model.p, model.t1, model.t2, model.sin_ks, model.cos_ks,
-                             R, il2, T, F)
+        smax = K.eval_forces(x, t, model.p, model.t1, model.t2, model.sin_table,
+                             model.cos_table, R, il2, T, F)
         f, Tn, s = forces(model, x, t)
         np.testing.assert_allclose(F, f, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(T, Tn, rtol=1e-12, atol=1e-15)

@@ -30,7 +30,10 @@ STATUS_NEWTON = 3
 @njit(cache=True)
 def eval_forces(x, t, p, t1, t2, sks, cks, R, il2, T, F):
     """Non-drag forces ``F`` (N, 2) at ``x``, ``t``; fills bonds ``R``, 1/|R|² ``il2`` and the
-    joint torques ``T``. Returns the largest bond strain (NaN propagates)."""
+    joint torques ``T``. Returns the largest bond strain (NaN propagates).
+
+    ``sks``, ``cks`` (2, N): sin/cos of k s (row 0, first harmonic) and k2 s (row 1, second).
+    """
     n = x.shape[0]
     k = p[P_KBOND]
     b0 = p[P_B0]
@@ -82,7 +85,8 @@ def eval_forces(x, t, p, t1, t2, sks, cks, R, il2, T, F):
         F[j, 1] += 2.0 * c * dy
         F[j - 1, 0] -= c * dx
         F[j - 1, 1] -= c * dy
-        Tj = t1[j] * (sks[j] * c1 - cks[j] * s1) + t2[j] * (sks[j] * c2 - cks[j] * s2)
+        Tj = (t1[j] * (sks[0, j] * c1 - cks[0, j] * s1)
+              + t2[j] * (sks[1, j] * c2 - cks[1, j] * s2))
         T[j] = Tj
         gx = -R[j, 1] * il2[j]
         gy = R[j, 0] * il2[j]

@@ -286,8 +286,8 @@ def run_fast(
         else:
             st, t, idx, npv = K.bdf2_run(
                 x, history.xm1, history.xm2, history.nprev, i0, nsteps, h, model.p,
-                model.zeta_par, model.zeta_perp, model.t1, model.t2, model.sin_ks,
-                model.cos_ks, model.h_const, t_out, x_out, acc, accumulate, max_strain,
+                model.zeta_par, model.zeta_perp, model.t1, model.t2, model.sin_table,
+                model.cos_table, model.h_const, t_out, x_out, acc, accumulate, max_strain,
                 newton_tol_um, newton_max, stats,
             )
         history.nprev = int(npv)
@@ -297,6 +297,7 @@ def run_fast(
                                max_strain)
     st, t, idx = K.ros2_run(
         x, i0, nsteps, h, model.p, model.zeta_par, model.zeta_perp, model.t1, model.t2,
-        model.sin_ks, model.cos_ks, model.h_const, t_out, x_out, acc, accumulate, max_strain,
+        model.sin_table, model.cos_table, model.h_const, t_out, x_out, acc, accumulate,
+        max_strain,
     )
     return int(st), float(t), int(idx)

@@ -13,7 +13,8 @@ Forces (all in nN)
 * Bonds: ``U = k/2 Σ (|R_j| − b)²``.
 * Bending (Supplementary Notes): ``U_b = κ/(2 b³) Σ_j (R_j − R_{j−1})²``, i.e. κ/(2b) Σ θ² for
   small angles, the discrete κ/2 ∫ C² ds. Quadratic in the positions (constant Hessian).
-* Active bending torques (eq. 5): ``T_j(t) = T1 sin(k s_j − ω0 t) + T2 sin(k s_j − 2ω0 t + ψ)``
+* Active bending torques (eq. 5): ``T_j(t) = T1 sin(k s_j − ω0 t) + T2 sin(k2 s_j − 2ω0 t + ψ)``
+  (k2 = k unless ``second_harmonic_wavelength_um`` is set)
   at every joint beyond ``inactive_um`` (zero on the head/midpiece; the joint that straddles
   the boundary gets the active fraction of its bond-length interval). Joint j applies the
   moment ``T_j`` to bond j and ``−T_j`` to bond j−1: on each bond a couple of forces ±T_j/|R|
@@ -86,6 +87,9 @@ class Model:
         inactive part).
     sin_ks, cos_ks : ndarray, shape (N,)
         sin(k s_i), cos(k s_i).
+    sin_k2s, cos_k2s : ndarray, shape (N,)
+        sin(k2 s_i), cos(k2 s_i) of the second harmonic (the same as sin_ks, cos_ks unless
+        ``second_harmonic_wavelength_um`` is set).
     p : ndarray, shape (N_P,)
         Packed scalars (see the ``P_*`` indices): bond stiffness, b0, κ/b0³, tether stiffness
         (0 when free), anchor x, y, ω0 (rad/s), ψ, ψ rate (rad/s), bead mass (nN·s²/µm),
@@ -110,6 +114,18 @@ class Model:
     p: np.ndarray
     h_const: np.ndarray
     anchor: np.ndarray
+    sin_k2s: np.ndarray | None = None
+    cos_k2s: np.ndarray | None = None
+
+    @property
+    def sin_table(self) -> np.ndarray:
+        """(2, N): sin(k s) and sin(k2 s), as the compiled kernels take them."""
+        return np.stack([self.sin_ks, self.sin_ks if self.sin_k2s is None else self.sin_k2s])
+
+    @property
+    def cos_table(self) -> np.ndarray:
+        """(2, N): cos(k s) and cos(k2 s)."""
+        return np.stack([self.cos_ks, self.cos_ks if self.cos_k2s is None else self.cos_k2s])
 
     @property
     def omega(self) -> float:
@@ -182,10 +198,13 @@ def build_model(
     p[P_MASS] = params.bead_mass
     p[P_RAMP] = ramp_s
     h_const = _constant_hessian(n, p[P_CBEND], p[P_KT])
+    lam2 = params.second_harmonic_wavelength_um
+    k2 = k if lam2 is None else 2 * np.pi / lam2
     return Model(
         params=params, free=free, n=n, b0=b0, s_um=s, zeta_par=zpar, zeta_perp=zperp,
         t1=t1, t2=t2, sin_ks=np.sin(k * s), cos_ks=np.cos(k * s), p=p, h_const=h_const,
         anchor=np.asarray(anchor_um, dtype=float),
+        sin_k2s=np.sin(k2 * s), cos_k2s=np.cos(k2 * s),
     )
 
 
@@ -212,13 +231,13 @@ def torques(model: Model, t: float) -> np.ndarray:
     """Active torque at every bead (joint) at time ``t`` (s), eq. 5; shape (N,), nN·µm."""
     w = model.p[P_OMEGA]
     psi = model.p[P_PSI] + model.p[P_PSIRATE] * t
-    ks_sin, ks_cos = model.sin_ks, model.cos_ks
+    ks_sin, ks_cos = model.sin_table, model.cos_table
     # sin(ks − a) = sin ks cos a − cos ks sin a
     a1, a2 = w * t, 2 * w * t - psi
     ramp = model.p[P_RAMP]
     fac = 0.5 * (1.0 - np.cos(np.pi * t / ramp)) if t < ramp else 1.0
-    return fac * (model.t1 * (ks_sin * np.cos(a1) - ks_cos * np.sin(a1))
-                  + model.t2 * (ks_sin * np.cos(a2) - ks_cos * np.sin(a2)))
+    return fac * (model.t1 * (ks_sin[0] * np.cos(a1) - ks_cos[0] * np.sin(a1))
+                  + model.t2 * (ks_sin[1] * np.cos(a2) - ks_cos[1] * np.sin(a2)))
 
 
 def _perp(r: np.ndarray) -> np.ndarray:

@@ -130,7 +130,7 @@ def run_reference(
                              acc, accumulate, max_strain)
     st, t, nst = K.vv_run(
         x, v, t0, t_end, h_max, displacement_tol_um, model.p, model.zeta_par, model.zeta_perp,
-        model.t1, model.t2, model.sin_ks, model.cos_ks, t_out, x_out, acc, accumulate,
+        model.t1, model.t2, model.sin_table, model.cos_table, t_out, x_out, acc, accumulate,
         max_strain,
     )
     return int(st), float(t), int(nst)
