@@ -114,6 +114,150 @@ def dissipation_matrix(q, a, nseg, off, M, nx, ny, u):
 
 
 @njit(cache=True)
+def segment_frames(q, a, nseg, off, nx, ny):
+    """Segment normals n_i = (−sin θ_i, cos θ_i) of state ``q``."""
+    for k in range(nseg):
+        th = q[off + k]
+        nx[k] = -math.sin(th)
+        ny[k] = math.cos(th)
+
+
+@njit(cache=True)
+def apply_dissipation(y, a, nseg, off, nx, ny, out):
+    """``out = M y`` in O(N) (M the dissipation matrix of the frames ``nx, ny``).
+
+    With the node rates V_0 (free: y[0:2]; tethered: 0), V_{i+1} = V_i + Δ n_i y_i, segment
+    i dissipates Q_i = Δ VᵢᵀΞᵢVᵢ + ξ⊥Δ² yᵢ nᵢ·Vᵢ + ξ⊥Δ³yᵢ²/3 and (My)_k = ½ ∂ΣQ/∂y_k.
+    """
+    d = a[A_DELTA]
+    xp = a[A_XIPAR]
+    xn = a[A_XIPERP]
+    dz = xp - xn
+    vx = y[0] if off == 2 else 0.0
+    vy = y[1] if off == 2 else 0.0
+    # forward: node rates; store ½ ∂Q_i/∂V_i = ΔΞV + ½ξ⊥Δ² y n in out-of-band arrays via out
+    fxs = np.empty(nseg)
+    fys = np.empty(nseg)
+    for i in range(nseg):
+        w = y[off + i]
+        tx = ny[i]
+        ty = -nx[i]
+        vt = tx * vx + ty * vy
+        vn = nx[i] * vx + ny[i] * vy
+        # Ξ V = ξ⊥ V + (ξ∥ − ξ⊥)(t·V) t
+        fxs[i] = d * (xn * vx + dz * vt * tx) + 0.5 * xn * d * d * w * nx[i]
+        fys[i] = d * (xn * vy + dz * vt * ty) + 0.5 * xn * d * d * w * ny[i]
+        out[off + i] = 0.5 * xn * d * d * vn + xn * d * d * d * w / 3.0
+        vx += d * w * nx[i]
+        vy += d * w * ny[i]
+    sx = 0.0
+    sy = 0.0
+    for i in range(nseg - 1, -1, -1):
+        out[off + i] += d * (nx[i] * sx + ny[i] * sy)
+        sx += fxs[i]
+        sy += fys[i]
+    if off == 2:
+        out[0] = sx + a[A_HEAD] * y[0]
+        out[1] = sy + a[A_HEAD] * y[1]
+
+
+@njit(cache=True)
+def riccati_solve(alpha, hk, r, a, nseg, off, nx, ny, x, Hs):
+    """Solve (αM + hk·K) x = r in O(N) by eliminating the segments from the tip inwards.
+
+    The system is the minimum of ½ Σ α Q_i + ½ hk Σ (x_i − x_{i−1})² + ½ α ζ_h |V_0|² − rᵀx;
+    the cost of segments i … N−1 is a quadratic in (V_i, x_{i−1}) (3×3 ``P``), passed
+    inwards; ``Hs`` (nseg, 5) keeps each segment's elimination for the outward pass.
+    Returns False if a pivot is not positive.
+    """
+    d = a[A_DELTA]
+    xp = a[A_XIPAR]
+    xn = a[A_XIPERP]
+    dz = xp - xn
+    # P (sym 3x3: VV (xx, xy, yy), Vu (x, y), uu) and p (3)
+    pxx = 0.0
+    pxy = 0.0
+    pyy = 0.0
+    pxu = 0.0
+    pyu = 0.0
+    puu = 0.0
+    qx = 0.0
+    qy = 0.0
+    qu = 0.0
+    for i in range(nseg - 1, -1, -1):
+        ex = d * nx[i]
+        ey = d * ny[i]
+        tx = ny[i]
+        ty = -nx[i]
+        # H over (Vx, Vy, u, w); start with E^T P E, E: V' = V + e w, u' = w
+        hxx = pxx
+        hxy = pxy
+        hyy = pyy
+        hxw = pxx * ex + pxy * ey + pxu
+        hyw = pxy * ex + pyy * ey + pyu
+        hww = (ex * (pxx * ex + pxy * ey) + ey * (pxy * ex + pyy * ey)
+               + 2.0 * (pxu * ex + pyu * ey) + puu)
+        hxu = 0.0
+        hyu = 0.0
+        huu = 0.0
+        huw = 0.0
+        bx = qx
+        by = qy
+        bu = 0.0
+        bw = qx * ex + qy * ey + qu + r[off + i]
+        # segment dissipation ½α Q_i
+        ad = alpha * d
+        hxx += ad * (xn + dz * tx * tx)
+        hxy += ad * dz * tx * ty
+        hyy += ad * (xn + dz * ty * ty)
+        hxw += 0.5 * alpha * xn * d * d * nx[i]
+        hyw += 0.5 * alpha * xn * d * d * ny[i]
+        hww += alpha * xn * d * d * d / 3.0
+        if i > 0:
+            huu += hk
+            hww += hk
+            huw -= hk
+        if not hww > 0.0:
+            return False
+        inv = 1.0 / hww
+        Hs[i, 0] = hww
+        Hs[i, 1] = hxw
+        Hs[i, 2] = hyw
+        Hs[i, 3] = huw
+        Hs[i, 4] = bw
+        pxx = hxx - hxw * hxw * inv
+        pxy = hxy - hxw * hyw * inv
+        pyy = hyy - hyw * hyw * inv
+        pxu = hxu - hxw * huw * inv
+        pyu = hyu - hyw * huw * inv
+        puu = huu - huw * huw * inv
+        qx = bx - hxw * bw * inv
+        qy = by - hyw * bw * inv
+        qu = bu - huw * bw * inv
+    vx = 0.0
+    vy = 0.0
+    if off == 2:
+        hh = alpha * a[A_HEAD]
+        axx = pxx + hh
+        ayy = pyy + hh
+        det = axx * ayy - pxy * pxy
+        if not det > 0.0:
+            return False
+        vx = (ayy * (qx + r[0]) - pxy * (qy + r[1])) / det
+        vy = (axx * (qy + r[1]) - pxy * (qx + r[0])) / det
+        x[0] = vx
+        x[1] = vy
+    u = 0.0
+    for i in range(nseg):
+        w = (Hs[i, 4] - Hs[i, 1] * vx - Hs[i, 2] * vy - Hs[i, 3] * u) / Hs[i, 0]
+        x[off + i] = w
+        vx += d * nx[i] * w
+        vy += d * ny[i] * w
+        u = w
+    return True
+
+
+@njit(cache=True)
 def cholesky_solve(W, b):
     """Solve W x = b in place (b ← x) for symmetric positive-definite W (overwritten)."""
     n = W.shape[0]
@@ -200,19 +344,23 @@ def accumulate_power(q, qd, m, a, nseg, off, w, acc, acc_head):
 
 @njit(cache=True)
 def angle_run(q, qm1, qm2, qd, nprev, order, i0, nsteps, h, a, nseg, s1, c1, s2, c2,
-              t_out, x_out, acc, acc_head, accumulate):
+              t_out, x_out, acc, acc_head, accumulate, dense):
     """Advance ``q`` (history ``qm1``, ``qm2``, velocity ``qd``) by ``nsteps`` SBDF steps.
 
     ``order`` 2 or 3 (SBDF2 / SBDF3; the first steps of a run use the lower orders while the
     history fills, ``nprev`` = states in it). Output states at ``t_out`` (sorted, inside the
     steps) go to ``x_out`` (K, nseg+1, 2) as node positions of the cubic Hermite interpolant
-    of q. Returns (status, t, nprev).
+    of q. ``dense``: assemble M and solve by Cholesky (O(N³), the check) instead of the O(N)
+    elimination. Returns (status, t, nprev).
     """
     nq = q.shape[0]
     off = nq - nseg
     kb = a[A_KAPPA] / a[A_DELTA]
-    M = np.zeros((nq, nq))
-    W = np.zeros((nq, nq))
+    nd = nq if dense else 1
+    M = np.zeros((nd, nd))
+    W = np.zeros((nd, nd))
+    r0 = np.zeros(nq)
+    Hs = np.zeros((nseg, 5))
     rhs = np.zeros(nq)
     qs = np.zeros(nq)
     qb = np.zeros(nq)
@@ -248,24 +396,32 @@ def angle_run(q, qm1, qm2, qd, nprev, order, i0, nsteps, h, a, nseg, s1, c1, s2,
             for i in range(nq):
                 qs[i] = 3.0 * q[i] - 3.0 * qm1[i] + qm2[i]
                 qb[i] = 3.0 * q[i] - 1.5 * qm1[i] + qm2[i] / 3.0
-        dissipation_matrix(qs, a, nseg, off, M, nx, ny, u)
         moments(tn, a, s1, c1, s2, c2, m)
-        for i in range(nq):
-            sacc = 0.0
-            for j in range(nq):
-                sacc += M[i, j] * qb[j]
-                W[i, j] = alpha * M[i, j]
-            rhs[i] = sacc
-        for i in range(nseg):
-            rhs[off + i] += h * (m[i] - m[i + 1])
-            if i > 0:
-                W[off + i, off + i] += h * kb
-                W[off + i, off + i - 1] -= h * kb
-            if i < nseg - 1:
-                W[off + i, off + i] += h * kb
-                W[off + i, off + i + 1] -= h * kb
-        if not cholesky_solve(W, rhs):
-            return STATUS_NAN, t, nprev
+        if dense:
+            dissipation_matrix(qs, a, nseg, off, M, nx, ny, u)
+            for i in range(nq):
+                sacc = 0.0
+                for j in range(nq):
+                    sacc += M[i, j] * qb[j]
+                    W[i, j] = alpha * M[i, j]
+                rhs[i] = sacc
+            for i in range(nseg):
+                rhs[off + i] += h * (m[i] - m[i + 1])
+                if i > 0:
+                    W[off + i, off + i] += h * kb
+                    W[off + i, off + i - 1] -= h * kb
+                if i < nseg - 1:
+                    W[off + i, off + i] += h * kb
+                    W[off + i, off + i + 1] -= h * kb
+            if not cholesky_solve(W, rhs):
+                return STATUS_NAN, t, nprev
+        else:
+            segment_frames(qs, a, nseg, off, nx, ny)
+            apply_dissipation(qb, a, nseg, off, nx, ny, r0)
+            for i in range(nseg):
+                r0[off + i] += h * (m[i] - m[i + 1])
+            if not riccati_solve(alpha, h * kb, r0, a, nseg, off, nx, ny, rhs, Hs):
+                return STATUS_NAN, t, nprev
         for i in range(nq):
             if not math.isfinite(rhs[i]):
                 return STATUS_NAN, t, nprev

@@ -169,15 +169,18 @@ def elastic_energy_angles(model: AngleModel, q: np.ndarray) -> float:
 
 def run_angle(model: AngleModel, q, qm1, qm2, qd, nprev: int, i0: int, nsteps: int,
               h: float, t_out, x_out, acc, acc_head, *, accumulate: bool, order: int = 3,
-              backend: str = "numba"):
+              backend: str = "numba", dense: bool = False):
     """Advance the state by ``nsteps`` steps of ``h`` s (see ``_angle_kernels.angle_run``).
 
-    ``backend="numpy"`` runs the same algorithm as plain (uncompiled) Python.
+    ``backend="numpy"`` runs the same algorithm as plain (uncompiled) Python; ``dense``
+    solves each step by assembling M and a Cholesky factorisation (O(N³)) instead of the
+    O(N) elimination along the chain (the two agree to rounding; a test checks it).
     Returns (status, t, nprev).
     """
     fn = A.angle_run if backend == "numba" else A.angle_run.py_func
     st, t, npv = fn(q, qm1, qm2, qd, nprev, order, i0, nsteps, h, model.a, model.nseg, model.s1,
-                    model.c1, model.s2, model.c2, t_out, x_out, acc, acc_head, accumulate)
+                    model.c1, model.s2, model.c2, t_out, x_out, acc, acc_head, accumulate,
+                    dense)
     return int(st), float(t), int(npv)
 
 
