@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from sim_linear_theory import PINNED_FREE_BETA_L, linear_response
 
-from flagella.simulation.converged import build_angle_model, head_drag
+from flagella.simulation.converged import build_angle_model, head_drag, run_angle
 from flagella.simulation.params import FilamentParams, SimOptions
 from flagella.simulation.run import simulate
 
@@ -81,9 +81,25 @@ def test_passive_arc_relaxes_at_the_slowest_pinned_free_rate():
 
 
 def test_energy_balance_closes_at_the_order_of_the_step():
-    b200, b400 = fig4a(40, 200).energy_balance_rel, fig4a(40, 400).energy_balance_rel
-    assert abs(b200) < 5e-4  # measured −2.9e-4
-    assert 5 < abs(b200 / b400) < 12  # order 3: measured 8.1
+    b100, b200 = fig4a(40, 100).energy_balance_rel, fig4a(40, 200).energy_balance_rel
+    assert abs(b100) < 1e-4  # measured 2.4e-5
+    assert 6 < abs(b100 / b200) < 30  # SBDF4 velocities, trapezoid in time: measured 9.4
+
+
+def test_the_order_n_step_is_the_dense_solve():
+    """The O(N) elimination along the chain and a dense Cholesky solve give the same run."""
+    for free in (False, True):
+        m = build_angle_model(P, free=free, nseg=30, ramp_s=1 / 30)
+        out = []
+        for dense in (True, False):
+            q = 0.01 * np.arange(m.nq, dtype=float)
+            hist = [q.copy() for _ in range(3)]
+            x_out = np.empty((1, 31, 2))
+            st = run_angle(m, q, *hist, np.zeros(m.nq), 0, 0, 300, 1 / 6000, np.array([0.05]),
+                           x_out, np.zeros((4, 31)), np.zeros(1), accumulate=True, dense=dense)
+            assert st[0] == 0
+            out.append(q)
+        np.testing.assert_allclose(out[1], out[0], rtol=0, atol=1e-12)
 
 
 def test_rotation_converges_at_order_two_in_the_resolution():

@@ -64,8 +64,8 @@ def test_paper_mode_from_toml_and_set(tmp_path):
 def test_default_is_the_converged_model_and_says_so():
     r = simulate(P, duration_s=0.2, options=SimOptions(error_estimate=False))
     d = r.summary()["discretisation"]
-    assert d["mode"] == "converged" and d["n_segments"] == 82
-    assert r.model.n == 83
+    assert d["mode"] == "converged" and d["n_segments"] == 98
+    assert r.model.n == 99
 
 
 def test_bond_um_sets_the_converged_resolution():

@@ -343,11 +343,11 @@ def accumulate_power(q, qd, m, a, nseg, off, w, acc, acc_head):
 
 
 @njit(cache=True)
-def angle_run(q, qm1, qm2, qd, nprev, order, i0, nsteps, h, a, nseg, s1, c1, s2, c2,
+def angle_run(q, qm1, qm2, qm3, qd, nprev, order, i0, nsteps, h, a, nseg, s1, c1, s2, c2,
               t_out, x_out, acc, acc_head, accumulate, dense):
-    """Advance ``q`` (history ``qm1``, ``qm2``, velocity ``qd``) by ``nsteps`` SBDF steps.
+    """Advance ``q`` (history ``qm1..3``, velocity ``qd``) by ``nsteps`` SBDF steps.
 
-    ``order`` 2 or 3 (SBDF2 / SBDF3; the first steps of a run use the lower orders while the
+    ``order`` 2, 3 or 4 (SBDF2 … SBDF4; the first steps of a run use the lower orders while the
     history fills, ``nprev`` = states in it). Output states at ``t_out`` (sorted, inside the
     steps) go to ``x_out`` (K, nseg+1, 2) as node positions of the cubic Hermite interpolant
     of q. ``dense``: assemble M and solve by Cholesky (O(N³), the check) instead of the O(N)
@@ -391,11 +391,16 @@ def angle_run(q, qm1, qm2, qd, nprev, order, i0, nsteps, h, a, nseg, s1, c1, s2,
             for i in range(nq):
                 qs[i] = 2.0 * q[i] - qm1[i]
                 qb[i] = 2.0 * q[i] - 0.5 * qm1[i]
-        else:
+        elif k == 3:
             alpha = 11.0 / 6.0
             for i in range(nq):
                 qs[i] = 3.0 * q[i] - 3.0 * qm1[i] + qm2[i]
                 qb[i] = 3.0 * q[i] - 1.5 * qm1[i] + qm2[i] / 3.0
+        else:
+            alpha = 25.0 / 12.0
+            for i in range(nq):
+                qs[i] = 4.0 * q[i] - 6.0 * qm1[i] + 4.0 * qm2[i] - qm3[i]
+                qb[i] = 4.0 * q[i] - 3.0 * qm1[i] + 4.0 / 3.0 * qm2[i] - 0.25 * qm3[i]
         moments(tn, a, s1, c1, s2, c2, m)
         if dense:
             dissipation_matrix(qs, a, nseg, off, M, nx, ny, u)
@@ -429,10 +434,11 @@ def angle_run(q, qm1, qm2, qd, nprev, order, i0, nsteps, h, a, nseg, s1, c1, s2,
             q0[i] = q[i]
             qd0[i] = qd[i]
             qd[i] = (alpha * rhs[i] - qb[i]) / h
+            qm3[i] = qm2[i]
             qm2[i] = qm1[i]
             qm1[i] = q[i]
             q[i] = rhs[i]
-        nprev = min(nprev + 1, 2)
+        nprev = min(nprev + 1, 3)
         if accumulate:
             wgt = 0.5 * h if step == nsteps - 1 else h
             accumulate_power(q, qd, m, a, nseg, off, wgt, acc, acc_head)

@@ -34,7 +34,7 @@ __all__ = [
 ]
 
 #: automatic resolution: segments per µm of filament (see docs/simulation.md, "Resolution")
-AUTO_SEGMENTS_PER_UM = 2.0
+AUTO_SEGMENTS_PER_UM = 2.4
 #: fewest segments the automatic resolution uses
 AUTO_MIN_SEGMENTS = 16
 #: the paper's nominal bead spacing (µm); the default head drag is head_drag_ratio·ξ⊥·this
@@ -167,8 +167,8 @@ def elastic_energy_angles(model: AngleModel, q: np.ndarray) -> float:
     return float(0.5 * model.params.kappa / model.delta * np.sum(np.diff(th) ** 2))
 
 
-def run_angle(model: AngleModel, q, qm1, qm2, qd, nprev: int, i0: int, nsteps: int,
-              h: float, t_out, x_out, acc, acc_head, *, accumulate: bool, order: int = 3,
+def run_angle(model: AngleModel, q, qm1, qm2, qm3, qd, nprev: int, i0: int, nsteps: int,
+              h: float, t_out, x_out, acc, acc_head, *, accumulate: bool, order: int = 4,
               backend: str = "numba", dense: bool = False):
     """Advance the state by ``nsteps`` steps of ``h`` s (see ``_angle_kernels.angle_run``).
 
@@ -178,9 +178,9 @@ def run_angle(model: AngleModel, q, qm1, qm2, qd, nprev: int, i0: int, nsteps: i
     Returns (status, t, nprev).
     """
     fn = A.angle_run if backend == "numba" else A.angle_run.py_func
-    st, t, npv = fn(q, qm1, qm2, qd, nprev, order, i0, nsteps, h, model.a, model.nseg, model.s1,
-                    model.c1, model.s2, model.c2, t_out, x_out, acc, acc_head, accumulate,
-                    dense)
+    st, t, npv = fn(q, qm1, qm2, qm3, qd, nprev, order, i0, nsteps, h, model.a, model.nseg,
+                    model.s1, model.c1, model.s2, model.c2, t_out, x_out, acc, acc_head,
+                    accumulate, dense)
     return int(st), float(t), int(npv)
 
 

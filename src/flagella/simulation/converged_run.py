@@ -35,7 +35,7 @@ __all__ = ["run_converged", "CONVERGENCE_ORDER"]
 CONVERGENCE_ORDER = 2.0
 
 #: order of the SBDF step (docs/simulation.md, "Converged model: time step")
-ORDER = 3
+ORDER = 4
 
 _WARM = False
 
@@ -48,7 +48,7 @@ def _warm_up() -> None:
     for free in (False, True):
         m = build_angle_model(prm, free=free, nseg=4)
         q = np.zeros(m.nq)
-        run_angle(m, q, q.copy(), q.copy(), q.copy(), 0, 0, 3, 1e-4, np.array([1e-4]),
+        run_angle(m, q, q.copy(), q.copy(), q.copy(), q.copy(), 0, 0, 3, 1e-4, np.array([1e-4]),
                   np.empty((1, 5, 2)), np.zeros((4, 5)), np.zeros(1), accumulate=True)
     _WARM = True
 
@@ -60,7 +60,7 @@ def _integrate(model: AngleModel, options: SimOptions, *, frames, samples, windo
 
     prm = model.params
     f0 = prm.beat_hz
-    spb = options.steps_per_beat
+    spb = options.steps_for("converged")
     h = 1.0 / (f0 * spb)
     n_total = int(round(t_end / h))
     if n_total * h < t_end - 1e-12:
@@ -72,6 +72,7 @@ def _integrate(model: AngleModel, options: SimOptions, *, frames, samples, windo
     q = q0.copy()
     qm1 = q.copy()
     qm2 = q.copy()
+    qm3 = q.copy()
     qd = np.zeros_like(q)
     x0 = np.empty((1, nn, 2))
     A.nodes(q, model.a, model.nseg, model.nq - model.nseg, x0[0])
@@ -104,7 +105,7 @@ def _integrate(model: AngleModel, options: SimOptions, *, frames, samples, windo
         t_out = np.ascontiguousarray(t_all[pos:hi])
         x_out = np.empty((hi - pos, nn, 2))
         status, t_reached, nprev = run_angle(
-            model, q, qm1, qm2, qd, nprev, i0, i1 - i0, h, t_out, x_out, acc, acc_head,
+            model, q, qm1, qm2, qm3, qd, nprev, i0, i1 - i0, h, t_out, x_out, acc, acc_head,
             accumulate=inside, order=ORDER, backend=options.backend)
         good = t_out <= t_reached + 1e-12 if status != A.STATUS_OK else slice(None)
         for kk, ii, xx in zip(kind[pos:hi][good], idx[pos:hi][good], x_out[good],
@@ -195,7 +196,7 @@ def run_converged(params: FilamentParams, *, duration_s: float, fps: float, free
 
         res.extras["max_turning_angle_rad"] = float(np.abs(turning_angles(seen)).max())
     disc = {"mode": "converged", "n_segments": nseg, "segment_um": model.delta,
-            "steps_per_beat": options.steps_per_beat, "stepper": f"sbdf{ORDER}",
+            "steps_per_beat": options.steps_for("converged"), "stepper": f"sbdf{ORDER}",
             "rotation_rel_error_estimate": float("nan"),
             "mean_curvature_rel_error_estimate": float("nan")}
     res.extras["discretisation"] = disc
@@ -205,7 +206,7 @@ def run_converged(params: FilamentParams, *, duration_s: float, fps: float, free
             f"simulation failed at t = {run['t_fail']:.6g} s (beat "
             f"{run['t_fail'] * params.beat_hz:.2f}): non-finite state or a singular implicit "
             f"system (converged model, {nseg} segments); refine the step "
-            f"(steps_per_beat={options.steps_per_beat})")
+            f"(steps_per_beat={options.steps_for('converged')})")
         return res
     _, res.observables = _observables(model, run, samples=samples, window=window,
                                       n_beats=n_beats, options=options)

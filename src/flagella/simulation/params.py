@@ -275,8 +275,9 @@ class SimOptions:
         Fast integrator's step: ``"bdf2"`` (default) fully implicit BDF2 solved by simplified
         Newton; ``"ros2"`` the linearly implicit ROS2 W-method (needs ~10× more steps for the
         same accuracy here, see docs/simulation.md).
-    steps_per_beat : int
-        Fast integrator: fixed steps per beat period (200).
+    steps_per_beat : int or None
+        Fixed steps per beat period. None (default): 200 for the paper's fast integrator,
+        120 for the converged model's SBDF4 (see :meth:`steps_for`).
     newton_tol_um : float, µm
         BDF2: Newton converged when the residual, in displacement units, is below this.
     newton_max : int
@@ -305,7 +306,7 @@ class SimOptions:
     integrator: Integrator = "fast"
     backend: Backend = "numba"
     fast_stepper: Stepper = "bdf2"
-    steps_per_beat: int = 200
+    steps_per_beat: int | None = None
     newton_tol_um: float = 1e-5
     newton_max: int = 8
     max_step_s: float | None = None
@@ -345,6 +346,8 @@ class SimOptions:
         for name, lo in (("steps_per_beat", 20), ("samples_per_beat", 4), ("transient_beats", 0),
                          ("newton_max", 1)):
             v = getattr(self, name)
+            if name == "steps_per_beat" and v is None:
+                continue
             if isinstance(v, bool) or not isinstance(v, int | float) or v != int(v):
                 raise ParameterError(f"{owner}.{name} must be an integer, got {v!r}")
             object.__setattr__(self, name, int(v))
@@ -373,10 +376,20 @@ class SimOptions:
                 raise ParameterError(f"{owner}.{name} must be > 0, got {v}")
             object.__setattr__(self, name, v)
 
+    def steps_for(self, discretisation: str) -> int:
+        """Steps per beat used by ``discretisation`` ("paper": 200, "converged": 120 unless
+        ``steps_per_beat`` is given)."""
+        if self.steps_per_beat is not None:
+            return int(self.steps_per_beat)
+        return DEFAULT_STEPS_PER_BEAT[discretisation]
+
     def replace(self, **changes: Any) -> SimOptions:
         """Return a validated copy with some fields changed."""
         return replace(self, **changes)
 
+
+#: default steps per beat of each discretisation (docs/simulation.md, "Converged model")
+DEFAULT_STEPS_PER_BEAT = {"paper": 200, "converged": 120}
 
 _T1_4A = 0.65
 _T1_S7 = 1.38
@@ -412,7 +425,7 @@ def _coerce(name: str, text: str, target: type | None) -> Any:
     t = text.strip()
     if name in ("integrator", "backend", "fast_stepper", "discretisation"):
         return t.strip("'\"")
-    if t.lower() in ("none", "null") and name in ("max_step_s", "n_segments",
+    if t.lower() in ("none", "null") and name in ("max_step_s", "n_segments", "steps_per_beat",
                                                    *_OPTIONAL_PARAMS):
         return None
     if name == "error_estimate":

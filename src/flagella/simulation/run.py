@@ -299,13 +299,14 @@ def run_simulation(
     t_end = float(frames[-1]) if record_frames else window[1]
     t_end = max(t_end, window[1])
     if options.integrator == "fast":
-        h = period / options.steps_per_beat
+        spb = options.steps_for("paper")
+        h = period / spb
         n_total = int(round(t_end / h))
         if n_total * h < t_end - 1e-12:
             n_total += 1
-        bounds_i = sorted({0, n_total, *range(0, n_total, options.steps_per_beat),
-                           options.transient_beats * options.steps_per_beat,
-                           (options.transient_beats + n_beats) * options.steps_per_beat})
+        bounds_i = sorted({0, n_total, *range(0, n_total, spb),
+                           options.transient_beats * spb,
+                           (options.transient_beats + n_beats) * spb})
         bounds = [b * h for b in bounds_i if b <= n_total]
         bounds_i = [b for b in bounds_i if b <= n_total]
     else:
@@ -406,7 +407,8 @@ def run_simulation(
             f"simulation blew up at t = {t_fail:.6g} s (beat {t_fail * f0:.2f}): {what}. "
             f"Reduce the torques (T1={params.T1}, T2={params.T2}), stiffen the bonds "
             f"(bond_stiffness={params.bond_stiffness}) or refine the step "
-            + (f"(steps_per_beat={options.steps_per_beat})" if options.integrator == "fast"
+            + (f"(steps_per_beat={options.steps_for('paper')})"
+               if options.integrator == "fast"
                else f"(max_step_s={h_max:.3g})") + "." + fold_note
         )
         return res
