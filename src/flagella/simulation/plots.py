@@ -44,7 +44,8 @@ def plot_beat(result: SimulationResult):
     """Fig. 4a (stroboscope, Δt = 2 ms, lab frame) and Fig. 4b (midpiece aligned, Δt = 4 ms,
     tip trajectory in red) over the last simulated beat."""
     plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    # constrained layout keeps the two-line suptitle clear of the panel titles (issue 11)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.2), layout="constrained")
     model = result.model
     k_mid = int(np.searchsorted(model.s_um, result.params.inactive_um))
     k_mid = min(max(k_mid, 1), model.n - 1)
@@ -89,8 +90,10 @@ def _title(result: SimulationResult) -> str:
     s = (f"κ={p.kappa:g} nN µm², T1={p.T1:g} nN µm, T2={p.T2:g}, ψ={p.psi:.3g}, "
          f"f0={p.beat_hz:g} Hz, L={p.length_um:g} µm, λ/L={p.wavelength_over_length:g}")
     o = result.observables
+    d = result.discretisation_info()
+    s += f"\n{d['mode']} discretisation, {d['n_segments']} segments"
     if o is not None:
-        s += f"\nΩ = {o.rotation_hz:.4g} Hz, ⟨C⟩ = {o.mean_curvature_per_um:.3g} 1/µm"
+        s += f"; Ω = {o.rotation_hz:.4g} Hz, ⟨C⟩ = {o.mean_curvature_per_um:.3g} 1/µm"
     return s
 
 
