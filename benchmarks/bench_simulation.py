@@ -2,6 +2,10 @@
 
 Prints ``name: value unit (target ...)`` lines and returns them as a dict:
 
+* the converged model (default) for Fig. 4a at its default resolution, beats per second of
+  wall and of CPU time (``time.process_time``), with and without the coarser companion run
+  that estimates its error, its resolution and estimated error;
+* the paper discretisation (``discretisation="paper"``):
 * fast integrator (overdamped BDF2, numba) and its NumPy transcription, beats per second;
 * reference integrator (velocity-Verlet, numba) and its NumPy transcription;
 * their agreement at the benchmark settings (tip over two beats, Ω, ⟨C⟩);
@@ -26,7 +30,8 @@ import numpy as np
 from flagella.simulation.params import FilamentParams, SimOptions
 from flagella.simulation.run import run_simulation, simulate
 
-P = FilamentParams()  # Fig. 4a, 24 beads
+P = FilamentParams()  # Fig. 4a
+PAPER = SimOptions(discretisation="paper")  # 24 beads
 
 
 def _beats_per_s(options: SimOptions, beats: float, repeats: int = 3) -> float:
@@ -36,6 +41,17 @@ def _beats_per_s(options: SimOptions, beats: float, repeats: int = 3) -> float:
                              record_frames=False)
         best = min(best, res.wall_time_s)
     return res.simulated_beats / best
+
+
+def _converged_rates(options: SimOptions, beats: float, repeats: int = 3):
+    """(wall beats/s, CPU beats/s) of whole converged runs (companion included if on)."""
+    wall = cpu = float("inf")
+    for _ in range(repeats):
+        c0, w0 = time.process_time(), time.perf_counter()
+        run_simulation(P, duration_s=beats / P.beat_hz, options=options, record_frames=False)
+        cpu = min(cpu, time.process_time() - c0)
+        wall = min(wall, time.perf_counter() - w0)
+    return beats / wall, beats / cpu
 
 
 def _reference_slice_rate(backend: str, beats: float) -> float:
@@ -85,22 +101,41 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"{name}: {value:.4g} {unit}" + (f" (target {target})" if target else ""))
 
     simulate(P, duration_s=0.14)  # compile / load the kernels
-    simulate(P, duration_s=0.14, options=SimOptions(integrator="reference"))
+    simulate(P, duration_s=0.14, options=PAPER)
+    simulate(P, duration_s=0.14, options=PAPER.replace(integrator="reference"))
 
-    fast = _beats_per_s(SimOptions(), beats=300)
+    conv = SimOptions(error_estimate=False)
+    w, c = _converged_rates(conv, beats=300)
+    show("converged_beats_per_s_wall", w, "beats/s")
+    show("converged_beats_per_s_cpu", c, "beats/s", ">= 500 on one core")
+    w, c = _converged_rates(SimOptions(), beats=300)
+    show("converged_with_error_estimate_beats_per_s_wall", w, "beats/s")
+    show("converged_with_error_estimate_beats_per_s_cpu", c, "beats/s")
+    r = simulate(P, duration_s=3.0)
+    d = r.summary()["discretisation"]
+    show("converged_n_segments", d["n_segments"], "")
+    show("converged_rotation_hz", r.observables.rotation_hz, "Hz")
+    show("converged_rotation_rel_error_estimate", d["rotation_rel_error_estimate"], "",
+         "< 0.01")
+    show("converged_mean_curvature_rel_error_estimate",
+         d["mean_curvature_rel_error_estimate"], "", "< 0.01")
+
+    fast = _beats_per_s(PAPER, beats=300)
+    show("paper_fast_beats_per_s_cpu", _converged_rates(PAPER, beats=300)[1], "beats/s",
+         ">= 1000 on one core")
     show("fast_numba_beats_per_s", fast, "beats/s", ">= 1000 on one core")
     fast_np = _fast_slice_rate("numpy", steps=100)
     show("fast_numpy_beats_per_s", fast_np, "beats/s")
     show("fast_speedup_vs_numpy", fast / fast_np, "x")
-    ref = _beats_per_s(SimOptions(integrator="reference"), beats=12, repeats=2)
+    ref = _beats_per_s(PAPER.replace(integrator="reference"), beats=12, repeats=2)
     show("reference_numba_beats_per_s", ref, "beats/s", ">= 30")
     ref_np = _reference_slice_rate("numpy", beats=0.02)
     show("reference_numpy_beats_per_s", ref_np, "beats/s")
     show("reference_speedup_vs_numpy", ref / ref_np, "x")
 
     # agreement at the benchmark settings (12 beats, 3 transient)
-    a = simulate(P, duration_s=0.4)
-    b = simulate(P, duration_s=0.4, options=SimOptions(integrator="reference"))
+    a = simulate(P, duration_s=0.4, options=PAPER)
+    b = simulate(P, duration_s=0.4, options=PAPER.replace(integrator="reference"))
     two = int(round(2 / P.beat_hz * a.fps)) + 1
     show("tip_difference_two_beats_um",
          np.abs(a.beads_um[:two, -1] - b.beads_um[:two, -1]).max(), "µm", "< 0.05")
@@ -110,19 +145,22 @@ def main(argv: list[str] | None = None) -> dict:
          abs(a.observables.mean_curvature_per_um / b.observables.mean_curvature_per_um - 1),
          "", "< 0.01")
     show("fast_energy_balance_rel", abs(a.observables.energy_balance_rel), "", "< 0.02")
-    show("rotation_hz_fig4a", a.observables.rotation_hz, "Hz")
+    show("paper_rotation_hz_fig4a", a.observables.rotation_hz, "Hz")
 
     if not quick:
         from flagella.simulation.sweep import run_sweep
 
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            table = run_sweep("suppfig7", tmp, points=32, beats=30, overrides={"T1": 0.69},
-                              progress=False, figure=False)
-            wall = time.perf_counter() - t0
-        show("sweep_1024_points_30_beats_s", wall, "s",
-             f"< 300 on two cores; {os.cpu_count()} cores here")
-        show("sweep_points_failed", float((~table["complete"].astype(bool)).sum()), "")
+        for label, opts in (("converged", SimOptions()), ("paper", PAPER)):
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                table = run_sweep("suppfig7", tmp, points=32, beats=30, options=opts,
+                                  overrides={"T1": 0.69}, n_workers=2, progress=False,
+                                  figure=False)
+                wall = time.perf_counter() - t0
+            show(f"{label}_sweep_1024_points_30_beats_s", wall, "s",
+                 f"< 300 on two cores; {os.cpu_count()} cores here")
+            show(f"{label}_sweep_points_failed",
+                 float((~table["complete"].astype(bool)).sum()), "")
     return res
 
 
