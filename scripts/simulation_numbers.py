@@ -260,6 +260,15 @@ def sweeps(lines, data, quick):
             t = t[np.isclose(t["T_star"], ts)].sort_values("psi")
             o, a, r, ph = _sin_fit(t["psi"].to_numpy(), t["mean_curvature_per_um"].to_numpy())
             lines.append(f"| {ts} | {label} | {o:.2e} | {a:.2e} | {r:.3f} | {ph:.2f} |")
+    lines += ["", "Ω against ψ in the same sweep:", "",
+              "| T* | run | offset (Hz) | amplitude (Hz) | rms residual / amplitude "
+              "| phase (rad) |", "|---|---|---|---|---|---|"]
+    for ts in (0.15, 0.3):
+        for label in ("converged", "paper"):
+            t = out[(label, "fig4d")]
+            t = t[np.isclose(t["T_star"], ts)].sort_values("psi")
+            o, a, r, ph = _sin_fit(t["psi"].to_numpy(), t["rotation_hz"].to_numpy())
+            lines.append(f"| {ts} | {label} | {o:.1e} | {a:.4f} | {r:.3f} | {ph:.2f} |")
     lines.append("")
     # Suppl. Fig. 7: Ω(T*, ψ)
     lines += ["### Ω sinusoidal in ψ (Suppl. Fig. 7)", "",
@@ -271,6 +280,10 @@ def sweeps(lines, data, quick):
             t = out[(label, name)]
             nfail = int((~t["complete"].astype(bool)).sum())
             ok = t[t["complete"].astype(bool)]
+            if not ok.empty:
+                spacing = P.length_um / ok["n_segments"].to_numpy()
+                s7[(name, label, "max_curvature")] = float(
+                    np.nanmax(ok["max_turning_angle_rad"].to_numpy() / spacing))
             for ts in sorted(set(np.round(ok["T_star"], 6)))[1::2]:
                 g = ok[np.isclose(ok["T_star"], ts)].sort_values("psi")
                 if len(g) < 4 or ts == 0:
@@ -282,9 +295,12 @@ def sweeps(lines, data, quick):
             if ok.empty:
                 lines.append(f"| {t1} | {label} | {nfail} | — | — | — | — | — |")
     lines.append("")
+    lines += ["Largest curvature (joint angle / joint spacing, 1/µm) in the Suppl. Fig. 7 "
+              "sweeps: " + ", ".join(f"{k[0]} {k[1]} {v:.2f}" for k, v in s7.items()
+                                     if k[2] == "max_curvature"), ""]
     # paper vs converged per point
     lines += ["### Error of the paper discretisation, point by point", "",
-              "| sweep | median |Ω_paper/Ω_conv − 1| | median |⟨C⟩_paper/⟨C⟩_conv − 1| "
+              "| sweep | median abs(Ω_paper/Ω_conv − 1) | median abs(⟨C⟩_paper/⟨C⟩_conv − 1) "
               "| wall time converged / paper (s) |", "|---|---|---|---|"]
     for name in ("fig4c", "fig4d", "suppfig7_half"):
         c, p = out[("converged", name)], out[("paper", name)]

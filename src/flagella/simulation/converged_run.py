@@ -190,7 +190,8 @@ def run_converged(params: FilamentParams, *, duration_s: float, fps: float, free
         beads_um=run["beads"], fps=float(fps), wall_time_s=wall, n_steps=run["steps"],
         simulated_beats=(t_end if ok else run["t_fail"]) * params.beat_hz)
     res.extras["cpu_time_s"] = cpu
-    seen = run["beads"][np.isfinite(run["beads"]).all(axis=(1, 2))]
+    seen = np.concatenate([run["beads"][np.isfinite(run["beads"]).all(axis=(1, 2))],
+                           run["samp"][np.isfinite(run["samp"]).all(axis=(1, 2))]])
     if len(seen):
         from flagella.simulation.model import turning_angles
 
