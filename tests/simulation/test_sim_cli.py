@@ -58,7 +58,8 @@ def test_free_swimming_and_reference_outputs(tmp_path):
     assert (out / "trajectory.png").exists() and (out / "path.csv").exists()
     out2 = tmp_path / "ref"
     assert main(["simulate", "--out", str(out2), "--duration-s", "0.14", "--no-figures",
-                 "--no-progress", "--integrator", "reference"]) == 0
+                 "--no-progress", "--discretisation", "paper", "--integrator",
+                 "reference"]) == 0
     assert _summary(out2)["integrator"] == "reference"
 
 
@@ -71,6 +72,8 @@ def test_free_swimming_and_reference_outputs(tmp_path):
         (["--set", "wavelength_over_length=0"], "wavelength_over_length"),
         (["--preset", "fig9"], "fig9"),
         (["--duration-s", "0.05"], "duration_s"),
+        (["--integrator", "reference"], "discretisation"),
+        (["--set", "discretisation=beads"], "discretisation"),
         (["--discretisation", "paper", "--integrator", "reference", "--set",
           "max_step_s=1e-5"], "unstable"),
     ],

@@ -94,7 +94,7 @@ def test_too_short_a_run_is_refused():
 
 def test_toml_round_trip(tmp_path):
     p = FilamentParams(T2=0.2, psi=1.0, length_um=45.0)
-    o = SimOptions(integrator="reference", steps_per_beat=300)
+    o = SimOptions(discretisation="paper", integrator="reference", steps_per_beat=300)
     path = tmp_path / "run.toml"
     path.write_text(params_to_toml(p, o), encoding="utf-8")
     p2, o2 = load_config(path)
@@ -118,7 +118,8 @@ def test_toml_preset_key_and_unknown_keys(tmp_path):
 
 
 def test_set_parsing():
-    d = parse_set(["T2=0.2", "integrator=reference", "steps_per_beat=400"])
+    d = parse_set(["T2=0.2", "discretisation=paper", "integrator=reference",
+                   "steps_per_beat=400"])
     p, o = apply_overrides(FilamentParams(), SimOptions(), d)
     assert p.T2 == 0.2 and o.integrator == "reference" and o.steps_per_beat == 400
     with pytest.raises(ParameterError, match="unknown parameter 'T3'"):

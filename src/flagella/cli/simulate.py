@@ -60,10 +60,10 @@ def build_inputs(args: argparse.Namespace):
     options = SimOptions()
     if args.config is not None:
         params, options = load_config(args.config, params=params, options=options)
-    if args.integrator:
-        options = options.replace(integrator=args.integrator)
     if getattr(args, "discretisation", None):
         options = options.replace(discretisation=args.discretisation)
+    if args.integrator:
+        options = options.replace(integrator=args.integrator)
     params, options = apply_overrides(params, options, parse_set(args.sets))
     return params, options
 

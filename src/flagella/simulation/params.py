@@ -335,6 +335,12 @@ class SimOptions:
             raise ParameterError(
                 f"{owner}.integrator must be 'fast' or 'reference', got {self.integrator!r}"
             )
+        if self.integrator == "reference" and self.discretisation == "converged":
+            raise ParameterError(
+                f"{owner}: integrator='reference' (velocity-Verlet with bead mass) belongs to "
+                "the paper's bead chain; add discretisation='paper' (--discretisation paper), "
+                "the converged model has its own step"
+            )
         if self.fast_stepper not in ("bdf2", "ros2"):
             raise ParameterError(
                 f"{owner}.fast_stepper must be 'bdf2' or 'ros2', got {self.fast_stepper!r}"
