@@ -47,9 +47,12 @@ def test_sweep_on_a_local_cluster_resumes(tmp_path):
     files = sorted((out / "points").glob("*.json"))
     assert len(files) == 4
     files[0].unlink()
+    # and damage two: valid JSON that is not a row (issue 11) is recomputed, no traceback
+    files[1].write_text("{}", encoding="utf-8")
+    files[2].write_text("[1, 2]", encoding="utf-8")
     t2 = run_sweep("fig4d", out, points=2, beats=5, n_workers=1, progress=False)
     meta = json.loads((out / "sweep.json").read_text(encoding="utf-8"))
-    assert meta["n_computed_now"] == 1 and meta["n_resumed"] == 3
+    assert meta["n_computed_now"] == 3 and meta["n_resumed"] == 1
     np.testing.assert_allclose(t2["rotation_hz"], t["rotation_hz"], rtol=1e-12)
 
 
