@@ -144,3 +144,17 @@ def test_mirrored_beat_is_the_mirror_image():
     np.testing.assert_allclose(b.beads_um[..., 0], a.beads_um[..., 0], atol=1e-9)
     np.testing.assert_allclose(b.beads_um[..., 1], -a.beads_um[..., 1], atol=1e-9)
     assert b.observables.rotation_hz == pytest.approx(-a.observables.rotation_hz, abs=1e-9)
+
+
+def test_free_path_curvature_flips_with_the_phase_and_follows_the_body_rotation():
+    """ψ → ψ + π is the mirror image half a beat later: the path curves the other way; a
+    steady circle has curvature 2πΩ_body/v."""
+    a = simulate(P, duration_s=0.5, free=True, options=_opts(24)).observables
+    b = simulate(P.replace(psi=P.psi + np.pi), duration_s=0.5, free=True,
+                 options=_opts(24)).observables
+    # (the start-up from a straight filament is the same for both, not mirrored half a beat
+    # later, so the symmetry holds up to the decayed transient: measured 1e-5)
+    assert a.path_curvature_per_um == pytest.approx(-b.path_curvature_per_um, rel=1e-4)
+    assert a.speed_um_per_s == pytest.approx(b.speed_um_per_s, rel=1e-4)
+    kin = 2 * np.pi * a.rotation_hz / a.speed_um_per_s
+    assert a.path_curvature_per_um == pytest.approx(kin, rel=0.02)
