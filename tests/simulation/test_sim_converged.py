@@ -158,3 +158,15 @@ def test_free_path_curvature_flips_with_the_phase_and_follows_the_body_rotation(
     assert a.speed_um_per_s == pytest.approx(b.speed_um_per_s, rel=1e-4)
     kin = 2 * np.pi * a.rotation_hz / a.speed_um_per_s
     assert a.path_curvature_per_um == pytest.approx(kin, rel=0.02)
+
+
+def test_an_unresolved_run_says_so():
+    """Too few steps for a violent beat: the energy balance fails, and the run warns."""
+    r = simulate(P.replace(T1=5.0), duration_s=0.2, options=_opts(24, 20))
+    assert abs(r.observables.energy_balance_rel) > 1e-2
+    assert any("steps_per_beat" in w for w in r.warnings)
+    # 24 segments turn by 0.70 rad at a joint on the Fig. 4a beat: too coarse, it says so
+    assert any("n_segments" in w for w in simulate(P, duration_s=0.2,
+                                                   options=_opts(24)).warnings)
+    ok = simulate(P, duration_s=0.2, options=SimOptions(error_estimate=False))
+    assert ok.warnings == []  # the default resolution: 0.17 rad

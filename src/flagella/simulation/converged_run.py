@@ -34,6 +34,11 @@ __all__ = ["run_converged", "CONVERGENCE_ORDER"]
 #: difference to the coarser companion into an error estimate
 CONVERGENCE_ORDER = 2.0
 
+#: |energy balance residual| above which a run warns that the step is too coarse
+BALANCE_WARN = 1e-2
+#: turning angle between neighbouring segments (rad) above which a run warns
+ANGLE_WARN = 0.5
+
 #: order of the SBDF step (docs/simulation.md, "Converged model: time step")
 ORDER = 4
 
@@ -211,6 +216,18 @@ def run_converged(params: FilamentParams, *, duration_s: float, fps: float, free
         return res
     _, res.observables = _observables(model, run, samples=samples, window=window,
                                       n_beats=n_beats, options=options)
+    bal = res.observables.energy_balance_rel
+    if np.isfinite(bal) and abs(bal) > BALANCE_WARN:
+        res.warnings.append(
+            f"energy balance residual {bal:.2g} (P_g − P_d − dU/dt)/P_g exceeds "
+            f"{BALANCE_WARN:g}: {options.steps_for('converged')} steps per beat do not "
+            "resolve this motion; raise steps_per_beat (the results are not reliable)")
+    theta = res.extras.get("max_turning_angle_rad", 0.0)
+    if theta > ANGLE_WARN:
+        res.warnings.append(
+            f"neighbouring segments turned by up to {theta:.2f} rad (curvature "
+            f"{theta / model.delta:.3g} 1/µm over {model.delta:.3g} µm segments): the "
+            "resolution does not resolve this shape; raise n_segments (or lower T1/T2)")
     if options.error_estimate and nseg >= 8:
         coarse = build_angle_model(params, free=free, nseg=nseg // 2, ramp_s=ramp)
         q0c = np.zeros(coarse.nq)
