@@ -24,8 +24,8 @@ from flagella.simulation.converged import (
     n_segments_for,
     run_angle,
 )
-from flagella.simulation.model import build_model
-from flagella.simulation.observables import compute_observables
+from flagella.simulation.model import build_model, curvature
+from flagella.simulation.observables import compute_observables, rotation_angle, unwrap_angle
 from flagella.simulation.params import FilamentParams, SimOptions
 
 __all__ = ["run_converged", "CONVERGENCE_ORDER"]
@@ -38,6 +38,9 @@ CONVERGENCE_ORDER = 2.0
 BALANCE_WARN = 1e-2
 #: turning angle between neighbouring segments (rad) above which a run warns
 ANGLE_WARN = 0.5
+
+#: averaged beats the error companion runs (constant ψ)
+COMPANION_BEATS = 10
 
 #: order of the SBDF step (docs/simulation.md, "Converged model: time step")
 ORDER = 4
@@ -151,6 +154,51 @@ def _observables(model: AngleModel, run: dict, *, samples, window, n_beats, opti
     return geo, obs
 
 
+def _window_scalars(model, samp: np.ndarray, window, free: bool) -> tuple[float, float]:
+    """Ω (Hz) and ⟨C⟩ (1/µm) from uniform window samples (endpoint included), as
+    :func:`~flagella.simulation.observables.compute_observables` measures them."""
+    alpha = unwrap_angle(rotation_angle(samp, model.anchor, free=free))
+    rot = float((alpha[-1] - alpha[0]) / (2 * np.pi * (window[1] - window[0])))
+    return rot, float(curvature(samp[:-1], model.delta).mean())
+
+
+def _error_estimate(params, options, res, run, *, free, ramp, nseg, samples, window, n_beats,
+                    disc) -> None:
+    """Run the companion with nseg // 2 segments and fill the error estimates in ``disc``.
+
+    With a constant ψ the companion covers only the first ``COMPANION_BEATS`` averaged beats
+    (the state is periodic there already: the transients decay at ≥ 128 1/s), and the run's
+    own Ω and ⟨C⟩ are taken over the same beats from its samples, so the two are compared
+    over the same window.
+    """
+    k = n_beats if params.psi_rate != 0 else min(n_beats, COMPANION_BEATS)
+    ns = k * options.samples_per_beat + 1
+    sub_s = samples[:ns].copy()
+    sub_w = (window[0], window[0] + k / params.beat_hz)
+    sub_s[-1] = sub_w[1]
+    coarse = build_angle_model(params, free=free, nseg=nseg // 2, ramp_s=ramp)
+    q0c = np.zeros(coarse.nq)
+    if free:
+        q0c[:2] = coarse.anchor
+    rc = _integrate(coarse, options, frames=np.zeros(1), samples=sub_s, window=sub_w,
+                    t_end=sub_w[1], q0=q0c, progress=False)
+    if rc["status"] != A.STATUS_OK:
+        return
+    fine_model = build_angle_model(params, free=free, nseg=nseg, ramp_s=ramp)
+    fo, fc = _window_scalars(fine_model, run["samp"][:ns], sub_w, free)
+    co, cc = _window_scalars(coarse, rc["samp"], sub_w, free)
+    fac = 1.0 / ((nseg / (nseg // 2)) ** CONVERGENCE_ORDER - 1.0)
+    o = res.observables
+    for key, f_sub, c_sub, full in (("rotation_rel_error_estimate", fo, co, o.rotation_hz),
+                                    ("mean_curvature_rel_error_estimate", fc, cc,
+                                     o.mean_curvature_per_um)):
+        disc[key] = float(abs(f_sub - c_sub) * fac / abs(full)) if full != 0 else float("nan")
+    disc["companion_n_segments"] = nseg // 2
+    disc["companion_beats"] = k
+    disc["companion_rotation_hz"] = co
+    disc["companion_mean_curvature_per_um"] = cc
+
+
 def run_converged(params: FilamentParams, *, duration_s: float, fps: float, free: bool,
                   options: SimOptions, progress: bool, initial_um, record_frames: bool):
     """The converged model's run (see :func:`flagella.simulation.run.run_simulation`)."""
@@ -197,6 +245,9 @@ def run_converged(params: FilamentParams, *, duration_s: float, fps: float, free
     res.extras["cpu_time_s"] = cpu
     seen = np.concatenate([run["beads"][np.isfinite(run["beads"]).all(axis=(1, 2))],
                            run["samp"][np.isfinite(run["samp"]).all(axis=(1, 2))]])
+    # the largest joint angle only feeds a warning: at most ~2000 states (every k-th; the
+    # window samples are 64 per beat) keep its cost small next to the integration
+    seen = seen[::max(1, len(seen) // 2000)]
     if len(seen):
         from flagella.simulation.model import turning_angles
 
@@ -228,27 +279,8 @@ def run_converged(params: FilamentParams, *, duration_s: float, fps: float, free
             f"neighbouring segments turned by up to {theta:.2f} rad (curvature "
             f"{theta / model.delta:.3g} 1/µm over {model.delta:.3g} µm segments): the "
             "resolution does not resolve this shape; raise n_segments (or lower T1/T2)")
-    if options.error_estimate and nseg >= 8:
-        coarse = build_angle_model(params, free=free, nseg=nseg // 2, ramp_s=ramp)
-        q0c = np.zeros(coarse.nq)
-        if free:
-            q0c[:2] = coarse.anchor
-        if initial_um is None:
-            rc = _integrate(coarse, options, frames=frames[:1], samples=samples,
-                            window=window, t_end=window[1], q0=q0c, progress=False)
-            if rc["status"] == A.STATUS_OK:
-                _, oc = _observables(coarse, rc, samples=samples, window=window,
-                                     n_beats=n_beats, options=options)
-                fac = 1.0 / ((nseg / (nseg // 2)) ** CONVERGENCE_ORDER - 1.0)
-                o = res.observables
-                for key, attr in (("rotation_rel_error_estimate", "rotation_hz"),
-                                  ("mean_curvature_rel_error_estimate",
-                                   "mean_curvature_per_um")):
-                    fine, crs = getattr(o, attr), getattr(oc, attr)
-                    disc[key] = (float(abs(fine - crs) * fac / abs(fine)) if fine != 0
-                                 else float("nan"))
-                disc["companion_n_segments"] = nseg // 2
-                disc["companion_rotation_hz"] = oc.rotation_hz
-                disc["companion_mean_curvature_per_um"] = oc.mean_curvature_per_um
+    if options.error_estimate and nseg >= 8 and initial_um is None:
+        _error_estimate(params, options, res, run, free=free, ramp=ramp, nseg=nseg,
+                        samples=samples, window=window, n_beats=n_beats, disc=disc)
     res.extras["cpu_time_s"] = time.process_time() - cpu0
     return res
