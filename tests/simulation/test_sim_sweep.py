@@ -87,3 +87,19 @@ def test_plot_marks_failed_points(tmp_path):
     for name in ("fig4c", "fig4d", "suppfig7"):
         t["wavelength_over_length"] = 0.65
         assert plot_sweep(name, t, tmp_path / f"{name}.png").stat().st_size > 0
+
+
+def test_sweep_cli_paper_mode_with_the_reference_integrator(tmp_path, capsys):
+    """``--discretisation paper --set integrator=reference`` reaches the points (issue 9)."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        rc = main(["sweep", "fig4d", "--out", str(tmp_path / "d"), "--points", "2",
+                   "--beats", "4", "--scheduler", cluster.scheduler_address,
+                   "--discretisation", "paper", "--set", "integrator=reference",
+                   "--set", "transient_beats=1", "--no-progress"])
+    assert rc == 0
+    meta = json.loads((tmp_path / "d" / "sweep.json").read_text(encoding="utf-8"))
+    assert meta["options"]["discretisation"] == "paper"
+    assert meta["options"]["integrator"] == "reference"

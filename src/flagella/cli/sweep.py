@@ -41,9 +41,8 @@ def run(args: argparse.Namespace) -> int:
     from flagella.simulation.sweep import run_sweep
 
     changes = parse_set(args.sets)
-    _, options = apply_overrides(FilamentParams(), SimOptions(), changes)
-    if getattr(args, "discretisation", None):
-        options = options.replace(discretisation=args.discretisation)
+    base = SimOptions(discretisation=getattr(args, "discretisation", None) or "converged")
+    _, options = apply_overrides(FilamentParams(), base, changes)
     param_names = set(FilamentParams().to_dict())
     overrides = {k: v for k, v in changes.items() if k in param_names}
     table = run_sweep(args.name, args.out, scheduler=args.scheduler, points=args.points,
