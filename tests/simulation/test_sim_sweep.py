@@ -30,7 +30,7 @@ def test_sweep_grids():
 
 def test_a_failed_point_is_a_row_not_a_crash():
     row = run_point({"T1": 1.38, "kappa": 2.3, "beat_hz": 28.0, "T2": 0.3 * 1.38,
-                     "wavelength_over_length": 0.6}, 5, {})
+                     "wavelength_over_length": 0.6}, 5, {"discretisation": "paper"})
     assert row["complete"] is False and "folds the chain" in row["error"]
     assert np.isnan(row["rotation_hz"])
 
@@ -47,9 +47,12 @@ def test_sweep_on_a_local_cluster_resumes(tmp_path):
     files = sorted((out / "points").glob("*.json"))
     assert len(files) == 4
     files[0].unlink()
+    # and damage two: valid JSON that is not a row (issue 11) is recomputed, no traceback
+    files[1].write_text("{}", encoding="utf-8")
+    files[2].write_text("[1, 2]", encoding="utf-8")
     t2 = run_sweep("fig4d", out, points=2, beats=5, n_workers=1, progress=False)
     meta = json.loads((out / "sweep.json").read_text(encoding="utf-8"))
-    assert meta["n_computed_now"] == 1 and meta["n_resumed"] == 3
+    assert meta["n_computed_now"] == 3 and meta["n_resumed"] == 1
     np.testing.assert_allclose(t2["rotation_hz"], t["rotation_hz"], rtol=1e-12)
 
 
@@ -84,3 +87,19 @@ def test_plot_marks_failed_points(tmp_path):
     for name in ("fig4c", "fig4d", "suppfig7"):
         t["wavelength_over_length"] = 0.65
         assert plot_sweep(name, t, tmp_path / f"{name}.png").stat().st_size > 0
+
+
+def test_sweep_cli_paper_mode_with_the_reference_integrator(tmp_path, capsys):
+    """``--discretisation paper --set integrator=reference`` reaches the points (issue 9)."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        rc = main(["sweep", "fig4d", "--out", str(tmp_path / "d"), "--points", "2",
+                   "--beats", "4", "--scheduler", cluster.scheduler_address,
+                   "--discretisation", "paper", "--set", "integrator=reference",
+                   "--set", "transient_beats=1", "--no-progress"])
+    assert rc == 0
+    meta = json.loads((tmp_path / "d" / "sweep.json").read_text(encoding="utf-8"))
+    assert meta["options"]["discretisation"] == "paper"
+    assert meta["options"]["integrator"] == "reference"
