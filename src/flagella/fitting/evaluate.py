@@ -38,7 +38,8 @@ class EvalSpec:
     n_modes : int
     window_frames, hop_frames : int
     options : SimOptions or None
-        Simulation options (None: the simulation's default model).
+        Simulation options (None: the simulation's default, converged model, without the
+        error-estimate companion run).
     """
 
     start_um: float
@@ -60,8 +61,13 @@ def simulated_midlines(params, spec: EvalSpec):
     from flagella.fitting.simulated import crop_from_arclength
     from flagella.simulation.run import simulate
 
-    kw = {} if spec.options is None else {"options": spec.options}
-    res = simulate(params, duration_s=spec.duration_s + spec.transient_s, fps=spec.fps, **kw)
+    from flagella.simulation.params import SimOptions
+
+    # The default model without its coarser error-estimate companion run: a fit evaluates
+    # hundreds of models at one resolution, whose error docs/simulation.md gives (< 1 %).
+    options = SimOptions(error_estimate=False) if spec.options is None else spec.options
+    res = simulate(params, duration_s=spec.duration_s + spec.transient_s, fps=spec.fps,
+                   options=options)
     beads = res.beads_um[int(round(spec.transient_s * spec.fps)):]
     return crop_from_arclength(beads, spec.start_um), res
 
