@@ -59,9 +59,8 @@ def simulated_midlines(params, spec: EvalSpec):
     """Simulated midlines beyond ``spec.start_um`` (T, N, 2) µm, tether at the origin, and
     the simulation result."""
     from flagella.fitting.simulated import crop_from_arclength
-    from flagella.simulation.run import simulate
-
     from flagella.simulation.params import SimOptions
+    from flagella.simulation.run import simulate
 
     # The default model without its coarser error-estimate companion run: a fit evaluates
     # hundreds of models at one resolution, whose error docs/simulation.md gives (< 1 %).
