@@ -1,7 +1,12 @@
 """Write outputs so that nothing half-written is ever left behind.
 
 Every file is written to a temporary name in the same folder and renamed into place
-(``os.replace`` is atomic on POSIX) only when it is complete.
+(``os.replace`` is atomic on POSIX) only when it is complete. The finished file gets the
+permissions an ordinary ``open()`` would give it (``0666`` less the umask: ``0644`` under
+umask 022), not the ``0600`` of a temporary file, so that outputs can be shared.
+
+Temporary names are ``.NAME.tmp-PID-XXXX.SUFFIX`` (PID the writing process): a later run can
+tell the leftovers of a killed process (see :func:`flagella.io.outputs.sweep_stale`).
 """
 
 from __future__ import annotations
@@ -14,7 +19,31 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_path", "write_json", "write_text"]
+__all__ = ["atomic_path", "current_umask", "share_mode", "write_json", "write_text"]
+
+#: Marker in temporary file names (followed by the writer's process id).
+TMP_TAG = ".tmp-"
+
+
+
+def current_umask() -> int:
+    """The process umask (read without changing it where /proc allows)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    old = os.umask(0o022)  # pragma: no cover - non-Linux fallback
+    os.umask(old)  # pragma: no cover
+    return old  # pragma: no cover
+
+
+def share_mode(path: str | os.PathLike) -> None:
+    """Give ``path`` the mode a plain ``open()`` would: 0666 (0777 for folders) less the umask."""
+    base = 0o777 if os.path.isdir(path) else 0o666
+    os.chmod(path, base & ~current_umask())
 
 
 @contextlib.contextmanager
@@ -28,13 +57,15 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(
-        prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix,
+        prefix=f".{path.name}{TMP_TAG}{os.getpid()}-", suffix=suffix if suffix is not None else path.suffix,
         dir=path.parent,
     )
     os.close(fd)
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        if tmp_path.exists():
+            share_mode(tmp_path)
         os.replace(tmp_path, path)
     finally:
         if tmp_path.exists():

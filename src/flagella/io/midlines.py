@@ -5,12 +5,18 @@ Formats
 Midline CSV
     One row per tracked point with columns ``frame,point,x_um,y_um`` (point 0 at the head
     end). A frame may lack points; extra columns are ignored. Optional columns
-    ``head_x_um,head_y_um`` give the head/tether position per frame. A comment line
-    ``# fps=500`` at the top carries the frame rate.
+    ``head_x_um,head_y_um`` give the head/tether position per frame. The frame rate is an
+    ``fps`` column (Hz, the same on every row), so that the file opens with
+    ``pandas.read_csv`` defaults; the older form, a comment line ``# fps=500`` at the top, is
+    still read. A (frame, point) pair given twice must have the same coordinates.
 XYZ text
     For each frame: a line with the point count, a comment line, then one ``name x y z``
     line per point in µm. All-zero rows are points not tracked in that frame. The tether
     point is the origin.
+
+Every size read from a file (frame and point indices, point counts, array shapes) is checked
+against :func:`flagella.io.validate.memory_limit_bytes` before anything is allocated, and
+coordinates beyond ±``COORDINATE_LIMIT_UM`` are refused.
 NumPy ``.npy`` / ``.npz``
     Midlines of shape (frames, points, 2) in µm with NaN for untracked points, or a
     curvature kymograph of shape (frames, points) in 1/µm. An ``.npz`` may hold
@@ -29,6 +35,7 @@ import numpy as np
 from flagella.errors import InputError
 from flagella.io.atomic import atomic_path
 from flagella.io.recording import Recording
+from flagella.io.validate import COORDINATE_LIMIT_UM, check_allocation
 
 __all__ = ["read_recording", "read_midline_csv", "read_xyz", "read_numpy", "write_midline_csv"]
 
@@ -63,14 +70,27 @@ def read_recording(path: str | os.PathLike, *, fps: float | None = None) -> Reco
     elif suffix in (".npy", ".npz"):
         rec = read_numpy(path)
     elif suffix in (".nc", ".h5", ".hdf5"):
-        from flagella.io.results import read_results_recording
-
-        rec = read_results_recording(path)
+        rec = _read_results_file(path)
     else:
         raise InputError(
             f"{path}: unknown file type {suffix!r}; expected .csv, .xyz, .npy, .npz, .nc or .h5"
         )
     return rec.with_fps(fps)
+
+
+def _read_results_file(path: Path) -> Recording:
+    """The recording in a results file; a damaged or foreign file is an InputError."""
+    from flagella.errors import FlagellaError
+    from flagella.io.results import read_results_recording
+
+    try:
+        return read_results_recording(path)
+    except FlagellaError:
+        raise
+    except (KeyError, OSError, ValueError, TypeError, IndexError, AttributeError,
+            RuntimeError, MemoryError) as exc:
+        raise InputError(f"{path}: not a readable flagella results file "
+                         f"({exc.__class__.__name__}: {exc})") from None
 
 
 def _read_fps_comment(path: Path) -> float | None:
@@ -103,8 +123,9 @@ def read_midline_csv(path: str | os.PathLike) -> Recording:
 
     path = Path(path)
     try:
-        df = pd.read_csv(path, comment="#")
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        df = pd.read_csv(path, comment="#", low_memory=False)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError,
+            ValueError, OverflowError) as exc:
         raise InputError(f"{path}: not a readable CSV file ({exc})") from None
     df.columns = [str(c).strip() for c in df.columns]
     missing = [c for c in _REQUIRED if c not in df.columns]
@@ -115,35 +136,84 @@ def read_midline_csv(path: str | os.PathLike) -> Recording:
         )
     if len(df) == 0:
         raise InputError(f"{path}: no rows")
+    numeric = {}
     for col in _REQUIRED:
-        vals = pd.to_numeric(df[col], errors="coerce")
-        bad = vals.isna() | ~np.isfinite(vals.to_numpy(dtype=float, na_value=np.nan))
+        vals = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float, na_value=np.nan)
+        bad = ~np.isfinite(vals)
+        if col in ("x_um", "y_um"):
+            bad |= np.abs(np.nan_to_num(vals)) > COORDINATE_LIMIT_UM
         if bad.any():
-            row = int(np.flatnonzero(bad.to_numpy())[0])
+            row = int(np.flatnonzero(bad)[0])
             frame = df["frame"].iloc[row]
+            what = ("is not a finite number" if not np.isfinite(vals[row]) else
+                    f"is beyond ±{COORDINATE_LIMIT_UM:g} µm")
             raise InputError(
-                f"{path}: row {row + 2} (frame {frame}): column {col!r} is not a finite number "
+                f"{path}: row {row + 2} (frame {frame}): column {col!r} {what} "
                 f"({df[col].iloc[row]!r}); remove the row or fix the value"
             )
-        df[col] = vals
-    frame = df["frame"].to_numpy()
-    point = df["point"].to_numpy()
-    if (frame < 0).any() or (point < 0).any() or (frame % 1).any() or (point % 1).any():
-        raise InputError(f"{path}: 'frame' and 'point' must be non-negative integers")
+        numeric[col] = vals
+    frame, point = numeric["frame"], numeric["point"]
+    for name, v in (("frame", frame), ("point", point)):
+        bad = (v < 0) | (v % 1 != 0)
+        if bad.any():
+            row = int(np.flatnonzero(bad)[0])
+            raise InputError(f"{path}: row {row + 2}: 'frame' and 'point' must be "
+                             f"non-negative integers, got {name} {v[row]:g}")
+    n_t, n_p = float(frame.max()) + 1, float(point.max()) + 1
+    check_allocation(n_t * n_p * 2 * 8, what=(
+        f"{path}: frame indices up to {frame.max():.0f} × point indices up to "
+        f"{point.max():.0f} (an array of {n_t:.3g} × {n_p:.3g} × 2)"))
     frame = frame.astype(np.int64)
     point = point.astype(np.int64)
-    n_t, n_p = int(frame.max()) + 1, int(point.max()) + 1
+    n_t, n_p = int(n_t), int(n_p)
+    x, y = numeric["x_um"], numeric["y_um"]
+    key = frame * n_p + point
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    dup = np.flatnonzero(ks[1:] == ks[:-1])
+    if len(dup):
+        a, b = order[dup], order[dup + 1]
+        differ = (x[a] != x[b]) | (y[a] != y[b])
+        if differ.any():
+            i = int(np.flatnonzero(differ)[0])
+            ra, rb = sorted((int(a[i]), int(b[i])))
+            raise InputError(
+                f"{path}: frame {frame[ra]}, point {point[ra]} is given twice with different "
+                f"coordinates (rows {ra + 2} and {rb + 2}); keep one of them")
     mid = np.full((n_t, n_p, 2), np.nan)
-    mid[frame, point, 0] = df["x_um"].to_numpy(dtype=float)
-    mid[frame, point, 1] = df["y_um"].to_numpy(dtype=float)
+    mid[frame, point, 0] = x
+    mid[frame, point, 1] = y
     head = None
     if "head_x_um" in df.columns and "head_y_um" in df.columns:
         head = np.full((n_t, 2), np.nan)
         hx = pd.to_numeric(df["head_x_um"], errors="coerce").to_numpy(dtype=float)
         hy = pd.to_numeric(df["head_y_um"], errors="coerce").to_numpy(dtype=float)
+        big = np.abs(np.nan_to_num(np.r_[hx, hy], posinf=np.inf, neginf=np.inf))
+        if (big > COORDINATE_LIMIT_UM).any():
+            row = int(np.flatnonzero(big > COORDINATE_LIMIT_UM)[0] % len(hx))
+            raise InputError(f"{path}: row {row + 2} (frame {frame[row]}): head position is "
+                             f"infinite or beyond ±{COORDINATE_LIMIT_UM:g} µm")
         head[frame, 0] = hx
         head[frame, 1] = hy
-    return Recording(fps=_read_fps_comment(path), midlines_um=mid, head_um=head, source=str(path))
+    return Recording(fps=_csv_fps(path, df), midlines_um=mid, head_um=head, source=str(path))
+
+
+def _csv_fps(path: Path, df) -> float | None:
+    """Frame rate from the ``fps`` column (same on every row) or the old ``# fps=`` line."""
+    import pandas as pd
+
+    if "fps" in df.columns:
+        v = pd.to_numeric(df["fps"], errors="coerce").to_numpy(dtype=float)
+        if not np.isfinite(v).all() or (v <= 0).any():
+            row = int(np.flatnonzero(~(np.isfinite(v) & (v > 0)))[0])
+            raise InputError(f"{path}: row {row + 2}: column 'fps' must be a positive frame "
+                             f"rate in Hz, got {df['fps'].iloc[row]!r}")
+        if (v != v[0]).any():
+            row = int(np.flatnonzero(v != v[0])[0])
+            raise InputError(f"{path}: row {row + 2}: column 'fps' changes ({v[0]:g} Hz, "
+                             f"then {v[row]:g} Hz); one recording has one frame rate")
+        return float(v[0])
+    return _read_fps_comment(path)
 
 
 def read_xyz(path: str | os.PathLike) -> Recording:
@@ -161,10 +231,12 @@ def read_xyz(path: str | os.PathLike) -> Recording:
             continue
         try:
             n = int(lines[i].split()[0])
+            if n < 0:
+                raise ValueError
         except ValueError:
             raise InputError(
-                f"{path}: line {i + 1} (frame {len(frames)}): expected the point count, "
-                f"got {lines[i][:40]!r}"
+                f"{path}: line {i + 1} (frame {len(frames)}): expected the point count "
+                f"(an integer >= 0), got {lines[i][:40]!r}"
             ) from None
         if i + 2 + n > len(lines):
             raise InputError(
@@ -177,6 +249,12 @@ def read_xyz(path: str | os.PathLike) -> Recording:
             parts = row.split()
             try:
                 pts[j] = float(parts[1]), float(parts[2])
+                if not (abs(pts[j, 0]) <= COORDINATE_LIMIT_UM
+                        and abs(pts[j, 1]) <= COORDINATE_LIMIT_UM):
+                    raise InputError(
+                        f"{path}: line {i + 3 + j} (frame {len(frames)}, point {j}): "
+                        f"coordinate not finite or beyond ±{COORDINATE_LIMIT_UM:g} µm "
+                        f"({row[:60]!r})")
             except (ValueError, IndexError):
                 raise InputError(
                     f"{path}: line {i + 3 + j} (frame {len(frames)}, point {j}): expected "
@@ -189,6 +267,8 @@ def read_xyz(path: str | os.PathLike) -> Recording:
     if not frames:
         raise InputError(f"{path}: no frames found")
     n_p = max(len(f) for f in frames)
+    check_allocation(len(frames) * n_p * 2 * 8,
+                     what=f"{path}: {len(frames)} frames × {n_p} points")
     mid = np.full((len(frames), n_p, 2), np.nan)
     for t, f in enumerate(frames):
         mid[t, : len(f)] = f
@@ -199,35 +279,51 @@ def read_xyz(path: str | os.PathLike) -> Recording:
 
 def read_numpy(path: str | os.PathLike) -> Recording:
     """Read midlines (T, N, 2) or a curvature kymograph (T, N) from ``.npy``/``.npz``."""
+    import zipfile
+
     path = Path(path)
+    if path.suffix.lower() == ".npy":
+        _check_npy_header(path)
     try:
         obj = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, MemoryError) as exc:
         raise InputError(f"{path}: not a readable NumPy file ({exc})") from None
     fps = head = tether = None
     if isinstance(obj, np.lib.npyio.NpzFile):
+        get = {}
         with obj:
-            keys = set(obj.files)
-            get = {k: obj[k] for k in keys}
-        fps = float(get["fps"]) if "fps" in get else None
-        head = get.get("head_um")
-        tether = get.get("tether_um")
+            for k in obj.files:
+                try:
+                    get[k] = obj[k]
+                except (ValueError, OSError, EOFError, zipfile.BadZipFile, MemoryError,
+                        KeyError, RuntimeError) as exc:
+                    raise InputError(f"{path}: array {k!r} cannot be read ({exc}); object "
+                                     "arrays (pickles) are never loaded") from None
+        keys = set(get)
+        if "fps" in get:
+            fps = _scalar(get["fps"], path=path, name="fps")
+        head = _optional_xy(get.get("head_um"), path=path, name="head_um")
+        tether = _optional_xy(get.get("tether_um"), path=path, name="tether_um")
         if "midlines_um" in get:
-            arr = get["midlines_um"]
+            arr, name = get["midlines_um"], "midlines_um"
         elif "curvature_per_um" in get:
-            arr = get["curvature_per_um"]
+            arr, name = get["curvature_per_um"], "curvature_per_um"
         elif len(keys) == 1:
-            arr = get[next(iter(keys))]
+            name = next(iter(keys))
+            arr = get[name]
         else:
             raise InputError(
                 f"{path}: .npz must hold 'midlines_um' or 'curvature_per_um' (found {sorted(keys)})"
             )
     else:
-        arr = obj
-    if not np.issubdtype(arr.dtype, np.number):
-        raise InputError(f"{path}: array has non-numeric dtype {arr.dtype}")
-    arr = np.asarray(arr, dtype=float)
+        arr, name = obj, "array"
+    arr = _real_array(arr, path=path, name=name)
     if arr.ndim == 3 and arr.shape[2] == 2:
+        if head is not None and head.shape != (arr.shape[0], 2):
+            raise InputError(f"{path}: 'head_um' must have shape (frames, 2) = "
+                             f"({arr.shape[0]}, 2), got {head.shape}")
+        if tether is not None and tether.shape != (2,):
+            raise InputError(f"{path}: 'tether_um' must have shape (2,), got {tether.shape}")
         return Recording(fps=fps, midlines_um=arr, head_um=head, tether_um=tether, source=str(path))
     if arr.ndim == 2:
         return Recording(fps=fps, curvature_per_um=arr, source=str(path))
@@ -235,6 +331,61 @@ def read_numpy(path: str | os.PathLike) -> Recording:
         f"{path}: array of shape {arr.shape} is neither midlines (frames, points, 2) nor a "
         "curvature kymograph (frames, points)"
     )
+
+
+def _check_npy_header(path: Path) -> None:
+    """Refuse a ``.npy`` whose header promises more than memory or the file holds."""
+    try:
+        with open(path, "rb") as fh:
+            version = np.lib.format.read_magic(fh)
+            if version == (1, 0):
+                shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+            elif version == (2, 0):
+                shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+            else:
+                return  # let np.load say what is wrong
+            offset = fh.tell()
+    except (ValueError, OSError, EOFError, SyntaxError, TypeError) as exc:
+        raise InputError(f"{path}: not a readable NumPy file ({exc})") from None
+    n = float(np.prod([float(d) for d in shape])) if len(shape) else 1.0
+    nbytes = n * max(dtype.itemsize, 1)
+    check_allocation(nbytes * (8 / max(dtype.itemsize, 1)) if dtype.kind in "iuf" else nbytes,
+                     what=f"{path}: an array of shape {tuple(shape)}")
+    size = path.stat().st_size - offset
+    if dtype.kind != "O" and nbytes > size:
+        raise InputError(f"{path}: truncated: the header promises an array of shape "
+                         f"{tuple(shape)} ({nbytes:.0f} bytes) but the file holds {size} bytes")
+
+
+def _real_array(arr, *, path: Path, name: str) -> np.ndarray:
+    """``arr`` as float64 if it is a real numeric array, else InputError naming it."""
+    arr = np.asarray(arr)
+    if np.iscomplexobj(arr):
+        raise InputError(f"{path}: {name!r} is complex ({arr.dtype}); midlines and curvature "
+                         "are real: give the real part explicitly if that is what you mean")
+    if arr.dtype == bool or not np.issubdtype(arr.dtype, np.number):
+        raise InputError(f"{path}: {name!r} has non-numeric dtype {arr.dtype}")
+    return np.asarray(arr, dtype=float)
+
+
+def _scalar(v, *, path: Path, name: str) -> float:
+    v = np.asarray(v)
+    if v.size != 1 or v.ndim > 1:
+        raise InputError(f"{path}: {name!r} must be one number, got an array of shape {v.shape}")
+    if np.iscomplexobj(v) or v.dtype == bool or not np.issubdtype(v.dtype, np.number):
+        raise InputError(f"{path}: {name!r} must be a real number, got {v.reshape(-1)[0]!r} "
+                         f"({v.dtype})")
+    return float(v.reshape(-1)[0])
+
+
+def _optional_xy(v, *, path: Path, name: str) -> np.ndarray | None:
+    if v is None:
+        return None
+    v = _real_array(v, path=path, name=name)
+    if not (np.abs(np.nan_to_num(v, nan=0.0)) <= COORDINATE_LIMIT_UM).all():
+        raise InputError(f"{path}: {name!r} holds infinite values or values beyond "
+                         f"±{COORDINATE_LIMIT_UM:g} µm")
+    return v
 
 
 def write_midline_csv(
@@ -253,7 +404,8 @@ def write_midline_csv(
     midlines_um : ndarray, shape (T, N, 2), µm
         NaN points are left out.
     fps : float, optional
-        Written as a ``# fps=...`` comment so that the file carries its frame rate.
+        Written as an ``fps`` column (Hz, every row) so that the file carries its frame rate
+        and still opens with ``pandas.read_csv`` defaults.
     head_um : ndarray, shape (T, 2), µm, optional
         Written as ``head_x_um,head_y_um`` on every row of the frame.
     """
@@ -267,11 +419,13 @@ def write_midline_csv(
         cols += [h[t_idx, 0], h[t_idx, 1]]
         header += ",head_x_um,head_y_um"
         fmt += ["%.6f", "%.6f"]
+    if fps is not None:
+        cols.append(np.full(len(t_idx), float(fps)))
+        header += ",fps"
+        fmt.append("%.10g")
     table = np.column_stack(cols) if len(t_idx) else np.empty((0, len(cols)))
     path = Path(path)
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
-        if fps is not None:
-            fh.write(f"# fps={float(fps):.10g}\n")
         fh.write(header + "\n")
         np.savetxt(fh, table, fmt=fmt, delimiter=",")
     return path

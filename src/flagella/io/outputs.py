@@ -2,38 +2,150 @@
 
 Files are first written into a staging folder beside the output folder and moved into
 place only when all of them are complete, so an error never leaves a half-written set.
+Staging folders are named ``.OUT.staging-PID-XXXX`` (PID the writing process); the next run
+removes those of processes that no longer exist (:func:`sweep_stale`), and the command line
+turns SIGTERM into an exception so that a terminated run removes its own.
 """
 
 from __future__ import annotations
 
 import contextlib
+import fnmatch
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+import time
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
 
-from flagella.io.atomic import write_json
+from flagella.io.atomic import TMP_TAG, write_json
 
-__all__ = ["staged_output_dir", "write_analysis_outputs", "timeseries_table"]
+__all__ = ["staged_output_dir", "sweep_stale", "remove_previous", "write_analysis_outputs",
+           "timeseries_table", "ANALYSIS_FILES"]
+
+#: Marker in staging folder names (followed by the writer's process id).
+STAGE_TAG = ".staging-"
+#: Leftovers without a process id (older versions) older than this are stale, s.
+LEGACY_STALE_S = 600.0
+#: What one ``analyze`` run owns in its output folder (patterns relative to it).
+ANALYSIS_FILES = ("summary.json", "timeseries.csv", "results.nc", "report.html", "figures/*",
+                  "tracking/*")
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # pragma: no cover - another user's process
+        return True
+    return True
+
+
+def _stale(entry: Path, tag: str) -> bool:
+    """True when ``entry`` (a staging folder or temporary file) belongs to no live process."""
+    rest = entry.name.split(tag, 1)[1]
+    head = rest.split("-", 1)[0]
+    if head.isdigit():
+        return not _pid_alive(int(head))
+    try:
+        return time.time() - entry.lstat().st_mtime > LEGACY_STALE_S
+    except OSError:  # pragma: no cover - vanished meanwhile
+        return False
+
+
+def sweep_stale(folder: str | os.PathLike, *, recursive: bool = False) -> list[Path]:
+    """Remove the leftovers of killed runs in ``folder``.
+
+    Leftovers are hidden staging folders ``.NAME.staging-PID-*`` and temporary files
+    ``.NAME.tmp-PID-*`` whose process PID no longer runs (and pre-PID ones older than
+    ``LEGACY_STALE_S``). Nothing else is touched.
+
+    Returns
+    -------
+    list of Path
+        What was removed.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    removed = []
+    entries = folder.rglob(".*") if recursive else folder.glob(".*")
+    for e in list(entries):
+        try:
+            if STAGE_TAG in e.name and e.is_dir() and _stale(e, STAGE_TAG):
+                shutil.rmtree(e, ignore_errors=True)
+                removed.append(e)
+            elif TMP_TAG in e.name and e.is_file() and _stale(e, TMP_TAG):
+                e.unlink(missing_ok=True)
+                removed.append(e)
+        except OSError:  # pragma: no cover - raced with another cleaner
+            continue
+    return removed
+
+
+def remove_previous(out_dir: str | os.PathLike, patterns: Iterable[str], *,
+                    keep: Iterable[str] = ()) -> list[Path]:
+    """Remove the files of an earlier run: those under ``out_dir`` matching ``patterns``
+    (relative glob patterns, e.g. ``"figures/*"``) except the relative paths in ``keep``.
+
+    Used so that one folder never holds two runs' files side by side.
+    """
+    out = Path(out_dir)
+    if not out.is_dir():
+        return []
+    keep = {str(k) for k in keep}
+    pats = tuple(patterns)
+    removed = []
+    for f in sorted(out.rglob("*")):
+        if f.is_dir():
+            continue
+        rel = f.relative_to(out).as_posix()
+        if rel in keep or not any(fnmatch.fnmatch(rel, p) for p in pats):
+            continue
+        f.unlink(missing_ok=True)
+        removed.append(f)
+    for d in sorted((d for d in out.rglob("*") if d.is_dir()), reverse=True):
+        with contextlib.suppress(OSError):
+            if not any(d.iterdir()):
+                d.rmdir()
+    return removed
 
 
 @contextlib.contextmanager
-def staged_output_dir(out_dir: str | os.PathLike) -> Iterator[Path]:
+def staged_output_dir(out_dir: str | os.PathLike, *,
+                      replaces: Iterable[str] | None = None) -> Iterator[Path]:
     """Yield a staging folder; on success move its contents into ``out_dir``.
 
-    Existing files in ``out_dir`` that are not rewritten are kept; rewritten ones are
-    replaced file by file with ``os.replace``. On an exception nothing in ``out_dir``
-    changes.
+    Parameters
+    ----------
+    out_dir : path-like
+        Final folder (created when missing).
+    replaces : iterable of str, optional
+        Patterns (relative to ``out_dir``) of an earlier run's files: those not rewritten
+        by this run are removed on success, so that the folder holds one run's files only.
+        Default: existing files that are not rewritten are kept.
+
+    Rewritten files are replaced file by file with ``os.replace``. On an exception (SIGTERM
+    included, see :mod:`flagella.cli.main`) nothing in ``out_dir`` changes and the staging
+    folder is removed; leftovers of killed processes are removed on the next call.
     """
     out = Path(out_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.staging-", dir=out.parent))
+    sweep_stale(out.parent)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}{STAGE_TAG}{os.getpid()}-",
+                                  dir=out.parent))
     try:
         yield stage
         out.mkdir(parents=True, exist_ok=True)
+        written = {src.relative_to(stage).as_posix() for src in stage.rglob("*")
+                   if not src.is_dir()}
+        if replaces is not None:
+            remove_previous(out, replaces, keep=written)
         for src in sorted(stage.rglob("*")):
             dst = out / src.relative_to(stage)
             if src.is_dir():
@@ -68,8 +180,13 @@ def timeseries_table(result):  # -> pandas.DataFrame
     return pd.DataFrame(cols)
 
 
-def write_analysis_outputs(result, out_dir: str | os.PathLike, *, report: bool = True) -> dict:
+def write_analysis_outputs(result, out_dir: str | os.PathLike, *, report: bool = True,
+                           tracking=None) -> dict:
     """Write summary.json, timeseries.csv, results.nc and (optionally) report.html.
+
+    The files of an earlier analysis in ``out_dir`` that this one does not rewrite (a
+    report.html after ``--no-report``, the tracking/ folder of a video) are removed.
+    ``tracking`` (a tracking result, optional) is written to ``tracking/`` in the same set.
 
     Returns
     -------
@@ -78,7 +195,11 @@ def write_analysis_outputs(result, out_dir: str | os.PathLike, *, report: bool =
     from flagella.io.results import write_results
 
     out = Path(out_dir)
-    with staged_output_dir(out) as stage:
+    with staged_output_dir(out, replaces=ANALYSIS_FILES) as stage:
+        if tracking is not None:
+            from flagella.tracking import write_tracking_outputs
+
+            write_tracking_outputs(tracking, stage / "tracking")
         write_json(stage / "summary.json", result.summary)
         timeseries_table(result).to_csv(stage / "timeseries.csv", index=False,
                                         float_format="%.6g")

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flagella.errors import InputError
+from flagella.io.validate import COORDINATE_LIMIT_UM, CURVATURE_LIMIT_PER_UM
 
 __all__ = ["Recording"]
 
@@ -63,9 +64,12 @@ class Recording:
                 raise InputError(
                     f"{self.source}: midlines must have shape (frames, points, 2), got {m.shape}"
                 )
-            if np.isinf(m).any():
-                t = int(np.argwhere(np.isinf(m))[0, 0])
-                raise InputError(f"{self.source}: infinite coordinate in frame {t}")
+            big = np.abs(np.nan_to_num(m, nan=0.0, posinf=np.inf, neginf=np.inf))
+            if (big > COORDINATE_LIMIT_UM).any():
+                t = int(np.argwhere(big > COORDINATE_LIMIT_UM)[0, 0])
+                raise InputError(f"{self.source}: coordinate infinite or beyond "
+                                 f"±{COORDINATE_LIMIT_UM:g} µm in frame {t}")
+
             object.__setattr__(self, "midlines_um", m)
         if self.curvature_per_um is not None:
             c = np.asarray(self.curvature_per_um, dtype=float)
@@ -80,13 +84,39 @@ class Recording:
                     f"{self.source}: curvature kymograph has NaN or infinite values in frame {t};"
                     " fill or trim them first"
                 )
+            if (np.abs(c) > CURVATURE_LIMIT_PER_UM).any():
+                t = int(np.argwhere(np.abs(c) > CURVATURE_LIMIT_PER_UM)[0, 0])
+                raise InputError(
+                    f"{self.source}: curvature {c[t][np.abs(c[t]) > CURVATURE_LIMIT_PER_UM][0]:.3g}"
+                    f" 1/µm in frame {t} is beyond ±{CURVATURE_LIMIT_PER_UM:g} 1/µm (a bend "
+                    "radius below 10 nm): not a curvature in 1/µm (wrong units or scale?)")
+            if c.shape[0] > 1 and c.size and not np.ptp(c, axis=0).any():
+                raise InputError(f"{self.source}: the curvature kymograph does not change in "
+                                 "time (every column is constant): there is no beat")
             object.__setattr__(self, "curvature_per_um", c)
         if self.fps is not None and not (np.isfinite(self.fps) and self.fps > 0):
             raise InputError(f"{self.source}: fps must be a positive number, got {self.fps}")
+        if not (np.isfinite(self.curvature_ds_um) and self.curvature_ds_um > 0):
+            raise InputError(f"{self.source}: the arclength spacing of the kymograph columns "
+                             f"must be > 0 µm (--kymograph-ds-um), got {self.curvature_ds_um}")
+        shapes = {"head_um": (self.n_frames, 2), "tether_um": (2,)}
         for name in ("head_um", "tether_um"):
             v = getattr(self, name)
             if v is not None:
-                object.__setattr__(self, name, np.asarray(v, dtype=float))
+                v = np.asarray(v)
+                if np.iscomplexobj(v) or not (np.issubdtype(v.dtype, np.number)
+                                              and v.dtype != bool):
+                    raise InputError(f"{self.source}: {name} must be real numbers in µm, "
+                                     f"got dtype {v.dtype}")
+                v = v.astype(float)
+                if v.shape != shapes[name]:
+                    raise InputError(f"{self.source}: {name} must have shape {shapes[name]}, "
+                                     f"got {v.shape}")
+                big = np.abs(np.nan_to_num(v, nan=0.0, posinf=np.inf, neginf=np.inf))
+                if (big > COORDINATE_LIMIT_UM).any():
+                    raise InputError(f"{self.source}: {name} is infinite or beyond "
+                                     f"±{COORDINATE_LIMIT_UM:g} µm")
+                object.__setattr__(self, name, v)
 
     @property
     def n_frames(self) -> int:
@@ -106,4 +136,6 @@ class Recording:
             return self
         from dataclasses import replace
 
+        if not (np.isfinite(fps) and fps > 0):
+            raise InputError(f"--fps must be a positive frame rate in Hz, got {fps}")
         return replace(self, fps=float(fps))
