@@ -14,7 +14,7 @@ from contextlib import contextmanager
 
 from flagella.errors import ParameterError
 
-__all__ = ["check_workers", "dask_client"]
+__all__ = ["check_scheduler", "check_workers", "dask_client"]
 
 #: Seconds to wait for a ``--scheduler`` to answer before giving up.
 CONNECT_TIMEOUT_S = 10.0
@@ -33,6 +33,42 @@ def check_workers(n_workers: int | None, *, flag: str = "--workers") -> int | No
     if isinstance(n_workers, bool) or int(n_workers) != n_workers or n_workers < 1:
         raise ParameterError(f"{flag} must be a positive integer, got {n_workers!r}")
     return int(n_workers)
+
+
+def check_scheduler(address: str, *, flag: str = "--scheduler") -> str:
+    """Check that ``address`` (``tcp://host:port`` or ``host:port``) is a reachable scheduler
+    port: a refused connection or an unresolvable host fails at once, a silent host after
+    ``CONNECT_TIMEOUT_S`` seconds.
+
+    Raises
+    ------
+    ParameterError
+        Malformed address, or nothing listening there.
+    """
+    import socket
+    from urllib.parse import urlsplit
+
+    text = str(address).strip()
+    parts = urlsplit(text if "://" in text else f"tcp://{text}")
+    if parts.scheme == "inproc":  # a scheduler in this process (tests, notebooks)
+        return text
+    if parts.scheme not in ("tcp", "tls"):
+        raise ParameterError(f"{flag} {address}: only tcp:// or tls:// scheduler addresses are "
+                             "supported")
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host, port = None, None
+    if not host or port is None:
+        raise ParameterError(f"{flag} {address}: expected tcp://HOST:PORT")
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        raise ParameterError(
+            f"{flag} {address}: no dask scheduler answered ({exc.__class__.__name__}: "
+            f"{exc.strerror or exc})") from None
+    return text
 
 
 @contextmanager
@@ -62,6 +98,7 @@ def dask_client(
     n = check_workers(n_workers)
     cluster = None
     if scheduler:
+        check_scheduler(scheduler)
         try:
             client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
         except (OSError, TimeoutError, ValueError) as exc:

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import math
 import sys
 
 from flagella.errors import ParameterError
 
-__all__ = ["parse_xy", "progress_printer"]
+__all__ = ["parse_xy", "progress_printer", "check_number_options", "check_parallel_options"]
 
 
 def parse_xy(text: str | None, *, flag: str) -> tuple[float, float] | None:
@@ -17,7 +18,44 @@ def parse_xy(text: str | None, *, flag: str) -> tuple[float, float] | None:
         x, y = (float(v) for v in text.split(","))
     except ValueError:
         raise ParameterError(f"{flag} expects two numbers 'X,Y' in µm, got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ParameterError(f"{flag} expects two finite numbers 'X,Y' in µm, got {text!r}")
     return x, y
+
+
+def check_number_options(args, *, positive=(), non_negative=(), finite=(), counts=()) -> None:
+    """Refuse, before any work, option values that are not finite / positive / counts.
+
+    Each name is an ``args`` attribute (``kymograph_ds_um`` for ``--kymograph-ds-um``);
+    options left unset (None) are skipped; list values are checked element by element.
+    """
+    for kind, names in (("positive", positive), ("non_negative", non_negative),
+                        ("finite", finite), ("count", counts)):
+        for name in names:
+            v = getattr(args, name, None)
+            if v is None:
+                continue
+            flag = "--" + name.replace("_", "-")
+            for x in (v if isinstance(v, list | tuple) else [v]):
+                if kind == "count":
+                    if isinstance(x, bool) or int(x) != x or x < 1:
+                        raise ParameterError(f"{flag} must be a positive integer, got {x!r}")
+                    continue
+                ok = math.isfinite(x) and (kind == "finite" or x > 0
+                                           or (kind == "non_negative" and x == 0))
+                if not ok:
+                    need = {"positive": "> 0", "non_negative": ">= 0", "finite": ""}[kind]
+                    raise ParameterError(f"{flag} must be a finite number {need}, got {x!r}"
+                                         .replace("number , got", "number, got"))
+
+
+def check_parallel_options(args) -> None:
+    """``--workers`` a positive integer and ``--scheduler`` reachable, before any work."""
+    from flagella.distributed import check_scheduler, check_workers
+
+    check_workers(getattr(args, "workers", None))
+    if getattr(args, "scheduler", None):
+        check_scheduler(args.scheduler)
 
 
 def progress_printer(prefix: str, *, quiet: bool = False):

@@ -5,10 +5,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from flagella.cli._common import parse_xy, progress_printer
+from flagella.cli._common import (
+    check_number_options,
+    check_parallel_options,
+    parse_xy,
+    progress_printer,
+)
 from flagella.errors import InputError
 
-__all__ = ["register", "run", "load_input"]
+__all__ = ["register", "run", "load_input", "check_options"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,8 +45,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--invert", action="store_true", help="video: dark flagellum on bright")
     p.add_argument("--no-report", action="store_true", help="skip report.html and figures")
     p.add_argument("--no-theory", action="store_true", help="skip the theory predictions")
+    p.add_argument("--free-swimmer", action="store_true",
+                   help="the cell swims freely: analyse the beat although the head moves "
+                   "(default: refuse midlines whose head is not tethered)")
     p.add_argument("--scheduler", help="several inputs: address of a Dask scheduler to use")
-    p.add_argument("--workers", type=int, help="several inputs: local Dask workers (cores)")
+    p.add_argument("--workers", type=int,
+                   help="several inputs: local Dask workers (default: the number of cores, "
+                   "at most one per input)")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
 
@@ -69,6 +79,8 @@ def load_input(path: str | Path, args, say) -> tuple:
 
     path = Path(path)
     tracking = None
+    if not path.exists():
+        raise InputError(f"{path}: no such file or folder")
     if _is_video(path):
         try:
             from flagella.tracking import track_video
@@ -105,15 +117,36 @@ def analyze_one(path: str, out: str, args) -> dict:
     rec, tracking = load_input(path, args, say)
     res = analyze(rec, _params(args), tether_um=parse_xy(args.tether, flag="--tether"),
                   stimulus_time_s=args.stimulus_s, progress=say)
+    res = _check_result(res, args)
     if not args.no_theory:
         res = _add_theory(res, say)
-    if tracking is not None:
-        from flagella.tracking import write_tracking_outputs
-
-        write_tracking_outputs(tracking, Path(out) / "tracking")
     say("writing outputs" + ("" if args.no_report else " and report"))
-    write_analysis_outputs(res, out, report=not args.no_report)
+    write_analysis_outputs(res, out, report=not args.no_report, tracking=tracking)
     return res.summary
+
+
+def _check_result(res, args):
+    """Refuse a result that is not a beat / used other arclengths; flag a free swimmer."""
+    import sys
+    from dataclasses import replace
+
+    from flagella.io.validate import beat_prominence, check_result, head_excursion_um
+
+    free = bool(getattr(args, "free_swimmer", False))
+    notes = check_result(res, s0_um=args.s0_um, reference_s0_um=args.reference_s0_um,
+                         tethered=not free)
+    summary = dict(res.summary)
+    r = head_excursion_um(res)
+    summary["checks"] = {
+        "beat_prominence": beat_prominence(res),
+        "first_point_to_tether_um": r,
+        "tethered": not (free and notes),
+    }
+    if notes:
+        summary["warnings"] = [*summary.get("warnings", []), *notes]
+        for n in notes:
+            print(f"WARNING: {n}", file=sys.stderr, flush=True)
+    return replace(res, summary=summary)
 
 
 def _add_theory(res, say):
@@ -126,11 +159,32 @@ def _add_theory(res, say):
     return add_predictions(res)
 
 
+def check_options(args) -> Path:
+    """Every option and the output folder checked before any work; returns the folder."""
+    from flagella.io.validate import check_output_dir
+
+    check_number_options(args, positive=("fps", "ds_um", "rotation_sigma_s",
+                                         "kymograph_ds_um", "pixel_size_um"),
+                         non_negative=("s0_um", "reference_s0_um"), finite=("stimulus_s",),
+                         counts=("window_frames", "hop_frames"))
+    parse_xy(args.tether, flag="--tether")
+    out = check_output_dir(args.out)
+    if len(args.inputs) > 1:
+        check_parallel_options(args)
+    else:
+        if not Path(args.inputs[0]).exists():
+            raise InputError(f"{args.inputs[0]}: no such file or folder")
+        from flagella.distributed import check_workers
+
+        check_workers(args.workers)
+    return out
+
+
 def run(args) -> int:
     """Run the analysis; print where the outputs are."""
-    from flagella.analysis.population import analyze_many
+    from flagella.cli.batch import analyze_batch
 
-    out = Path(args.out)
+    out = check_options(args)
     if len(args.inputs) == 1:
         s = analyze_one(args.inputs[0], str(out), args)
         rot = s.get("rotation_hz")
@@ -138,8 +192,18 @@ def run(args) -> int:
               f"C2 {s['second_harmonic']['amplitude_per_um']:.4f} 1/µm"
               + (f", rotation {rot['mean']:.3f} Hz" if rot else ""))
         print(f"results in {out}/ (summary.json, timeseries.csv, results.nc"
-              + ("" if args.no_report else f", report.html); open {out / 'report.html'}"))
+              + (")" if args.no_report else f", report.html); open {out / 'report.html'}"))
         return 0
-    table = analyze_many(args.inputs, out, args, worker=analyze_one)
-    print(f"analysed {len(table)} recordings; population table {out / 'population.csv'}")
+    table = analyze_batch(args.inputs, out, args, worker=analyze_one)
+    failed = table[table["status"] != "ok"]
+    print(f"analysed {len(table) - len(failed)} of {len(table)} recordings; population "
+          f"table {out / 'population.csv'}")
+    if len(failed):
+        import sys
+
+        for name, err in zip(failed["recording"], failed["error"], strict=True):
+            print(f"flagella analyze: error: {name}: {err}", file=sys.stderr)
+        print(f"flagella analyze: error: {len(failed)} of {len(table)} recordings failed "
+              f"(see the 'error' column of {out / 'population.csv'})", file=sys.stderr)
+        return 2
     return 0

@@ -3,22 +3,34 @@
 Each sub-command lives in its own module ``flagella.cli.<name>`` with two functions,
 ``register(subparsers)`` (adds its parser and sets ``func``) and ``run(args) -> int``.
 Any :class:`~flagella.errors.FlagellaError` becomes a one-paragraph message on stderr
-and exit code 2; no traceback reaches the user for bad input.
+and exit code 2; no traceback reaches the user for bad input. SIGTERM is turned into
+:class:`Terminated` (a KeyboardInterrupt) so that staging folders and clusters are cleaned
+up on the way out; the exit code is then 143 (130 for Ctrl-C).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
 
 from flagella import __version__
 from flagella.errors import FlagellaError
 
-__all__ = ["main", "build_parser", "COMMANDS"]
+__all__ = ["main", "build_parser", "COMMANDS", "Terminated"]
 
 #: Sub-command modules, in the order ``flagella --help`` lists them.
 COMMANDS = ("demo", "analyze", "track", "theory", "simulate", "sweep", "fit")
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread when the process receives SIGTERM."""
+
+
+def _on_sigterm(signum, frame):  # pragma: no cover - exercised by the fault tests
+    raise Terminated()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -56,14 +68,28 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return int(args.func(args) or 0)
     except FlagellaError as exc:
         print(f"flagella {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except MemoryError:
+        print(f"flagella {args.command}: error: out of memory; the input or the options ask "
+              "for more than this machine holds", file=sys.stderr)
+        return 2
+    except Terminated:
+        print(f"flagella {args.command}: terminated (SIGTERM); nothing half-written was left",
+              file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print(f"flagella {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
 
 
 if __name__ == "__main__":  # pragma: no cover
