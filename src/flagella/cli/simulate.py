@@ -8,12 +8,20 @@ Parameters come, in this order, from ``--preset`` (default: the paper's Fig. 4a)
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
-from flagella.errors import SimulationError
+from flagella.errors import ParameterError, SimulationError
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "check_cost"]
+
+#: Largest run accepted: simulated beats, and frames written to midlines.csv.
+MAX_BEATS = 100_000
+MAX_FRAMES = 1_000_000
+#: Files of a run (an earlier run's are removed before a new one starts in the folder).
+SIM_FILES = ("summary.json", "midlines.csv", "beads.npz", "power.csv", "path.csv",
+             "params.toml", "beat.png", "power.png", "kymograph.png", "trajectory.png")
 
 
 def register(subparsers) -> None:
@@ -30,10 +38,11 @@ def register(subparsers) -> None:
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
                    help="override one parameter or option (repeatable), e.g. --set T2=0.2")
     p.add_argument("--duration-s", type=float, default=1.0,
-                   help="simulated time in s (default 1.0)")
+                   help=f"simulated time in s (default 1.0; at most {MAX_BEATS} beats)")
     p.add_argument("--free", action="store_true", help="free swimmer (no tether)")
     p.add_argument("--fps", type=float, default=500.0,
-                   help="frame rate of midlines.csv in Hz (default 500)")
+                   help=f"frame rate of midlines.csv in Hz (default 500; at most {MAX_FRAMES} "
+                   "frames in all)")
     p.add_argument("--integrator", choices=("fast", "reference"), default=None,
                    help="fast (overdamped BDF2, default) or reference (velocity-Verlet)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
@@ -63,14 +72,55 @@ def build_inputs(args: argparse.Namespace):
     return params, options
 
 
+def check_cost(params, duration_s: float, fps: float) -> None:
+    """Refuse (before any allocation) a run too long or too large to finish or to write.
+
+    Cost: beats = duration × beat_hz (time), frames = duration × fps + 1, each frame holding
+    the beads (memory) and one midlines.csv row per point (disk, about 60 bytes a row).
+    """
+    from flagella.io.validate import check_allocation
+
+    for flag, v in (("--duration-s", duration_s), ("--fps", fps)):
+        if not (math.isfinite(v) and v > 0):
+            raise ParameterError(f"{flag} must be a finite number > 0, got {v!r}")
+    beats = duration_s * params.beat_hz
+    if beats > MAX_BEATS:
+        raise ParameterError(
+            f"--duration-s {duration_s:g}: {beats:.3g} beats at beat_hz={params.beat_hz:g}, "
+            f"more than the {MAX_BEATS} allowed (hours of computing); simulate less")
+    frames = duration_s * fps + 1
+    if frames > MAX_FRAMES:
+        raise ParameterError(
+            f"--duration-s {duration_s:g} at --fps {fps:g} is {frames:.3g} frames, more than "
+            f"the {MAX_FRAMES} allowed (midlines.csv alone would be about "
+            f"{frames * params.length_um / 0.9 * 60 / 2**30:.3g} GiB); lower --fps or "
+            "--duration-s")
+    check_allocation(frames * params.n_beads * 2 * 8 * 4, what=(
+        f"--duration-s {duration_s:g} at --fps {fps:g}: {frames:.3g} frames × "
+        f"{params.n_beads} beads"), error=ParameterError)
+
+
+def _check_args(args) -> None:
+    from flagella.io.validate import check_output_dir
+
+    if args.config is not None and not args.config.is_file():
+        raise ParameterError(f"--config {args.config}: " + (
+            "is a folder, not a TOML file" if args.config.is_dir() else "no such file"))
+    check_output_dir(args.out)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the simulation; exit code 0, or raise a FlagellaError (exit 2)."""
+    from flagella.io.outputs import remove_previous
     from flagella.simulation.output import write_outputs, write_running_marker
     from flagella.simulation.run import run_simulation, time_grids
 
+    _check_args(args)
     params, options = build_inputs(args)
+    check_cost(params, args.duration_s, args.fps)
     time_grids(params, options, args.duration_s, args.fps)  # validate before writing
     out: Path = args.out
+    remove_previous(out, SIM_FILES)  # never an earlier run's files beside a new marker
     write_running_marker(out, {"params": params.to_dict(), "duration_s": args.duration_s,
                                "free": bool(args.free)})
     try:

@@ -8,6 +8,10 @@ from pathlib import Path
 
 __all__ = ["register", "run"]
 
+#: Largest sweep accepted: points per swept axis, and simulated beats over all points.
+MAX_POINTS = 400
+MAX_POINT_BEATS = 200_000
+
 
 def register(subparsers) -> None:
     """Add the ``sweep`` parser."""
@@ -23,8 +27,10 @@ def register(subparsers) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDR",
                    help="address of a running dask scheduler (default: a LocalCluster)")
     p.add_argument("--points", type=int, default=None,
-                   help="resolution N of the swept axis (defaults: 13, 16, 8)")
-    p.add_argument("--beats", type=int, default=30, help="beats per point (default 30)")
+                   help="resolution N of the swept axis (default: fig4c 13, fig4d 16, "
+                   f"suppfig7 8 (an N × N grid); 2 to {MAX_POINTS})")
+    p.add_argument("--beats", type=int, default=30,
+                   help=f"beats per point (default 30; at most {MAX_POINT_BEATS} beats in all)")
     p.add_argument("--workers", type=int, default=None,
                    help="LocalCluster workers (default: number of cores)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
@@ -33,11 +39,32 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def _check_args(args) -> None:
+    """--points, --beats, --workers, --scheduler and --out, before any work."""
+    from flagella.cli._common import check_number_options, check_parallel_options
+    from flagella.errors import ParameterError
+    from flagella.io.validate import check_output_dir
+    from flagella.simulation.sweep import sweep_spec
+
+    check_number_options(args, counts=("beats",))
+    if args.points is not None and not 2 <= args.points <= MAX_POINTS:
+        raise ParameterError(f"--points must be between 2 and {MAX_POINTS}, got {args.points}")
+    n = len(sweep_spec(args.name, points=args.points).points)
+    if n * args.beats > MAX_POINT_BEATS:
+        raise ParameterError(
+            f"sweep {args.name} with --points {args.points} and --beats {args.beats} is {n} "
+            f"points × {args.beats} beats = {n * args.beats} beats, more than the "
+            f"{MAX_POINT_BEATS} allowed; use fewer --points or --beats")
+    check_parallel_options(args)
+    check_output_dir(args.out)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; exit code 0, or raise a FlagellaError (exit 2)."""
     from flagella.simulation.params import FilamentParams, SimOptions, apply_overrides, parse_set
     from flagella.simulation.sweep import run_sweep
 
+    _check_args(args)
     changes = parse_set(args.sets)
     _, options = apply_overrides(FilamentParams(), SimOptions(), changes)
     param_names = set(FilamentParams().to_dict())

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from flagella.cli._common import parse_xy
+from flagella.cli._common import check_number_options, parse_xy
+from flagella.errors import InputError
 
 __all__ = ["register", "run"]
 
@@ -33,18 +34,55 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--threshold", choices=("adaptive", "search"),
                    help="binarisation: noise-based hysteresis (default) or the paper's search")
     p.add_argument("--workers", type=int, help="worker processes (default 1)")
-    p.add_argument("--params", help="TOML file with [tracking] parameters")
+    p.add_argument("--params", metavar="TOML",
+                   help="TOML file with tracking parameters (top level or a [tracking] table)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
+
+
+#: Files ``track`` writes into --out (an earlier run's that are not rewritten are removed).
+TRACK_FILES = ("midlines.csv", "tracking.nc", "quality.csv", "tracking_contact_sheet.png",
+               "tracking_overlay.gif", "tracking.json", "summary.json")
+
+
+def _read_params(path: str):
+    """TrackingParams from ``--params``; a missing, unreadable or invalid file is an error."""
+    import tomllib
+
+    from flagella.tracking import TrackingParams
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"--params {p}: " + ("is a folder, not a TOML file" if p.is_dir()
+                                              else "no such file"))
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"--params {p}: not valid TOML ({exc})") from None
+    table = data.get("tracking", data)
+    if not isinstance(table, dict):
+        raise InputError(f"--params {p}: 'tracking' must be a table ([tracking])")
+    try:
+        return TrackingParams.from_dict(table)
+    except (TypeError, ValueError, KeyError) as exc:
+        raise InputError(f"--params {p}: {exc}") from None
 
 
 def run(args) -> int:
     """Track, write the outputs, print a one-line summary; return 0."""
     from dataclasses import replace
 
+    from flagella.distributed import check_workers
+    from flagella.io.outputs import staged_output_dir
+    from flagella.io.validate import check_output_dir
     from flagella.tracking import TrackingParams, track_video, write_tracking_outputs
 
-    params = TrackingParams.from_toml(args.params) if args.params else TrackingParams()
+    check_number_options(args, positive=("pixel_size_um", "fps"))
+    check_workers(args.workers)
+    out = check_output_dir(args.out)
+    if not Path(args.video).exists():
+        raise InputError(f"{args.video}: no such file or folder")
+    params = _read_params(args.params) if args.params else TrackingParams()
     changes = {}
     tether = parse_xy(args.tether, flag="--tether")
     if tether is not None:
@@ -58,7 +96,8 @@ def run(args) -> int:
     result = track_video(args.video, pixel_size_um=args.pixel_size_um, fps=args.fps,
                          invert=args.invert, head_side=args.head_side, params=params,
                          progress=not args.quiet)
-    paths = write_tracking_outputs(result, Path(args.out))
+    with staged_output_dir(out, replaces=TRACK_FILES) as stage:
+        paths = write_tracking_outputs(result, stage)
     print(result.summary())
-    print(f"outputs in {args.out}/ ({', '.join(p.name for p in paths.values())})")
+    print(f"outputs in {out}/ ({', '.join(p.name for p in paths.values())})")
     return 0

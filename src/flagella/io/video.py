@@ -320,6 +320,7 @@ class TiffSource(VideoSource):
                             else dtype)
         if self.n_frames == 0 or 0 in self.shape:
             raise InputError(f"{self.path}: the TIFF holds no image data (shape {shape})")
+        self._check_not_truncated()
         self._frame_shape = tuple(shape[-core:])
         self._frame_bytes = int(np.prod(self._frame_shape)) * dtype.itemsize
         offset = getattr(series, "dataoffset", None)
@@ -339,6 +340,31 @@ class TiffSource(VideoSource):
         self.fps = None
         self.pixel_size_um = None
         self._read_metadata()
+
+    def _check_not_truncated(self) -> None:
+        """A file cut short (copy interrupted) is an InputError saying so, not a recording of
+        fewer (or empty) frames that tracking would misread."""
+        size = os.path.getsize(self.path)
+        try:
+            ij = self._tif.imagej_metadata or {}
+            announced = int(ij.get("images") or 0)
+        except (TypeError, ValueError, AttributeError):  # pragma: no cover - odd metadata
+            announced = 0
+        if announced > self.n_frames:
+            raise InputError(
+                f"{self.path}: truncated file: its ImageJ header announces {announced} frames, "
+                f"only {self.n_frames} can be read ({size} bytes on disk); re-export or copy "
+                "the recording again")
+        try:
+            page = self._tif.pages[0]
+            ends = [int(o) + int(c) for o, c in zip(page.dataoffsets, page.databytecounts,
+                                                    strict=False)]
+        except (AttributeError, TypeError, IndexError, ValueError):  # pragma: no cover
+            return
+        if ends and max(ends) > size:
+            raise InputError(
+                f"{self.path}: truncated file: frame 0's data end at byte {max(ends)}, the file "
+                f"has {size} bytes; re-export or copy the recording again")
 
     def _read_metadata(self) -> None:
         tif = self._tif

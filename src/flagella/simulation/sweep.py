@@ -210,10 +210,12 @@ def run_sweep(
         f = pdir / f"{pid}.json"
         if f.exists():
             try:
-                rows[pid] = json.loads(f.read_text(encoding="utf-8"))
-                continue
-            except (json.JSONDecodeError, UnicodeDecodeError):
-                pass  # a damaged file: recompute the point
+                row = json.loads(f.read_text(encoding="utf-8"))
+                if isinstance(row, dict) and "complete" in row:
+                    rows[pid] = row
+                    continue
+            except (json.JSONDecodeError, UnicodeDecodeError, OSError):
+                pass  # a damaged file ({}, [1, 2], half-written): recompute the point
         todo.append((pid, prm, beats, opt_dict))
     t0 = time.perf_counter()
     write_json(out / "sweep.json", {"name": name, "status": "running", "n_points": len(jobs),
