@@ -7,7 +7,17 @@ import sys
 
 from flagella.errors import ParameterError
 
-__all__ = ["parse_xy", "progress_printer", "check_number_options", "check_parallel_options"]
+__all__ = ["out_folder", "parse_xy", "progress_printer", "check_number_options", "check_parallel_options"]
+
+
+def out_folder(text: str):
+    """argparse ``type`` of ``--out``: a Path, refusing an empty name (which would be '.')."""
+    import argparse
+    from pathlib import Path
+
+    if not str(text).strip():
+        raise argparse.ArgumentTypeError("is empty; give an output folder")
+    return Path(text)
 
 
 def parse_xy(text: str | None, *, flag: str) -> tuple[float, float] | None:

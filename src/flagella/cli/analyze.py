@@ -72,11 +72,20 @@ def _params(args):
 
 
 def load_input(path: str | Path, args, say) -> tuple:
-    """Read (or track) one input; returns (Recording, tracking outputs or None)."""
+    """Read (or track) one input; returns (Recording, tracking outputs or None).
+
+    ``args.out`` (when there is one) is checked first (:func:`check_output_dir`), so that
+    every command reading its input here refuses a bad output folder before any work.
+    """
     from dataclasses import replace
 
     from flagella.io.midlines import read_recording
+    from flagella.io.validate import check_output_dir
 
+    if getattr(args, "out", None) is not None:
+        check_output_dir(args.out)
+    if getattr(args, "kymograph_ds_um", None) is not None:
+        check_number_options(args, positive=("kymograph_ds_um",))
     path = Path(path)
     tracking = None
     if not path.exists():

@@ -25,6 +25,10 @@ __all__ = ["main", "build_parser", "COMMANDS", "Terminated"]
 COMMANDS = ("demo", "analyze", "track", "theory", "simulate", "sweep", "fit")
 
 
+#: Commands of pure arithmetic on the options, where a NumPy overflow is a bad input.
+_STRICT_FLOATS = ("theory",)
+
+
 class Terminated(KeyboardInterrupt):
     """Raised in the main thread when the process receives SIGTERM."""
 
@@ -61,6 +65,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _extreme_options(args) -> str:
+    """The numeric options of ``args`` far from a physical range (else all of them)."""
+    import math
+
+    nums = {k: v for k, v in vars(args).items()
+            if isinstance(v, int | float) and not isinstance(v, bool)}
+    far = {k: v for k, v in nums.items()
+           if not math.isfinite(v) or abs(v) > 1e6 or (v != 0 and abs(v) < 1e-6)}
+    pick = far or nums
+    return ", ".join(f"--{k.replace('_', '-')} {v:g}" for k, v in pick.items()) or "these inputs"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     parser = build_parser()
@@ -72,6 +88,11 @@ def main(argv: list[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
+        if args.command in _STRICT_FLOATS:
+            import numpy as np
+
+            with np.errstate(over="raise", divide="raise", invalid="raise"):
+                return int(args.func(args) or 0)
         return int(args.func(args) or 0)
     except FlagellaError as exc:
         print(f"flagella {args.command}: error: {exc}", file=sys.stderr)
@@ -79,6 +100,15 @@ def main(argv: list[str] | None = None) -> int:
     except MemoryError:
         print(f"flagella {args.command}: error: out of memory; the input or the options ask "
               "for more than this machine holds", file=sys.stderr)
+        return 2
+    except (OverflowError, FloatingPointError) as exc:
+        print(f"flagella {args.command}: error: the computation overflows ({exc}) with "
+              f"{_extreme_options(args)}; give values in a physical range", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = exc.filename if exc.filename is not None else "a file"
+        print(f"flagella {args.command}: error: {where}: {exc.strerror or exc}",
+              file=sys.stderr)
         return 2
     except Terminated:
         print(f"flagella {args.command}: terminated (SIGTERM); nothing half-written was left",

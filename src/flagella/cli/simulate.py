@@ -12,6 +12,7 @@ import math
 import sys
 from pathlib import Path
 
+from flagella.cli._common import out_folder
 from flagella.errors import ParameterError, SimulationError
 
 __all__ = ["register", "run", "check_cost"]
@@ -47,7 +48,7 @@ def register(subparsers) -> None:
                    help="fast (overdamped BDF2, default) or reference (velocity-Verlet)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--out", type=out_folder, required=True, help="output folder")
     p.set_defaults(func=run)
 
 

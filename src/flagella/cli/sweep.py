@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+
+from flagella.cli._common import out_folder
 
 __all__ = ["register", "run"]
 
@@ -23,7 +24,7 @@ def register(subparsers) -> None:
                     "points are kept in OUT/points/ and skipped when the sweep is rerun.",
     )
     p.add_argument("name", choices=("fig4c", "fig4d", "suppfig7"), help="which sweep")
-    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--out", type=out_folder, required=True, help="output folder")
     p.add_argument("--scheduler", default=None, metavar="ADDR",
                    help="address of a running dask scheduler (default: a LocalCluster)")
     p.add_argument("--points", type=int, default=None,

@@ -40,6 +40,9 @@ from flagella.io.validate import COORDINATE_LIMIT_UM, check_allocation
 __all__ = ["read_recording", "read_midline_csv", "read_xyz", "read_numpy", "write_midline_csv"]
 
 _REQUIRED = ("frame", "point", "x_um", "y_um")
+#: A frame × point grid larger than this (bytes) and this many times the rows is refused.
+_SPARSE_BYTES = 64 * 2**20
+_SPARSE_FACTOR = 1000
 
 
 def read_recording(path: str | os.PathLike, *, fps: float | None = None) -> Recording:
@@ -80,11 +83,15 @@ def read_recording(path: str | os.PathLike, *, fps: float | None = None) -> Reco
 
 def _read_results_file(path: Path) -> Recording:
     """The recording in a results file; a damaged or foreign file is an InputError."""
+    import warnings
+
     from flagella.errors import FlagellaError
     from flagella.io.results import read_results_recording
 
     try:
-        return read_results_recording(path)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # xarray on foreign HDF5 files
+            return read_results_recording(path)
     except FlagellaError:
         raise
     except (KeyError, OSError, ValueError, TypeError, IndexError, AttributeError,
@@ -160,9 +167,12 @@ def read_midline_csv(path: str | os.PathLike) -> Recording:
             raise InputError(f"{path}: row {row + 2}: 'frame' and 'point' must be "
                              f"non-negative integers, got {name} {v[row]:g}")
     n_t, n_p = float(frame.max()) + 1, float(point.max()) + 1
-    check_allocation(n_t * n_p * 2 * 8, what=(
-        f"{path}: frame indices up to {frame.max():.0f} × point indices up to "
-        f"{point.max():.0f} (an array of {n_t:.3g} × {n_p:.3g} × 2)"))
+    what = (f"{path}: frame indices up to {frame.max():.0f} × point indices up to "
+            f"{point.max():.0f} (an array of {n_t:.3g} × {n_p:.3g} × 2)")
+    check_allocation(n_t * n_p * 2 * 8, what=what)
+    if n_t * n_p * 16 > _SPARSE_BYTES and n_t * n_p > _SPARSE_FACTOR * len(df):
+        raise InputError(f"{what} would need {n_t * n_p * 16 / 2**20:.0f} MiB of memory for "
+                         f"only {len(df)} rows: indices far beyond the data (a typo?)")
     frame = frame.astype(np.int64)
     point = point.astype(np.int64)
     n_t, n_p = int(n_t), int(n_p)
@@ -284,21 +294,25 @@ def read_numpy(path: str | os.PathLike) -> Recording:
     path = Path(path)
     if path.suffix.lower() == ".npy":
         _check_npy_header(path)
+    get: dict | None = None
     try:
-        obj = np.load(path, allow_pickle=False)
+        with open(path, "rb") as fh:
+            obj = np.load(fh, allow_pickle=False)
+            if isinstance(obj, np.lib.npyio.NpzFile):
+                get = {}
+                with obj:
+                    for k in obj.files:
+                        try:
+                            get[k] = obj[k]
+                        except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError,
+                                RuntimeError, MemoryError) as exc:
+                            raise InputError(
+                                f"{path}: array {k!r} cannot be read ({exc}); object arrays "
+                                "(pickles) are never loaded") from None
     except (ValueError, OSError, EOFError, zipfile.BadZipFile, MemoryError) as exc:
         raise InputError(f"{path}: not a readable NumPy file ({exc})") from None
     fps = head = tether = None
-    if isinstance(obj, np.lib.npyio.NpzFile):
-        get = {}
-        with obj:
-            for k in obj.files:
-                try:
-                    get[k] = obj[k]
-                except (ValueError, OSError, EOFError, zipfile.BadZipFile, MemoryError,
-                        KeyError, RuntimeError) as exc:
-                    raise InputError(f"{path}: array {k!r} cannot be read ({exc}); object "
-                                     "arrays (pickles) are never loaded") from None
+    if get is not None:
         keys = set(get)
         if "fps" in get:
             fps = _scalar(get["fps"], path=path, name="fps")

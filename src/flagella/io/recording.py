@@ -70,6 +70,11 @@ class Recording:
                 raise InputError(f"{self.source}: coordinate infinite or beyond "
                                  f"±{COORDINATE_LIMIT_UM:g} µm in frame {t}")
 
+            if m.shape[0] > 1:
+                d = m - m[:1]
+                if np.isfinite(d).any() and np.all((d == 0) | np.isnan(d)):
+                    raise InputError(f"{self.source}: the midlines do not change in time "
+                                     "(every frame is the same shape): there is no beat")
             object.__setattr__(self, "midlines_um", m)
         if self.curvature_per_um is not None:
             c = np.asarray(self.curvature_per_um, dtype=float)
