@@ -81,7 +81,9 @@ def dask_client(
     ----------
     scheduler : str, optional
         Address of a running scheduler (``tcp://host:port``). Default: a ``LocalCluster`` of
-        single-threaded worker processes on this machine, with no dashboard and a random port.
+        single-threaded worker processes on this machine; scheduler and its HTTP server
+        (dashboard, metrics) on random ports. (``dashboard_address=None`` is not enough: the
+        scheduler's HTTP server then still tries port 8787 and warns when it is taken.)
     n_workers : int, optional
         Local workers (default: the number of cores, capped at ``max_workers``).
     max_workers : int, optional
@@ -111,7 +113,7 @@ def dask_client(
             if max_workers is not None:
                 n = max(1, min(n, int(max_workers)))
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, scheduler_port=0)
+                               dashboard_address=":0", scheduler_port=0)
         client = Client(cluster)
     try:
         yield client

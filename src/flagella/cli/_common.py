@@ -7,7 +7,8 @@ import sys
 
 from flagella.errors import ParameterError
 
-__all__ = ["out_folder", "parse_xy", "progress_printer", "check_number_options", "check_parallel_options"]
+__all__ = ["out_folder", "parse_xy", "progress_printer", "check_number_options",
+           "check_parallel_options"]
 
 
 def out_folder(text: str):

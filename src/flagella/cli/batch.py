@@ -39,6 +39,10 @@ RECORDING_FILES = ("summary.json", "timeseries.csv", "results.nc", "report.html"
                    "figures/*", "tracking/*", "batch.json")
 
 
+def _warn(quiet: bool, msg: str) -> None:
+    print(f"flagella analyze: warning: {msg}", file=sys.stderr, flush=True)
+
+
 def batch_names(inputs: Sequence[str | os.PathLike]) -> list[str]:
     """Unique folder names for the inputs (file stem; the parent folder's name for the
     generic stems ``curvature``/``midlines``; ``_2``, ``_3``... for repeats)."""
@@ -183,11 +187,18 @@ def analyze_batch(inputs: Sequence[str | os.PathLike], out_dir: str | os.PathLik
     ok = [n for n, sm in zip(names, summaries, strict=True) if "error" not in sm]
     (out / "population_modes.png").unlink(missing_ok=True)
     if ok:
-        _population_figure(table, out / "population.png")
-        written.append("population.png")
+        # a figure that cannot be drawn (e.g. identical values) must not lose the batch
+        try:
+            _population_figure(table, out / "population.png")
+            written.append("population.png")
+        except (ValueError, FloatingPointError, OverflowError) as exc:
+            _warn(quiet, f"population.png not drawn ({exc})")
         if len(ok) >= 2:
-            _mode_collapse_figure([out / n / "results.nc" for n in ok],
-                                  [results[n] for n in ok], out / "population_modes.png")
+            try:
+                _mode_collapse_figure([out / n / "results.nc" for n in ok],
+                                      [results[n] for n in ok], out / "population_modes.png")
+            except (ValueError, FloatingPointError, FlagellaError) as exc:
+                _warn(quiet, f"population_modes.png not drawn ({exc})")
             if (out / "population_modes.png").exists():
                 written.append("population_modes.png")
         from flagella.report.html import write_population_report
