@@ -2,14 +2,17 @@
 ``sweep`` and ``fit``, then a rerun: nothing stale is left, a batch or sweep resumes, and the
 results equal those of an uninterrupted run.
 
-Each interrupted run is a real subprocess (``python -m flagella``), signalled as soon as it is
-in the middle of its work (its staging folder, running marker or first finished item exists).
+Each interrupted run is a separate process (forked from a warm parent, ``_zygote.py``, that
+has imported flagella once), signalled as soon as it is in the middle of its work (its staging
+folder, running marker or first finished item exists). Reruns run in this process.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -29,33 +32,71 @@ SRC = Path(__file__).resolve().parents[2] / "src"
 SIGNALS = [signal.SIGTERM, signal.SIGKILL]
 
 
-def _start(argv: list[str]) -> subprocess.Popen:
+class _Run:
+    """One interrupted command: a child process forked by the warm ``_zygote``."""
+
+    def __init__(self, zygote: subprocess.Popen, argv: list, log: Path) -> None:
+        self.zygote, self.log = zygote, log
+        zygote.stdin.write(json.dumps({"argv": [str(a) for a in argv], "log": str(log)})
+                           + "\n")
+        zygote.stdin.flush()
+        self.pid = json.loads(zygote.stdout.readline())["pid"]
+        self.returncode = None
+
+    def poll(self):
+        if self.returncode is None:
+            r, _, _ = select.select([self.zygote.stdout], [], [], 0)
+            if r:
+                self.returncode = json.loads(self.zygote.stdout.readline())["exit"]
+        return self.returncode
+
+    def send_signal(self, sig: int) -> None:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(self.pid, sig)
+
+    def wait(self, timeout_s: float) -> int:
+        t0 = time.monotonic()
+        while self.poll() is None:
+            if time.monotonic() - t0 > timeout_s:  # pragma: no cover
+                self.send_signal(signal.SIGKILL)
+                t0 = time.monotonic() + 1e9
+            time.sleep(0.01)
+        return self.returncode
+
+    def output(self) -> str:
+        return self.log.read_text(errors="replace") if self.log.exists() else ""
+
+
+@pytest.fixture(scope="module")
+def zygote():
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(SRC), env.get("PYTHONPATH", "")])
-    return subprocess.Popen([sys.executable, "-m", "flagella", *map(str, argv)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    proc = subprocess.Popen([sys.executable, str(Path(__file__).with_name("_zygote.py"))],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, text=True)
+    assert json.loads(proc.stdout.readline())["ready"]
+    yield proc
+    proc.stdin.close()
+    proc.wait(timeout=30)
+    proc.stdout.close()
 
 
-def _interrupt(proc: subprocess.Popen, sig: int, ready, *, timeout_s: float = 90) -> int:
-    """Send ``sig`` to ``proc`` once ``ready()`` is true; return its exit code."""
+def _interrupt(run: _Run, sig: int, ready, *, timeout_s: float = 90) -> int:
+    """Send ``sig`` to the run once ``ready()`` is true; return its exit code."""
     t0 = time.monotonic()
     while not ready():
-        if proc.poll() is not None:
-            out, err = proc.communicate()
-            pytest.fail(f"finished (exit {proc.returncode}) before it could be interrupted: "
-                        f"{err.decode()[-1500:]}")
+        if run.poll() is not None:
+            pytest.fail(f"finished (exit {run.returncode}) before it could be interrupted: "
+                        f"{run.output()[-1500:]}")
         if time.monotonic() - t0 > timeout_s:
-            proc.kill()
+            run.send_signal(signal.SIGKILL)
+            run.wait(30)
             pytest.fail("never reached the point to interrupt")
-        time.sleep(0.01)
-    proc.send_signal(sig)
-    try:
-        proc.communicate(timeout=60)
-    except subprocess.TimeoutExpired:  # pragma: no cover
-        proc.kill()
-        proc.communicate()
-        pytest.fail("did not stop after the signal")
-    return proc.returncode
+        time.sleep(0.005)
+    run.send_signal(sig)
+    rc = run.wait(60)
+    if sig == signal.SIGTERM:
+        assert "Traceback" not in run.output(), run.output()
+    return rc
 
 
 def _check_exit(rc: int, sig: int) -> None:
@@ -65,6 +106,16 @@ def _check_exit(rc: int, sig: int) -> None:
 def _hidden_leftovers(root: Path) -> list[str]:
     return sorted(p.relative_to(root).as_posix() for p in root.rglob(".*")
                   if ".staging-" in p.name or ".tmp-" in p.name)
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    """A scheduler with one in-process worker thread (the sweeps' compute runs here)."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
+                      dashboard_address=":0", scheduler_port=0) as cluster:
+        yield cluster.scheduler_address
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +130,8 @@ def cell(tmp_path_factory):
 def reference(cell, tmp_path_factory):
     """The uninterrupted analysis of ``cell``."""
     out = tmp_path_factory.mktemp("ref") / "out"
-    assert main(["analyze", str(cell), "--out", str(out), "--quiet", "--no-theory"]) == 0
+    assert main(["analyze", str(cell), "--out", str(out), "--quiet", "--no-theory",
+                 "--no-report"]) == 0
     return json.loads((out / "summary.json").read_text())
 
 
@@ -87,15 +139,17 @@ KEYS = ("fundamental_hz", "first_harmonic_amplitude_per_um", "mean_curvature_per
 
 
 @pytest.mark.parametrize("sig", SIGNALS, ids=["SIGTERM", "SIGKILL"])
-def test_analyze_one_input(sig, cell, reference, tmp_path, capsys):
+def test_analyze_one_input(sig, zygote, cell, reference, tmp_path, capsys):
     out = tmp_path / "out"
-    proc = _start(["analyze", cell, "--out", out, "--quiet", "--no-theory"])
+    proc = _Run(zygote, ["analyze", cell, "--out", out, "--quiet", "--no-theory",
+                         "--no-report"], tmp_path / "log")
     rc = _interrupt(proc, sig, lambda: any(tmp_path.glob(".out.staging-*")))
     _check_exit(rc, sig)
     if sig == signal.SIGTERM:  # cleaned up on the way out
         assert _hidden_leftovers(tmp_path) == []
     assert not (out / "summary.json").exists()  # all or nothing
-    assert main(["analyze", str(cell), "--out", str(out), "--quiet", "--no-theory"]) == 0
+    assert main(["analyze", str(cell), "--out", str(out), "--quiet", "--no-theory",
+                 "--no-report"]) == 0
     capsys.readouterr()
     assert _hidden_leftovers(tmp_path) == []  # a killed run's staging swept
     s = json.loads((out / "summary.json").read_text())
@@ -105,7 +159,7 @@ def test_analyze_one_input(sig, cell, reference, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("sig", SIGNALS, ids=["SIGTERM", "SIGKILL"])
-def test_analyze_batch_resumes(sig, cell, reference, tmp_path, capsys):
+def test_analyze_batch_resumes(sig, zygote, cell, reference, tmp_path, capsys):
     inputs = []
     for name in ("a", "b", "c", "d"):
         p = tmp_path / "in" / f"{name}.csv"
@@ -114,7 +168,7 @@ def test_analyze_batch_resumes(sig, cell, reference, tmp_path, capsys):
         inputs.append(p)
     out = tmp_path / "pop"
     argv = ["analyze", *inputs, "--out", out, "--no-theory", "--no-report", "--workers", "1"]
-    proc = _start(argv)
+    proc = _Run(zygote, argv, tmp_path / "log")
     rc = _interrupt(proc, sig, lambda: (out / "a" / "batch.json").exists())
     _check_exit(rc, sig)
     first = (out / "a" / "summary.json").stat().st_mtime_ns
@@ -150,12 +204,13 @@ SIM = ["--no-progress", "--no-figures", "--set", "transient_beats=2"]
 
 
 @pytest.mark.parametrize("sig", SIGNALS, ids=["SIGTERM", "SIGKILL"])
-def test_simulate_over_an_earlier_run(sig, tmp_path, capsys):
+def test_simulate_over_an_earlier_run(sig, zygote, tmp_path, capsys):
     out = tmp_path / "sim"
     short = ["simulate", "--duration-s", "0.3", "--out", str(out), *SIM]
     assert main(short) == 0
     first = (out / "midlines.csv").read_text()
-    proc = _start(["simulate", "--duration-s", "3000", "--fps", "20", "--out", out, *SIM])
+    proc = _Run(zygote, ["simulate", "--duration-s", "3000", "--fps", "20", "--out", out,
+                         *SIM], tmp_path / "log")
 
     def running():
         try:
@@ -177,14 +232,14 @@ def test_simulate_over_an_earlier_run(sig, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("sig", SIGNALS, ids=["SIGTERM", "SIGKILL"])
-def test_sweep_resumes(sig, tmp_path, capsys):
+def test_sweep_resumes(sig, zygote, scheduler, tmp_path, capsys):
     from flagella.simulation.params import SimOptions
     from flagella.simulation.sweep import _point_id, run_point, sweep_spec
 
     out = tmp_path / "sw"
-    argv = ["sweep", "fig4d", "--points", "3", "--beats", "150", "--workers", "1", "--out",
-            out, "--no-progress"]
-    proc = _start(argv)
+    argv = ["sweep", "fig4d", "--points", "3", "--beats", "150", "--scheduler", scheduler,
+            "--out", out, "--no-progress"]
+    proc = _Run(zygote, argv, tmp_path / "log")
     _check_exit(_interrupt(proc, sig, lambda: any((out / "points").glob("*.json"))), sig)
     done = {p.name for p in (out / "points").glob("*.json")}
     assert 0 < len(done) < 6
@@ -206,14 +261,12 @@ def test_sweep_resumes(sig, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("sig", SIGNALS, ids=["SIGTERM", "SIGKILL"])
-def test_fit_leaves_nothing_half_written(sig, cell, tmp_path):
+def test_fit_leaves_nothing_half_written(sig, zygote, cell, tmp_path):
     out = tmp_path / "fit"
-    proc = _start(["fit", cell, "--out", out, "--max-evaluations", "4"])
-    buf = []
+    proc = _Run(zygote, ["fit", cell, "--out", out, "--max-evaluations", "4"], tmp_path / "log")
 
     def fitting():  # a few progress lines: it has read the input and is at work
-        buf.append(proc.stderr.readline().decode())
-        return len(buf) >= 3
+        return proc.output().count("\n") >= 3
 
     _check_exit(_interrupt(proc, sig, fitting), sig)
     assert not out.exists() or not any(out.iterdir())

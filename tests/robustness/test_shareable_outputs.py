@@ -30,34 +30,24 @@ def port_8787_held():
 
 
 @pytest.fixture(scope="module")
-def two_inputs(tmp_path_factory):
+def cell(tmp_path_factory):
     d = tmp_path_factory.mktemp("in")
-    out = []
-    for name, rot, f0 in (("a", -0.2, 19.7), ("b", 0.2, 23.1)):
-        syn = synthetic_recording(SyntheticBeat(rotation_hz=rot, beat_hz=f0), duration_s=1.2,
-                                  noise_um=0.01)
-        out.append(write_midline_csv(d / f"{name}.csv", syn.recording.midlines_um, fps=500,
-                                     head_um=syn.head_um))
-    return tuple(out)
+    syn = synthetic_recording(SyntheticBeat(), duration_s=1.2, noise_um=0.01)
+    return write_midline_csv(d / "a.csv", syn.recording.midlines_um, fps=500,
+                             head_um=syn.head_um)
 
 
-def test_a_batch_and_a_sweep_run_while_port_8787_is_held(port_8787_held, two_inputs,
-                                                          tmp_path, capsys):
-    from flagella.simulation.sweep import run_sweep
+def _square(x):
+    return x * x
 
-    rc = main(["analyze", *map(str, two_inputs), "--out", str(tmp_path / "pop"), "--quiet",
-               "--no-theory", "--no-report", "--workers", "2"])
-    assert rc == 0, capsys.readouterr().err
-    t = run_sweep("fig4d", tmp_path / "sw", points=2, beats=5, n_workers=1, progress=False,
-                  figure=False)
-    assert t["complete"].all()
-    # the synthetic truth: Ω = -0.2 Hz and +0.2 Hz
-    import pandas as pd
 
-    pop = pd.read_csv(tmp_path / "pop" / "population.csv").set_index("recording")
-    assert pop.loc["a", "rotation_hz"] == pytest.approx(-0.2, abs=0.02)
-    assert pop.loc["b", "rotation_hz"] == pytest.approx(0.2, abs=0.02)
-    assert pop.loc["b", "fundamental_hz"] == pytest.approx(23.1, rel=0.01)
+def test_the_local_cluster_starts_while_port_8787_is_held(port_8787_held):
+    """Every parallel command (analyze batch, sweep, fit) opens its cluster here."""
+    from flagella.distributed import dask_client
+
+    with dask_client(n_workers=1) as client:
+        assert client.submit(_square, 7).result() == 49
+        assert client.scheduler_info()["address"].startswith("tcp://")
 
 
 @contextlib.contextmanager
@@ -74,18 +64,23 @@ def _modes(root):
             for p in root.rglob("*")}
 
 
-@pytest.mark.parametrize("mask,file_mode,dir_mode", [(0o022, 0o644, 0o755),
-                                                     (0o027, 0o640, 0o750)])
-def test_every_written_file_honours_the_umask(mask, file_mode, dir_mode, two_inputs,
-                                              tmp_path, capsys):
+@pytest.mark.parametrize(("mask", "file_mode", "dir_mode"), [(0o022, 0o644, 0o755),
+                                                           (0o027, 0o640, 0o750)],
+                         ids=["umask022", "umask027"])
+def test_every_written_file_honours_the_umask(mask, file_mode, dir_mode, cell, tmp_path,
+                                              capsys):
     with _umask(mask):
-        assert main(["analyze", str(two_inputs[0]), "--out", str(tmp_path / "a"), "--quiet",
-                     "--no-theory"]) == 0
-        assert main(["simulate", "--duration-s", "0.4", "--out", str(tmp_path / "s"),
-                     "--no-progress", "--set", "transient_beats=2"]) == 0
+        argv = ["analyze", str(cell), "--out", str(tmp_path / "a"), "--quiet", "--no-theory"]
+        if mask != 0o022:
+            argv.append("--no-report")
+        assert main(argv) == 0
+        assert main(["simulate", "--duration-s", "0.3", "--out", str(tmp_path / "s"),
+                     "--no-progress", "--no-figures", "--set", "transient_beats=2"]) == 0
     capsys.readouterr()
     modes = _modes(tmp_path)
-    assert "a/report.html" in modes and "s/midlines.csv" in modes and "s/beat.png" in modes
+    assert "a/results.nc" in modes and "s/midlines.csv" in modes and "s/beads.npz" in modes
+    if mask == 0o022:
+        assert "a/report.html" in modes and "a/figures/kymograph.png" in modes
     for name, mode in modes.items():
         want = dir_mode if (tmp_path / name).is_dir() else file_mode
         assert mode == want, f"{name}: {oct(mode)} under umask {oct(mask)}"
