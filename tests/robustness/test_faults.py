@@ -258,6 +258,16 @@ def test_sweep_resumes(sig, zygote, scheduler, tmp_path, capsys):
         row = run_point(prm, 150, od)
         assert table.loc[_point_id(prm, 150, od), "rotation_hz"] == pytest.approx(
             row["rotation_hz"], rel=1e-9)
+    if sig == signal.SIGKILL:  # damaged point files are recomputed, not a traceback
+        files = sorted((out / "points").glob("*.json"))
+        files[0].write_text("{}")
+        files[1].write_text("[1, 2]")
+        assert main([str(a) for a in argv]) == 0
+        capsys.readouterr()
+        meta = json.loads((out / "sweep.json").read_text())
+        assert meta["n_computed_now"] == 2 and meta["n_resumed"] == 4
+        again = pd.read_csv(out / "fig4d.csv").set_index("point_id")
+        pd.testing.assert_series_equal(again["rotation_hz"], table["rotation_hz"])
 
 
 @pytest.mark.parametrize("sig", SIGNALS, ids=["SIGTERM", "SIGKILL"])

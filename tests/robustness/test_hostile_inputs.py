@@ -26,6 +26,13 @@ REFUSED = "tcp://127.0.0.1:1"  # nothing listens on port 1: the connection is re
 
 
 # ------------------------------------------------------------------------------ fixtures
+@pytest.fixture(autouse=True)
+def _work_in_tmp_path(tmp_path, monkeypatch):
+    """Run every case in its tmp_path, so that a file written into the working folder (an
+    empty --out, say) counts as left behind."""
+    monkeypatch.chdir(tmp_path)
+
+
 @pytest.fixture(scope="module")
 def good(tmp_path_factory):
     """Small valid inputs shared by the option cases (outside each case's tmp_path)."""

@@ -5,8 +5,9 @@ Every file is written to a temporary name in the same folder and renamed into pl
 permissions an ordinary ``open()`` would give it (``0666`` less the umask: ``0644`` under
 umask 022), not the ``0600`` of a temporary file, so that outputs can be shared.
 
-Temporary names are ``.NAME.tmp-PID-XXXX.SUFFIX`` (PID the writing process): a later run can
-tell the leftovers of a killed process (see :func:`flagella.io.outputs.sweep_stale`).
+Temporary names are ``.NAME.tmp-PID-HOST-XXXX.SUFFIX`` (PID the writing process, HOST a tag of
+its machine): a later run can tell the leftovers of a killed process (see
+:func:`flagella.io.outputs.sweep_stale`).
 """
 
 from __future__ import annotations
@@ -21,8 +22,17 @@ from typing import Any
 
 __all__ = ["atomic_path", "current_umask", "share_mode", "write_json", "write_text"]
 
-#: Marker in temporary file names (followed by the writer's process id).
+#: Marker in temporary file names (followed by the writer's process id and host tag).
 TMP_TAG = ".tmp-"
+
+
+def owner_tag() -> str:
+    """``PID-HOST`` of this process (HOST: 8 hex digits of the host name), for leftovers."""
+    import hashlib
+    import socket
+
+    host = hashlib.sha1(socket.gethostname().encode()).hexdigest()[:8]
+    return f"{os.getpid()}-{host}"
 
 
 
@@ -58,7 +68,7 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
         fd, tmp = tempfile.mkstemp(
-            prefix=f".{path.name}{TMP_TAG}{os.getpid()}-",
+            prefix=f".{path.name}{TMP_TAG}{owner_tag()}-",
             suffix=suffix if suffix is not None else path.suffix, dir=path.parent,
         )
     except OSError as exc:  # name the file the user asked for, not the temporary one

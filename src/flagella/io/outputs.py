@@ -2,9 +2,10 @@
 
 Files are first written into a staging folder beside the output folder and moved into
 place only when all of them are complete, so an error never leaves a half-written set.
-Staging folders are named ``.OUT.staging-PID-XXXX`` (PID the writing process); the next run
-removes those of processes that no longer exist (:func:`sweep_stale`), and the command line
-turns SIGTERM into an exception so that a terminated run removes its own.
+Staging folders are named ``.OUT.staging-PID-HOST-XXXX`` (PID the writing process, HOST a tag
+of its machine); the next run removes those of processes of this machine that no longer exist
+(:func:`sweep_stale`), and the command line turns SIGTERM into an exception so that a
+terminated run removes its own.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flagella.io.atomic import TMP_TAG, write_json
+from flagella.io.atomic import TMP_TAG, owner_tag, write_json
 
 __all__ = ["staged_output_dir", "sweep_stale", "remove_previous", "write_analysis_outputs",
            "timeseries_table", "ANALYSIS_FILES"]
@@ -29,6 +30,8 @@ __all__ = ["staged_output_dir", "sweep_stale", "remove_previous", "write_analysi
 STAGE_TAG = ".staging-"
 #: Leftovers without a process id (older versions) older than this are stale, s.
 LEGACY_STALE_S = 600.0
+#: Leftovers of another machine's process (a shared folder) older than this are stale, s.
+FOREIGN_STALE_S = 7 * 24 * 3600.0
 #: What one ``analyze`` run owns in its output folder (patterns relative to it).
 ANALYSIS_FILES = ("summary.json", "timeseries.csv", "results.nc", "report.html", "figures/*",
                   "tracking/*")
@@ -48,12 +51,13 @@ def _pid_alive(pid: int) -> bool:
 
 def _stale(entry: Path, tag: str) -> bool:
     """True when ``entry`` (a staging folder or temporary file) belongs to no live process."""
-    rest = entry.name.split(tag, 1)[1]
-    head = rest.split("-", 1)[0]
-    if head.isdigit():
-        return not _pid_alive(int(head))
+    rest = entry.name.split(tag, 1)[1].split("-")
+    here = owner_tag().split("-")[1]
+    if len(rest) >= 3 and rest[0].isdigit() and rest[1] == here:
+        return not _pid_alive(int(rest[0]))
+    max_age = FOREIGN_STALE_S if len(rest) >= 3 and rest[0].isdigit() else LEGACY_STALE_S
     try:
-        return time.time() - entry.lstat().st_mtime > LEGACY_STALE_S
+        return time.time() - entry.lstat().st_mtime > max_age
     except OSError:  # pragma: no cover - vanished meanwhile
         return False
 
@@ -61,9 +65,10 @@ def _stale(entry: Path, tag: str) -> bool:
 def sweep_stale(folder: str | os.PathLike, *, recursive: bool = False) -> list[Path]:
     """Remove the leftovers of killed runs in ``folder``.
 
-    Leftovers are hidden staging folders ``.NAME.staging-PID-*`` and temporary files
-    ``.NAME.tmp-PID-*`` whose process PID no longer runs (and pre-PID ones older than
-    ``LEGACY_STALE_S``). Nothing else is touched.
+    Leftovers are hidden staging folders ``.NAME.staging-PID-HOST-*`` and temporary files
+    ``.NAME.tmp-PID-HOST-*`` of this machine whose process PID no longer runs; those of
+    another machine (a shared folder) older than ``FOREIGN_STALE_S``, and pre-PID ones older
+    than ``LEGACY_STALE_S``. Nothing else is touched.
 
     Returns
     -------
@@ -137,7 +142,7 @@ def staged_output_dir(out_dir: str | os.PathLike, *,
     out = Path(out_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
     sweep_stale(out.parent)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}{STAGE_TAG}{os.getpid()}-",
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}{STAGE_TAG}{owner_tag()}-",
                                   dir=out.parent))
     try:
         yield stage
