@@ -57,7 +57,7 @@ def test_sweep_cli_with_an_existing_scheduler(tmp_path, capsys):
     from dask.distributed import LocalCluster
 
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                      dashboard_address=None) as cluster:
+                      dashboard_address=":0") as cluster:  # None still binds 8787
         rc = main(["sweep", "fig4c", "--out", str(tmp_path / "c"), "--points", "2",
                    "--beats", "5", "--scheduler", cluster.scheduler_address,
                    "--set", "steps_per_beat=100", "--no-progress"])

@@ -122,9 +122,9 @@ def run(args: argparse.Namespace) -> int:
     time_grids(params, options, args.duration_s, args.fps)  # validate before writing
     out: Path = args.out
     remove_previous(out, SIM_FILES)  # never an earlier run's files beside a new marker
-    write_running_marker(out, {"params": params.to_dict(), "duration_s": args.duration_s,
-                               "free": bool(args.free)})
-    try:
+    try:  # a SIGTERM even while the marker is written still ends "interrupted"
+        write_running_marker(out, {"params": params.to_dict(), "duration_s": args.duration_s,
+                                   "free": bool(args.free)})
         result = run_simulation(params, duration_s=args.duration_s, fps=args.fps,
                                 free=args.free, options=options,
                                 progress=not args.no_progress)
