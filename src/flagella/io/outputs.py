@@ -146,20 +146,39 @@ def staged_output_dir(out_dir: str | os.PathLike, *,
                                   dir=out.parent))
     try:
         yield stage
-        out.mkdir(parents=True, exist_ok=True)
-        written = {src.relative_to(stage).as_posix() for src in stage.rglob("*")
-                   if not src.is_dir()}
-        if replaces is not None:
-            remove_previous(out, replaces, keep=written)
-        for src in sorted(stage.rglob("*")):
-            dst = out / src.relative_to(stage)
-            if src.is_dir():
-                dst.mkdir(parents=True, exist_ok=True)
-            else:
-                dst.parent.mkdir(parents=True, exist_ok=True)
-                os.replace(src, dst)
+        with _signals_deferred():  # the move is not interrupted half-way by SIGTERM/Ctrl-C
+            out.mkdir(parents=True, exist_ok=True)
+            written = {src.relative_to(stage).as_posix() for src in stage.rglob("*")
+                       if not src.is_dir()}
+            if replaces is not None:
+                remove_previous(out, replaces, keep=written)
+            for src in sorted(stage.rglob("*")):
+                dst = out / src.relative_to(stage)
+                if src.is_dir():
+                    dst.mkdir(parents=True, exist_ok=True)
+                else:
+                    dst.parent.mkdir(parents=True, exist_ok=True)
+                    os.replace(src, dst)
     finally:
-        shutil.rmtree(stage, ignore_errors=True)
+        with _signals_deferred():
+            shutil.rmtree(stage, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGTERM and SIGINT until the block is done (they are delivered right after)."""
+    import signal
+    import threading
+
+    sigs = {signal.SIGTERM, signal.SIGINT}
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def timeseries_table(result):  # -> pandas.DataFrame
