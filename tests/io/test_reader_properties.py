@@ -127,3 +127,33 @@ def test_wrong_npz_contents_are_read_or_refused(mid, fps, head, tether):
         except InputError:
             return
     _check_valid(rec)
+
+
+_TIFF_HEAD = [b"", b"II*\x00", b"MM\x00*", b"II*\x00\x08\x00\x00\x00"]
+
+
+@settings(max_examples=40, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(head=st.sampled_from(_TIFF_HEAD), data=st.binary(max_size=400),
+       suffix=st.sampled_from([".tif", ".avi", ".png"]))
+def test_random_bytes_as_a_video_are_opened_or_refused(head, data, suffix):
+    """A damaged recording is an InputError naming it, or a source whose frames read or fail
+    with an InputError."""
+    from flagella.io.video import open_video
+
+    with tempfile.TemporaryDirectory() as d:
+        if suffix == ".png":  # a folder of images
+            p = Path(d) / "frames"
+            p.mkdir()
+            (p / "000.png").write_bytes(head + data)
+            (p / "001.png").write_bytes(data + head)
+        else:
+            p = Path(d) / f"v{suffix}"
+            p.write_bytes(head + data)
+        try:
+            with open_video(p) as src:
+                for i in range(min(len(src), 3)):
+                    frame = src.read(i)
+                    assert frame.ndim == 2
+        except InputError as exc:
+            assert p.name in str(exc)

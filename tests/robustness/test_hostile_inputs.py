@@ -748,6 +748,21 @@ def test_theory_output_under_a_file(good, tmp_path, capsys):
              ["afile"])
 
 
+# ------------------------------------------------------------------------------- demo
+@pytest.mark.parametrize("case", ["duration-negative", "duration-zero", "out-is-file",
+                                  "out-under-file", "out-unwritable"])
+def test_demo(case, good, tmp_path, capsys):
+    argv = {"duration-negative": ["--duration-s", "-1", "--out", tmp_path / "d"],
+            "duration-zero": ["--duration-s", "0", "--out", tmp_path / "d"],
+            "out-is-file": ["--out", good["file"]],
+            "out-under-file": ["--out", good["file"] / "d"],
+            "out-unwritable": ["--out", "/sys/flagella-demo"]}[case]
+    words = {"duration-negative": ["duration"], "duration-zero": ["duration"],
+             "out-is-file": ["afile"], "out-under-file": ["afile"],
+             "out-unwritable": ["/sys/flagella-demo"]}[case]
+    run_case(tmp_path, capsys, ["demo", "--from-midlines", "--quiet", *argv], words)
+
+
 # ------------------------------------------------------------------------ the catalogue
 def test_the_catalogue_is_large(request):
     """At least 150 hostile cases across every sub-command (issue 11)."""
@@ -756,7 +771,7 @@ def test_the_catalogue_is_large(request):
                                         "test_free_swimmer_is_analysed_on_request_and_says_so")]
     if len(items) < 150:  # running a subset (-k): nothing to check
         pytest.skip(f"only {len(items)} cases selected")
-    commands = {"analyze", "track", "simulate", "sweep", "fit", "theory"}
+    commands = {"analyze", "track", "simulate", "sweep", "fit", "theory", "demo"}
     covered = {c for c in commands if any(c in i.name for i in items)}
     assert covered == commands
     assert len(items) >= 150
