@@ -481,6 +481,13 @@ ANALYZE_OPTIONS = {
     "fps-nan": (["--fps", "nan"], ["--fps"]),
     "fps-inf": (["--fps", "inf"], ["--fps"]),
     "ds-zero": (["--ds-um", "0"], ["--ds-um"]),
+    "ds-1e-6-unbounded-memory": (["--ds-um", "1e-6"], ["--ds-um"]),
+    "ds-1e-3-too-many-points": (["--ds-um", "1e-3"], ["--ds-um", "points"]),
+    "ds-1e9": (["--ds-um", "1e9"], ["--ds-um"]),
+    "kymograph-ds-1e-300": (["--kymograph-ds-um", "1e-300"], ["--kymograph-ds-um"]),
+    "rotation-sigma-1e9": (["--rotation-sigma-s", "1e9"], ["--rotation-sigma-s"]),
+    "window-1e11": (["--window-frames", "100000000000"], ["window"]),
+    "stimulus-beyond": (["--stimulus-s", "1e9"], ["stimulus"]),
     "ds-nan": (["--ds-um", "nan"], ["--ds-um"]),
     "window-zero": (["--window-frames", "0"], ["--window-frames"]),
     "window-negative": (["--window-frames", "-250"], ["--window-frames"]),
@@ -511,7 +518,8 @@ def test_analyze_options(case, good, tmp_path, capsys):
                                 *argv], words)
 
 
-@pytest.mark.parametrize("case", ["kymograph-ds-0", "kymograph-ds-nan", "fps-zero"])
+@pytest.mark.parametrize("case", ["kymograph-ds-0", "kymograph-ds-nan", "fps-zero",
+                                  "kymograph-ds-1e-300"])
 def test_analyze_kymograph_options(case, good, tmp_path, capsys):
     argv, words = ANALYZE_OPTIONS[case]
     run_case(tmp_path, capsys, ["analyze", good["kymo"], "--out", tmp_path / "o", "--quiet",

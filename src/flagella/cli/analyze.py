@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from flagella.cli._common import (
@@ -11,9 +12,12 @@ from flagella.cli._common import (
     parse_xy,
     progress_printer,
 )
-from flagella.errors import InputError
+from flagella.errors import InputError, ParameterError
 
-__all__ = ["register", "run", "load_input", "check_options"]
+__all__ = ["register", "run", "load_input", "check_options", "check_cost"]
+
+#: Most arclength points per frame the resampling may make (tracking gives about 50).
+MAX_RESAMPLED_POINTS = 5000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -124,7 +128,9 @@ def analyze_one(path: str, out: str, args) -> dict:
 
     say = progress_printer(f"analyze {Path(path).name}", quiet=args.quiet)
     rec, tracking = load_input(path, args, say)
-    res = analyze(rec, _params(args), tether_um=parse_xy(args.tether, flag="--tether"),
+    params = _params(args)
+    check_cost(rec, params, sigma_given=args.rotation_sigma_s is not None)
+    res = analyze(rec, params, tether_um=parse_xy(args.tether, flag="--tether"),
                   stimulus_time_s=args.stimulus_s, progress=say)
     res = _check_result(res, args)
     if not args.no_theory:
@@ -132,6 +138,38 @@ def analyze_one(path: str, out: str, args) -> dict:
     say("writing outputs" + ("" if args.no_report else " and report"))
     write_analysis_outputs(res, out, report=not args.no_report, tracking=tracking)
     return res.summary
+
+
+def check_cost(rec, params, *, sigma_given: bool = True) -> None:
+    """Refuse, before the analysis, what the options would make too big for this recording.
+
+    Memory of the arclength resampling (frames × tracked length / ``--ds-um`` points, a few
+    arrays of them) and a rotation smoothing (``--rotation-sigma-s``) longer than the
+    recording (its kernel would be larger than the data), when given (``sigma_given``).
+    """
+    import numpy as np
+
+    from flagella.errors import ParameterError
+    from flagella.io.validate import check_allocation
+
+    n_t = rec.n_frames
+    if rec.has_positions:
+        m = rec.midlines_um
+        seg = np.linalg.norm(np.diff(m, axis=1), axis=2)
+        length = float(np.nanmax(np.where(np.isfinite(seg), seg, 0.0).sum(axis=1), initial=0.0))
+        n_pts = length / params.ds_um + 3
+        if n_pts > MAX_RESAMPLED_POINTS:
+            raise ParameterError(
+                f"--ds-um {params.ds_um:g}: {n_pts:.3g} resampled points per frame along the "
+                f"{length:.1f} µm flagellum of {rec.source}, more than the "
+                f"{MAX_RESAMPLED_POINTS} allowed; use a coarser step (0.9 µm, the paper's)")
+        check_allocation(n_t * n_pts * 2 * 8 * 8, what=(
+            f"--ds-um {params.ds_um:g}: {n_t} frames × {n_pts:.3g} resampled points (a "
+            f"{length:.1f} µm flagellum)"), error=ParameterError)
+    if sigma_given and rec.fps is not None and params.rotation_sigma_s * rec.fps > n_t:
+        raise ParameterError(
+            f"--rotation-sigma-s {params.rotation_sigma_s:g} s is longer than the recording "
+            f"({n_t / rec.fps:.3g} s of {rec.source}); use a smoothing shorter than the data")
 
 
 def _check_result(res, args):
@@ -172,6 +210,10 @@ def check_options(args) -> Path:
     """Every option and the output folder checked before any work; returns the folder."""
     from flagella.io.validate import check_output_dir
 
+    for flag, v in (("--ds-um", args.ds_um), ("--kymograph-ds-um", args.kymograph_ds_um)):
+        if v is not None and math.isfinite(v) and v > 0 and not 1e-3 <= v <= 1e3:
+            raise ParameterError(f"{flag} {v:g}: an arclength step must lie between 0.001 and "
+                                 "1000 µm")
     check_number_options(args, positive=("fps", "ds_um", "rotation_sigma_s",
                                          "kymograph_ds_um", "pixel_size_um"),
                          non_negative=("s0_um", "reference_s0_um"), finite=("stimulus_s",),

@@ -101,9 +101,10 @@ class Recording:
             object.__setattr__(self, "curvature_per_um", c)
         if self.fps is not None and not (np.isfinite(self.fps) and self.fps > 0):
             raise InputError(f"{self.source}: fps must be a positive number, got {self.fps}")
-        if not (np.isfinite(self.curvature_ds_um) and self.curvature_ds_um > 0):
+        if not (np.isfinite(self.curvature_ds_um) and 1e-3 <= self.curvature_ds_um <= 1e3):
             raise InputError(f"{self.source}: the arclength spacing of the kymograph columns "
-                             f"must be > 0 µm (--kymograph-ds-um), got {self.curvature_ds_um}")
+                             f"must lie between 0.001 and 1000 µm (--kymograph-ds-um), got "
+                             f"{self.curvature_ds_um}")
         shapes = {"head_um": (self.n_frames, 2), "tether_um": (2,)}
         for name in ("head_um", "tether_um"):
             v = getattr(self, name)
