@@ -611,6 +611,9 @@ SIMULATE_OPTIONS = {
     "fps-nan": (["--fps", "nan"], ["--fps"]),
     "long-at-high-fps": (["--duration-s", "3000", "--fps", "5000"], ["frames"]),
     "set-unknown": (["--set", "T9=1"], ["T9"]),
+    "steps-per-beat-1e9": (["--set", "steps_per_beat=1000000000"], ["steps_per_beat"]),
+    "samples-per-beat-1e9": (["--set", "samples_per_beat=1000000000"], ["samples_per_beat"]),
+    "bond-1e-6": (["--set", "bond_um=1e-6"], ["bond_um"]),
     "set-no-equals": (["--set", "T2"], ["T2"]),
     "set-text": (["--set", "T2=abc"], ["T2"]),
     "preset-unknown": (["--preset", "fig99"], ["fig99"]),
@@ -662,6 +665,9 @@ SWEEP_OPTIONS = {
     "scheduler-unknown-scheme": (["fig4d", "--scheduler", "ftp://127.0.0.1:1"],
                                  ["--scheduler"]),
     "set-unknown": (["fig4d", "--set", "T9=1"], ["T9"]),
+    "steps-per-beat-1e9": (["fig4d", "--set", "steps_per_beat=1000000000"],
+                           ["steps_per_beat"]),
+    "bond-1e-6": (["fig4d", "--set", "bond_um=1e-6"], ["bond_um"]),
 }
 
 

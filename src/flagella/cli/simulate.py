@@ -20,6 +20,8 @@ __all__ = ["register", "run", "check_cost"]
 #: Largest run accepted: simulated beats, and frames written to midlines.csv.
 MAX_BEATS = 100_000
 MAX_FRAMES = 1_000_000
+#: Largest integration cost accepted: time steps × beads (about an hour of computing).
+MAX_BEAD_STEPS = 2e9
 #: Files of a run (an earlier run's are removed before a new one starts in the folder).
 SIM_FILES = ("summary.json", "midlines.csv", "beads.npz", "power.csv", "path.csv",
              "params.toml", "beat.png", "power.png", "kymograph.png", "trajectory.png")
@@ -73,11 +75,13 @@ def build_inputs(args: argparse.Namespace):
     return params, options
 
 
-def check_cost(params, duration_s: float, fps: float) -> None:
+def check_cost(params, duration_s: float, fps: float, options=None) -> None:
     """Refuse (before any allocation) a run too long or too large to finish or to write.
 
-    Cost: beats = duration × beat_hz (time), frames = duration × fps + 1, each frame holding
-    the beads (memory) and one midlines.csv row per point (disk, about 60 bytes a row).
+    Cost: beats = duration × beat_hz and, for the fast integrator, beats × steps_per_beat ×
+    beads (time); frames = duration × fps + 1, each frame holding the beads (memory) and one
+    midlines.csv row per point (disk, about 60 bytes a row); beats × samples_per_beat
+    averaging samples of the beads (memory).
     """
     from flagella.io.validate import check_allocation
 
@@ -96,6 +100,17 @@ def check_cost(params, duration_s: float, fps: float) -> None:
             f"the {MAX_FRAMES} allowed (midlines.csv alone would be about "
             f"{frames * params.length_um / 0.9 * 60 / 2**30:.3g} GiB); lower --fps or "
             "--duration-s")
+    if options is not None:
+        work = beats * options.steps_per_beat * params.n_beads
+        if options.integrator == "fast" and work > MAX_BEAD_STEPS:
+            raise ParameterError(
+                f"{beats:.3g} beats × steps_per_beat={options.steps_per_beat} × "
+                f"{params.n_beads} beads = {work:.3g} bead-steps, more than the "
+                f"{MAX_BEAD_STEPS:.3g} allowed (hours of computing); lower --duration-s, "
+                "steps_per_beat or the number of beads (bond_um)")
+        check_allocation(beats * options.samples_per_beat * params.n_beads * 2 * 8 * 2,
+                         what=f"samples_per_beat={options.samples_per_beat} over {beats:.3g} "
+                         f"beats × {params.n_beads} beads", error=ParameterError)
     check_allocation(frames * params.n_beads * 2 * 8 * 4, what=(
         f"--duration-s {duration_s:g} at --fps {fps:g}: {frames:.3g} frames × "
         f"{params.n_beads} beads"), error=ParameterError)
@@ -118,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
 
     _check_args(args)
     params, options = build_inputs(args)
-    check_cost(params, args.duration_s, args.fps)
+    check_cost(params, args.duration_s, args.fps, options)
     time_grids(params, options, args.duration_s, args.fps)  # validate before writing
     out: Path = args.out
     remove_previous(out, SIM_FILES)  # never an earlier run's files beside a new marker

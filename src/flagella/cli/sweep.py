@@ -60,6 +60,16 @@ def _check_args(args) -> None:
     check_output_dir(args.out)
 
 
+def _check_point_cost(args, options, overrides) -> None:
+    """Each point's integration cost bounded as one ``simulate`` run's (before any work)."""
+    from flagella.cli.simulate import check_cost
+    from flagella.simulation.sweep import sweep_spec
+
+    spec = sweep_spec(args.name, points=args.points, overrides=overrides or None)
+    base = spec.base
+    check_cost(base, args.beats / base.beat_hz, base.beat_hz, options)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; exit code 0, or raise a FlagellaError (exit 2)."""
     from flagella.simulation.params import FilamentParams, SimOptions, apply_overrides, parse_set
@@ -70,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     _, options = apply_overrides(FilamentParams(), SimOptions(), changes)
     param_names = set(FilamentParams().to_dict())
     overrides = {k: v for k, v in changes.items() if k in param_names}
+    _check_point_cost(args, options, overrides)
     table = run_sweep(args.name, args.out, scheduler=args.scheduler, points=args.points,
                       beats=args.beats, n_workers=args.workers, options=options,
                       overrides=overrides, progress=not args.no_progress)
