@@ -26,6 +26,7 @@ converted to grey by averaging the channels. Every failure to read is an
 
 from __future__ import annotations
 
+import logging
 import os
 import re
 import xml.etree.ElementTree as ET
@@ -290,6 +291,9 @@ class TiffSource(VideoSource):
         import tifffile
 
         self.path = Path(path)
+        quiet = logging.getLogger("tifffile")  # a damaged file is our InputError, not a log
+        level = quiet.level
+        quiet.setLevel(logging.CRITICAL)
         try:
             self._tif = tifffile.TiffFile(self.path)
             series = self._tif.series[0]
@@ -300,6 +304,8 @@ class TiffSource(VideoSource):
             raise InputError(
                 f"{self.path}: not a readable TIFF file ({type(exc).__name__}: {exc})"
             ) from None
+        finally:
+            quiet.setLevel(level)
         self._series = series
         self._rgb = axes.endswith("S") and shape[-1] in (3, 4)
         core = 3 if self._rgb else 2
