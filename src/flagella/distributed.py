@@ -14,7 +14,7 @@ from contextlib import contextmanager
 
 from flagella.errors import ParameterError
 
-__all__ = ["check_workers", "dask_client"]
+__all__ = ["check_scheduler", "check_workers", "dask_client"]
 
 #: Seconds to wait for a ``--scheduler`` to answer before giving up.
 CONNECT_TIMEOUT_S = 10.0
@@ -35,6 +35,42 @@ def check_workers(n_workers: int | None, *, flag: str = "--workers") -> int | No
     return int(n_workers)
 
 
+def check_scheduler(address: str, *, flag: str = "--scheduler") -> str:
+    """Check that ``address`` (``tcp://host:port`` or ``host:port``) is a reachable scheduler
+    port: a refused connection or an unresolvable host fails at once, a silent host after
+    ``CONNECT_TIMEOUT_S`` seconds.
+
+    Raises
+    ------
+    ParameterError
+        Malformed address, or nothing listening there.
+    """
+    import socket
+    from urllib.parse import urlsplit
+
+    text = str(address).strip()
+    parts = urlsplit(text if "://" in text else f"tcp://{text}")
+    if parts.scheme == "inproc":  # a scheduler in this process (tests, notebooks)
+        return text
+    if parts.scheme not in ("tcp", "tls"):
+        raise ParameterError(f"{flag} {address}: only tcp:// or tls:// scheduler addresses are "
+                             "supported")
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host, port = None, None
+    if not host or port is None:
+        raise ParameterError(f"{flag} {address}: expected tcp://HOST:PORT")
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        raise ParameterError(
+            f"{flag} {address}: no dask scheduler answered ({exc.__class__.__name__}: "
+            f"{exc.strerror or exc})") from None
+    return text
+
+
 @contextmanager
 def dask_client(
     *, scheduler: str | None = None, n_workers: int | None = None, max_workers: int | None = None
@@ -45,7 +81,9 @@ def dask_client(
     ----------
     scheduler : str, optional
         Address of a running scheduler (``tcp://host:port``). Default: a ``LocalCluster`` of
-        single-threaded worker processes on this machine, with no dashboard and a random port.
+        single-threaded worker processes on this machine; scheduler and its HTTP server
+        (dashboard, metrics) on random ports. (``dashboard_address=None`` is not enough: the
+        scheduler's HTTP server then still tries port 8787 and warns when it is taken.)
     n_workers : int, optional
         Local workers (default: the number of cores, capped at ``max_workers``).
     max_workers : int, optional
@@ -62,6 +100,7 @@ def dask_client(
     n = check_workers(n_workers)
     cluster = None
     if scheduler:
+        check_scheduler(scheduler)
         try:
             client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
         except (OSError, TimeoutError, ValueError) as exc:
@@ -74,7 +113,7 @@ def dask_client(
             if max_workers is not None:
                 n = max(1, min(n, int(max_workers)))
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, scheduler_port=0)
+                               dashboard_address=":0", scheduler_port=0)
         client = Client(cluster)
     try:
         yield client

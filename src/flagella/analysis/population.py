@@ -1,19 +1,16 @@
-"""Many recordings at once, on Dask distributed (local by default), and their population
-statistics (Fig. 3b, e–g; Suppl. Fig. 5; "n = 35 cells" style summaries)."""
+"""Population statistics of many recordings (Fig. 3b, e–g; Suppl. Fig. 5; "n = 35 cells"
+style summaries) and their figures; the batch itself runs in :mod:`flagella.cli.batch`."""
 
 from __future__ import annotations
 
-import os
-import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from flagella.errors import FlagellaError, InputError
-from flagella.io.atomic import atomic_path, write_json
+from flagella.io.atomic import atomic_path
 
-__all__ = ["analyze_many", "population_table", "population_summary"]
+__all__ = ["population_table", "population_summary"]
 
 _SCALARS = {
     "fundamental_hz": lambda s: s["fundamental_hz"],
@@ -193,79 +190,3 @@ def _mode_collapse_figure(paths: list[Path], summaries: list[dict], path: Path) 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=100)
     plt.close(fig)
-
-
-def _safe(worker: Callable, path: str, out: str, args) -> dict:
-    try:
-        return worker(path, out, args)
-    except FlagellaError as exc:
-        return {"error": str(exc)}
-
-
-def analyze_many(
-    inputs: Sequence[str | os.PathLike], out_dir: str | os.PathLike, args, *,
-    worker: Callable,
-):
-    """Analyse every input into ``out_dir/<name>/`` on Dask and write the population table.
-
-    Parameters
-    ----------
-    inputs : sequence of paths
-    out_dir : path
-    args : argparse.Namespace
-        Options of ``flagella analyze`` (``scheduler``, ``workers``, ...).
-    worker : callable(path, out, args) -> summary dict
-        Analysis of one input (run on the workers).
-
-    Returns
-    -------
-    pandas.DataFrame, the population table (also ``population.csv``).
-    """
-    from dask.distributed import as_completed
-
-    from flagella.distributed import dask_client
-
-    out = Path(out_dir)
-    names, seen = [], set()
-    for p in inputs:
-        stem = Path(p).stem if Path(p).stem not in ("curvature", "midlines") else \
-            Path(p).parent.name
-        name, i = stem, 1
-        while name in seen:
-            i += 1
-            name = f"{stem}_{i}"
-        seen.add(name)
-        names.append(name)
-    for p in inputs:
-        if not Path(p).exists():
-            raise InputError(f"{p}: no such file")
-    with dask_client(scheduler=getattr(args, "scheduler", None),
-                     n_workers=getattr(args, "workers", None),
-                     max_workers=len(inputs)) as client:
-        futs = {client.submit(_safe, worker, str(p), str(out / name), args, pure=False): name
-                for p, name in zip(inputs, names, strict=True)}
-        results: dict[str, dict] = {}
-        for k, fut in enumerate(as_completed(futs), 1):
-            results[futs[fut]] = fut.result()
-            status = "failed: " + results[futs[fut]]["error"] if "error" in \
-                results[futs[fut]] else "done"
-            if not getattr(args, "quiet", False):
-                print(f"[{k}/{len(futs)}] {futs[fut]}: {status}", file=sys.stderr, flush=True)
-    summaries = [results[n] for n in names]
-    table = population_table(summaries, names)
-    with atomic_path(out / "population.csv") as tmp:
-        table.to_csv(tmp, index=False, float_format="%.6g")
-    pop = population_summary(table)
-    write_json(out / "population.json", pop)
-    if (table["status"] == "ok").any():
-        _population_figure(table, out / "population.png")
-        ok = [n for n, sm in zip(names, summaries, strict=True) if "error" not in sm]
-        if len(ok) >= 2:
-            _mode_collapse_figure([out / n / "results.nc" for n in ok],
-                                  [results[n] for n in ok], out / "population_modes.png")
-        from flagella.report.html import write_population_report
-
-        write_population_report(table, pop, out)
-    else:
-        raise InputError("every recording failed: " + "; ".join(s["error"] for s in summaries))
-    return table

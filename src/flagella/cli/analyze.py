@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
-from flagella.cli._common import parse_xy, progress_printer
-from flagella.errors import InputError
+from flagella.cli._common import (
+    check_number_options,
+    check_parallel_options,
+    parse_xy,
+    progress_printer,
+)
+from flagella.errors import InputError, ParameterError
 
-__all__ = ["register", "run", "load_input"]
+__all__ = ["register", "run", "load_input", "check_options", "check_cost"]
+
+#: Most arclength points per frame the resampling may make (tracking gives about 50).
+MAX_RESAMPLED_POINTS = 5000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -47,8 +56,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "frame (signs mirrored)")
     p.add_argument("--no-report", action="store_true", help="skip report.html and figures")
     p.add_argument("--no-theory", action="store_true", help="skip the theory predictions")
+    p.add_argument("--free-swimmer", action="store_true",
+                   help="the cell swims freely: analyse the beat although the head moves "
+                   "(default: refuse midlines whose head is not tethered)")
     p.add_argument("--scheduler", help="several inputs: address of a Dask scheduler to use")
-    p.add_argument("--workers", type=int, help="several inputs: local Dask workers (cores)")
+    p.add_argument("--workers", type=int,
+                   help="several inputs: local Dask workers (default: the number of cores, "
+                   "at most one per input)")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
 
@@ -70,13 +84,24 @@ def _params(args):
 
 
 def load_input(path: str | Path, args, say) -> tuple:
-    """Read (or track) one input; returns (Recording, tracking outputs or None)."""
+    """Read (or track) one input; returns (Recording, tracking outputs or None).
+
+    ``args.out`` (when there is one) is checked first (:func:`check_output_dir`), so that
+    every command reading its input here refuses a bad output folder before any work.
+    """
     from dataclasses import replace
 
     from flagella.io.midlines import read_recording
+    from flagella.io.validate import check_output_dir
 
+    if getattr(args, "out", None) is not None:
+        check_output_dir(args.out)
+    if getattr(args, "kymograph_ds_um", None) is not None:
+        check_number_options(args, positive=("kymograph_ds_um",))
     path = Path(path)
     tracking = None
+    if not path.exists():
+        raise InputError(f"{path}: no such file or folder")
     if _is_video(path):
         try:
             from flagella.tracking import track_video
@@ -112,17 +137,17 @@ def analyze_one(path: str, out: str, args) -> dict:
 
     say = progress_printer(f"analyze {Path(path).name}", quiet=args.quiet)
     rec, tracking = load_input(path, args, say)
-    res = analyze(rec, _params(args), tether_um=parse_xy(args.tether, flag="--tether"),
+    params = _params(args)
+    check_cost(rec, params, sigma_given=args.rotation_sigma_s is not None)
+    res = analyze(rec, params, tether_um=parse_xy(args.tether, flag="--tether"),
                   stimulus_time_s=args.stimulus_s, progress=say)
+    res = _check_result(res, args)
     if not args.no_theory:
         res = _add_theory(res, say)
     if tracking is not None:
-        from flagella.tracking import write_tracking_outputs
-
         _add_frame(res.summary, tracking)
-        write_tracking_outputs(tracking, Path(out) / "tracking")
     say("writing outputs" + ("" if args.no_report else " and report"))
-    write_analysis_outputs(res, out, report=not args.no_report)
+    write_analysis_outputs(res, out, report=not args.no_report, tracking=tracking)
     return res.summary
 
 
@@ -130,6 +155,62 @@ def _add_frame(summary: dict, tracking) -> None:
     """Say in the summary which frame a tracked video's signs are in."""
     meta = tracking.recording.meta
     summary["coordinates"] = {k: meta.get(k) for k in ("y_axis", "coordinates", "signs")}
+
+
+def check_cost(rec, params, *, sigma_given: bool = True) -> None:
+    """Refuse, before the analysis, what the options would make too big for this recording.
+
+    Memory of the arclength resampling (frames × tracked length / ``--ds-um`` points, a few
+    arrays of them) and a rotation smoothing (``--rotation-sigma-s``) longer than the
+    recording (its kernel would be larger than the data), when given (``sigma_given``).
+    """
+    import numpy as np
+
+    from flagella.errors import ParameterError
+    from flagella.io.validate import check_allocation
+
+    n_t = rec.n_frames
+    if rec.has_positions:
+        m = rec.midlines_um
+        seg = np.linalg.norm(np.diff(m, axis=1), axis=2)
+        length = float(np.nanmax(np.where(np.isfinite(seg), seg, 0.0).sum(axis=1), initial=0.0))
+        n_pts = length / params.ds_um + 3
+        if n_pts > MAX_RESAMPLED_POINTS:
+            raise ParameterError(
+                f"--ds-um {params.ds_um:g}: {n_pts:.3g} resampled points per frame along the "
+                f"{length:.1f} µm flagellum of {rec.source}, more than the "
+                f"{MAX_RESAMPLED_POINTS} allowed; use a coarser step (0.9 µm, the paper's)")
+        check_allocation(n_t * n_pts * 2 * 8 * 8, what=(
+            f"--ds-um {params.ds_um:g}: {n_t} frames × {n_pts:.3g} resampled points (a "
+            f"{length:.1f} µm flagellum)"), error=ParameterError)
+    if sigma_given and rec.fps is not None and params.rotation_sigma_s * rec.fps > n_t:
+        raise ParameterError(
+            f"--rotation-sigma-s {params.rotation_sigma_s:g} s is longer than the recording "
+            f"({n_t / rec.fps:.3g} s of {rec.source}); use a smoothing shorter than the data")
+
+
+def _check_result(res, args):
+    """Refuse a result that is not a beat / used other arclengths; flag a free swimmer."""
+    import sys
+    from dataclasses import replace
+
+    from flagella.io.validate import beat_prominence, check_result, head_excursion_um
+
+    free = bool(getattr(args, "free_swimmer", False))
+    notes = check_result(res, s0_um=args.s0_um, reference_s0_um=args.reference_s0_um,
+                         tethered=not free)
+    summary = dict(res.summary)
+    r = head_excursion_um(res)
+    summary["checks"] = {
+        "beat_prominence": beat_prominence(res),
+        "first_point_to_tether_um": r,
+        "tethered": not (free and notes),
+    }
+    if notes:
+        summary["warnings"] = [*summary.get("warnings", []), *notes]
+        for n in notes:
+            print(f"WARNING: {n}", file=sys.stderr, flush=True)
+    return replace(res, summary=summary)
 
 
 def _add_theory(res, say):
@@ -142,11 +223,36 @@ def _add_theory(res, say):
     return add_predictions(res)
 
 
+def check_options(args) -> Path:
+    """Every option and the output folder checked before any work; returns the folder."""
+    from flagella.io.validate import check_output_dir
+
+    for flag, v in (("--ds-um", args.ds_um), ("--kymograph-ds-um", args.kymograph_ds_um)):
+        if v is not None and math.isfinite(v) and v > 0 and not 1e-3 <= v <= 1e3:
+            raise ParameterError(f"{flag} {v:g}: an arclength step must lie between 0.001 and "
+                                 "1000 µm")
+    check_number_options(args, positive=("fps", "ds_um", "rotation_sigma_s",
+                                         "kymograph_ds_um", "pixel_size_um"),
+                         non_negative=("s0_um", "reference_s0_um"), finite=("stimulus_s",),
+                         counts=("window_frames", "hop_frames"))
+    parse_xy(args.tether, flag="--tether")
+    out = check_output_dir(args.out)
+    if len(args.inputs) > 1:
+        check_parallel_options(args)
+    else:
+        if not Path(args.inputs[0]).exists():
+            raise InputError(f"{args.inputs[0]}: no such file or folder")
+        from flagella.distributed import check_workers
+
+        check_workers(args.workers)
+    return out
+
+
 def run(args) -> int:
     """Run the analysis; print where the outputs are."""
-    from flagella.analysis.population import analyze_many
+    from flagella.cli.batch import analyze_batch
 
-    out = Path(args.out)
+    out = check_options(args)
     if len(args.inputs) == 1:
         s = analyze_one(args.inputs[0], str(out), args)
         rot = s.get("rotation_hz")
@@ -154,8 +260,18 @@ def run(args) -> int:
               f"C2 {s['second_harmonic']['amplitude_per_um']:.4f} 1/µm"
               + (f", rotation {rot['mean']:.3f} Hz" if rot else ""))
         print(f"results in {out}/ (summary.json, timeseries.csv, results.nc"
-              + ("" if args.no_report else f", report.html); open {out / 'report.html'}"))
+              + (")" if args.no_report else f", report.html); open {out / 'report.html'}"))
         return 0
-    table = analyze_many(args.inputs, out, args, worker=analyze_one)
-    print(f"analysed {len(table)} recordings; population table {out / 'population.csv'}")
+    table = analyze_batch(args.inputs, out, args, worker=analyze_one)
+    failed = table[table["status"] != "ok"]
+    print(f"analysed {len(table) - len(failed)} of {len(table)} recordings; population "
+          f"table {out / 'population.csv'}")
+    if len(failed):
+        import sys
+
+        for name, err in zip(failed["recording"], failed["error"], strict=True):
+            print(f"flagella analyze: error: {name}: {err}", file=sys.stderr)
+        print(f"flagella analyze: error: {len(failed)} of {len(table)} recordings failed "
+              f"(see the 'error' column of {out / 'population.csv'})", file=sys.stderr)
+        return 2
     return 0
