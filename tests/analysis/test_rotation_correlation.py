@@ -147,3 +147,12 @@ def test_a_head_end_that_only_jitters_gives_no_rotation():
     s = analyze(syn.recording).summary["rotation_hz"]
     assert s["ci95"][0] <= 0.0 <= s["ci95"][1]
     assert abs(s["mean"]) < 0.01
+
+
+def test_identical_head_positions_are_no_circle():
+    """A head end that never moves gives radius 0 and the reason, not a division by zero."""
+    from flagella.analysis.rotation import tether_fit_problem
+
+    centre, radius, arc = fit_tether(np.tile([[3.0, 4.0]], (50, 1)))
+    assert np.allclose(centre, [3.0, 4.0]) and radius == 0.0 and arc == 0.0
+    assert "does not turn" in tether_fit_problem(radius, arc)

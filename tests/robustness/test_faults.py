@@ -209,7 +209,7 @@ def test_simulate_over_an_earlier_run(sig, zygote, tmp_path, capsys):
     short = ["simulate", "--duration-s", "0.3", "--out", str(out), *SIM]
     assert main(short) == 0
     first = (out / "midlines.csv").read_text()
-    proc = _Run(zygote, ["simulate", "--duration-s", "3000", "--fps", "20", "--out", out,
+    proc = _Run(zygote, ["simulate", "--duration-s", "300", "--fps", "20", "--out", out,
                          *SIM], tmp_path / "log")
 
     def running():

@@ -763,15 +763,19 @@ def test_theory_output_under_a_file(good, tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------------- demo
-@pytest.mark.parametrize("case", ["duration-negative", "duration-zero", "out-is-file",
+@pytest.mark.parametrize("case", ["duration-negative", "duration-zero", "duration-nan",
+                                  "duration-huge", "out-is-file",
                                   "out-under-file", "out-unwritable"])
 def test_demo(case, good, tmp_path, capsys):
     argv = {"duration-negative": ["--duration-s", "-1", "--out", tmp_path / "d"],
             "duration-zero": ["--duration-s", "0", "--out", tmp_path / "d"],
+            "duration-nan": ["--duration-s", "nan", "--out", tmp_path / "d"],
+            "duration-huge": ["--duration-s", "1e9", "--out", tmp_path / "d"],
             "out-is-file": ["--out", good["file"]],
             "out-under-file": ["--out", good["file"] / "d"],
             "out-unwritable": ["--out", "/sys/flagella-demo"]}[case]
     words = {"duration-negative": ["duration"], "duration-zero": ["duration"],
+             "duration-nan": ["--duration-s"], "duration-huge": ["--duration-s"],
              "out-is-file": ["afile"], "out-under-file": ["afile"],
              "out-unwritable": ["/sys/flagella-demo"]}[case]
     run_case(tmp_path, capsys, ["demo", "--from-midlines", "--quiet", *argv], words)

@@ -128,7 +128,12 @@ def _population_figure(table, path: Path) -> None:
         v = ok[col].to_numpy(dtype=float, na_value=np.nan) if col in ok else np.array([])
         v = v[np.isfinite(v)]
         if len(v):
-            ax.hist(v, bins=max(5, len(v) // 2), color="#888")
+            lo, hi = float(v.min()), float(v.max())
+            span = None  # equal values: an explicit range (numpy cannot bin a zero range)
+            if hi - lo <= 1e-9 * max(1.0, abs(hi)):
+                half = max(1e-3 * abs(hi), 1e-6)
+                span = (lo - half, hi + half)
+            ax.hist(v, bins=max(5, len(v) // 2), range=span, color="#888")
             ax.set_xlabel(xlabels[col], fontsize=8)
             ax.set_ylabel("recordings")
         else:

@@ -68,6 +68,8 @@ def fit_tether(points_um: np.ndarray) -> tuple[np.ndarray, float, float]:
         raise InputError("cannot estimate the tether point from fewer than 3 head positions")
     mean = p.mean(axis=0)
     q = p - mean
+    if not np.any(np.abs(q) > 1e-12 * max(1.0, float(np.abs(mean).max()))):
+        return mean, 0.0, 0.0  # every position the same: no circle (tether_fit_problem says so)
     a = np.column_stack([2 * q, np.ones(len(q))])
     b = (q**2).sum(axis=1)
     sol, *_ = np.linalg.lstsq(a, b, rcond=None)

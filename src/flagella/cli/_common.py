@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 
 from flagella.errors import ParameterError
 
-__all__ = ["out_folder", "parse_xy", "progress_printer", "check_number_options",
-           "check_parallel_options"]
+__all__ = ["DefaultsHelpFormatter", "out_folder", "parse_xy", "progress_printer",
+           "check_number_options", "check_parallel_options"]
 
 
 def out_folder(text: str):
@@ -77,3 +78,16 @@ def progress_printer(prefix: str, *, quiet: bool = False):
             print(f"{prefix}: {msg}", file=sys.stderr, flush=True)
 
     return say
+
+
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """Adds ``(default: X)`` to an option's help unless the help already says its default or
+    there is none to say (None, False, an empty list)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        d = action.default
+        if ("default" in text or d is None or d is False or d == [] or d is argparse.SUPPRESS
+                or not action.option_strings):
+            return text
+        return f"{text} (default: {d})"

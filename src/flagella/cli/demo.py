@@ -13,12 +13,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
 import sys
 import tempfile
 from pathlib import Path
 
 from flagella.cli._common import progress_printer
+
+#: Longest demo recording, s (the video costs about 92 MB per second of recording).
+MAX_DURATION_S = 600.0
 
 __all__ = ["register", "run"]
 
@@ -55,7 +59,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "it wrote with its size.",
     )
     p.add_argument("--out", default="flagella-demo", help="output folder (default flagella-demo)")
-    p.add_argument("--duration-s", type=float, default=12.0, help="length of the recording, s")
+    p.add_argument("--duration-s", type=float, default=12.0,
+                   help=f"length of the recording, s (default 12; at most {MAX_DURATION_S:g})")
     p.add_argument("--from-midlines", action="store_true",
                    help="skip the video: analyse the synthetic midlines directly (faster)")
     p.add_argument("--keep-video", action="store_true",
@@ -144,13 +149,19 @@ def run(args) -> int:
 
     from flagella.analysis.pipeline import analyze
     from flagella.analysis.predictions import add_predictions
+    from flagella.errors import ParameterError
     from flagella.io.midlines import write_midline_csv
     from flagella.io.outputs import staged_output_dir, write_analysis_outputs
+    from flagella.io.validate import check_output_dir
     from flagella.synthetic import synthetic_recording
     from flagella.synthetic.demo import demo_beat, demo_recording
 
+    d = args.duration_s
+    if not (math.isfinite(d) and 0 < d <= MAX_DURATION_S):
+        raise ParameterError(f"--duration-s must be a number of seconds in (0, "
+                             f"{MAX_DURATION_S:g}], got {d!r}")
+    out = check_output_dir(args.out)
     say = progress_printer("demo", quiet=args.quiet)
-    out = Path(args.out)
     tracking = None
     if args.from_midlines:
         say(f"making {args.duration_s:g} s of synthetic midlines (500 frames/s)")
@@ -181,8 +192,9 @@ def run(args) -> int:
     t = sp.time_s
     truth = {
         "fundamental_hz": (syn.beat.beat_hz, s["fundamental_hz"]),
-        "C2_per_um (median)": (float(np.median(syn.beat.c2_per_um(t))),
-                               s["second_harmonic"]["amplitude_per_um"]),
+        # the recording's C2 is the RMS of the windows' amplitudes (docs/analysis.md)
+        "C2_per_um (rms)": (float(np.sqrt(np.mean(syn.beat.c2_per_um(t) ** 2))),
+                            s["second_harmonic"]["amplitude_per_um"]),
         "rotation_hz (mean)": (float(np.mean(syn.truth["rotation_hz"])),
                                s["rotation_hz"]["mean"]),
         "wavelength_um": (syn.beat.wavelength_um, s["wavelength_um"]),

@@ -7,7 +7,7 @@ import math
 import sys
 from pathlib import Path
 
-from flagella.cli._common import parse_xy, progress_printer
+from flagella.cli._common import DefaultsHelpFormatter, parse_xy, progress_printer
 from flagella.errors import ParameterError
 
 __all__ = ["register", "run", "validate"]
@@ -29,7 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "only together, conflicts, rotation budget), fit_params.toml, figures and "
         "fit_report.html. With several inputs each goes to OUT/<name>/, finished ones are "
         "not redone (resume after a kill), and OUT/population.csv/.png tabulate them.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=DefaultsHelpFormatter,
     )
     p.add_argument("input", metavar="INPUT", nargs="+", help="recording(s)")
     p.add_argument("--out", required=True,

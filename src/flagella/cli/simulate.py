@@ -83,8 +83,9 @@ def build_inputs(args: argparse.Namespace):
 def check_cost(params, duration_s: float, fps: float, options=None) -> None:
     """Refuse (before any allocation) a run too long or too large to finish or to write.
 
-    Cost: beats = duration × beat_hz and, for the fast integrator, beats × steps_per_beat ×
-    beads (time); frames = duration × fps + 1, each frame holding the beads (memory) and one
+    Cost: beats = duration × beat_hz and beats × steps per beat × nodes (time; nodes: the
+    converged model's segments + 1 or the bead chain's beads); frames = duration × fps + 1,
+    each frame holding the nodes (memory) and one
     midlines.csv row per point (disk, about 60 bytes a row); beats × samples_per_beat
     averaging samples of the beads (memory).
     """
@@ -105,20 +106,27 @@ def check_cost(params, duration_s: float, fps: float, options=None) -> None:
             f"the {MAX_FRAMES} allowed (midlines.csv alone would be about "
             f"{frames * params.length_um / 0.9 * 60 / 2**30:.3g} GiB); lower --fps or "
             "--duration-s")
+    nodes = params.n_beads
     if options is not None:
-        work = beats * options.steps_per_beat * params.n_beads
-        if options.integrator == "fast" and work > MAX_BEAD_STEPS:
+        mode = options.discretisation
+        if mode == "converged":
+            from flagella.simulation.converged import n_segments_for
+
+            nodes = n_segments_for(params, options) + 1
+        steps = options.steps_for(mode)
+        work = beats * steps * nodes
+        if (mode == "converged" or options.integrator == "fast") and work > MAX_BEAD_STEPS:
             raise ParameterError(
-                f"{beats:.3g} beats × steps_per_beat={options.steps_per_beat} × "
-                f"{params.n_beads} beads = {work:.3g} bead-steps, more than the "
+                f"{beats:.3g} beats × {steps} steps per beat × {nodes} nodes "
+                f"({mode} discretisation) = {work:.3g} node-steps, more than the "
                 f"{MAX_BEAD_STEPS:.3g} allowed (hours of computing); lower --duration-s, "
-                "steps_per_beat or the number of beads (bond_um)")
-        check_allocation(beats * options.samples_per_beat * params.n_beads * 2 * 8 * 2,
+                "steps_per_beat or the resolution (bond_um, n_segments)")
+        check_allocation(beats * options.samples_per_beat * nodes * 2 * 8 * 2,
                          what=f"samples_per_beat={options.samples_per_beat} over {beats:.3g} "
-                         f"beats × {params.n_beads} beads", error=ParameterError)
-    check_allocation(frames * params.n_beads * 2 * 8 * 4, what=(
+                         f"beats × {nodes} nodes", error=ParameterError)
+    check_allocation(frames * nodes * 2 * 8 * 4, what=(
         f"--duration-s {duration_s:g} at --fps {fps:g}: {frames:.3g} frames × "
-        f"{params.n_beads} beads"), error=ParameterError)
+        f"{nodes} nodes"), error=ParameterError)
 
 
 def _check_args(args) -> None:

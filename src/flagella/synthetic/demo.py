@@ -9,7 +9,8 @@ and C0 (the regime of eq. 4 and S15):
 
 with a, b, h from the instantaneous torque balance of the head-clamped beat
 (:func:`flagella.theory.torque_balance_small_curvature`, the estimate the filament
-simulation confirms) at the demo's C1, λ, L and beat frequency. So the analysis of the
+simulation confirms) at the demo's C1, λ, L and beat frequency, with the flagellum clamped
+the head's 5 µm from the tether, as in its midlines. So the analysis of the
 demo should find measured and predicted (``balance``) rotation in agreement, and a high
 correlation R of Ω with C2 sin(φ + φ0).
 """
@@ -25,6 +26,9 @@ from flagella.synthetic.waveforms import SyntheticBeat, SyntheticRecording, synt
 __all__ = ["demo_beat", "demo_recording"]
 
 _C1, _LAMBDA, _L, _F0 = 0.10, 45.0, 40.0, 19.7
+#: The flagellum starts this far from the tether (SyntheticBeat's head + neck), µm: the
+#: balance that sets the demo's rotation has the same lever arm as its midlines.
+_HEAD_OFFSET_UM = SyntheticBeat.head_offset_um
 
 
 @lru_cache(maxsize=1)
@@ -37,7 +41,7 @@ def rotation_coefficients() -> tuple[float, float, float]:
     def om(c2: float, phi: float, c0: float = 0.0) -> float:
         return torque_balance_small_curvature(
             c1_per_um=_C1, c2_per_um=c2, phi_rad=phi, c0_per_um=c0, wavelength_um=_LAMBDA,
-            length_um=_L, beat_hz=_F0).rotation_hz
+            length_um=_L, beat_hz=_F0, head_offset_um=_HEAD_OFFSET_UM).rotation_hz
 
     return om(ref, np.pi / 2) / ref, om(ref, 0.0) / ref, om(0.0, 0.0, ref) / ref
 
