@@ -133,9 +133,10 @@ def _is_video(path: Path) -> bool:
 def analyze_one(path: str, out: str, args) -> dict:
     """Analyse one input into ``out``; returns its summary."""
     from flagella.analysis.pipeline import analyze
+    from flagella.io.names import display_name
     from flagella.io.outputs import write_analysis_outputs
 
-    say = progress_printer(f"analyze {Path(path).name}", quiet=args.quiet)
+    say = progress_printer(f"analyze {display_name(path)}", quiet=args.quiet)
     rec, tracking = load_input(path, args, say)
     params = _params(args)
     check_cost(rec, params, sigma_given=args.rotation_sigma_s is not None)

@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from flagella.errors import InputError, ParameterError, TrackingError
+from flagella.io.names import display_name
 from flagella.io.recording import Recording
 from flagella.io.video import ArraySource, FFmpegSource, VideoSource, open_video
 from flagella.tracking.background import Background, estimate_background, sample_indices
@@ -176,21 +177,8 @@ def _progress_bar(total: int, enabled: bool, name: str):
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=f"tracking {_display_name(name)}", unit="frame",
+    return tqdm(total=total, desc=f"tracking {display_name(name)}", unit="frame",
                 file=sys.stderr, leave=False)
-
-
-def _display_name(name: str) -> str:
-    """The recording's name for progress lines: the path relative to the working folder
-    when it is inside it (so ``a/cell.tif`` and ``b/cell.tif`` differ), else as given."""
-    text = str(name)
-    if text.startswith("<"):
-        return text
-    try:
-        rel = os.path.relpath(text)
-    except ValueError:  # another drive (Windows)
-        return text
-    return rel if not rel.startswith("..") else text
 
 
 def track_video(
