@@ -62,6 +62,11 @@ def test_fit_command_writes_its_outputs(recording, tmp_path):
     for png in ("fit_modes.png", "fit_rotation.png", "fit_profiles.png", "fit_overlay.png",
                 "fit_intervals.png", "fit_rotation_budget.png"):
         assert (out / png).stat().st_size > 5000
+    # the recording's analysis and the fit report link each other
+    analysis = (out / "analysis" / "report.html").read_text()
+    assert "href='../fit_report.html'" in analysis
+    assert 'href="analysis/report.html"' in (out / "fit_report.html").read_text()
+    assert (out / "analysis" / "summary.json").is_file()
     from flagella.simulation.params import load_config
 
     params, _ = load_config(out / "fit_params.toml")

@@ -58,8 +58,9 @@ def _report_html(d: dict, figures: list[tuple[str, str]]) -> str:
 <style>body{{font-family:sans-serif;max-width:960px;margin:auto}}td,th{{padding:2px 8px}}
 table{{border-collapse:collapse}}tr:nth-child(even){{background:#f4f4f4}}</style></head><body>
 <h1>Fit of the active-filament model</h1>
-<p>Source: {html.escape(str(d.get('source', '')))}; parameters in <code>fit_params.toml</code>
-(<code>flagella simulate --config fit_params.toml</code>).</p>
+<p>Source: {html.escape(str(d.get('source', '')))} (its analysis:
+<a href="analysis/report.html">analysis/report.html</a>); parameters in
+<code>fit_params.toml</code> (<code>flagella simulate --config fit_params.toml</code>).</p>
 <h2>Targets and what the fitted model reaches</h2>
 <table><tr><th>quantity</th><th>recording</th><th>model</th></tr>{rows}</table>
 <h2>Fitted parameters (95 % intervals)</h2>
@@ -79,7 +80,7 @@ def write_fit_outputs(exp, fit, out: str | Path) -> dict:
 
     from flagella.fitting.figures import FIT_FIGURES
     from flagella.io.atomic import atomic_path, write_json, write_text
-    from flagella.io.outputs import staged_output_dir
+    from flagella.io.outputs import staged_output_dir, write_analysis_outputs
     from flagella.simulation.params import params_to_toml
 
     out = Path(out)
@@ -97,8 +98,10 @@ def write_fit_outputs(exp, fit, out: str | Path) -> dict:
             written.append((f"{stem}.png", caption))
         write_text(st / "fit_params.toml", params_to_toml(fit.params))
         write_text(st / "fit_report.html", _report_html(d, written))
+        # the recording's own analysis (summary, results, report.html linking back here)
+        write_analysis_outputs(exp, st / "analysis")
         d["files"] = [f for f, _ in written] + ["fit_params.toml", "fit_report.html",
-                                                "fit.json"]
+                                                "analysis/report.html", "fit.json"]
         write_json(st / "fit.json", d)
     return d
 

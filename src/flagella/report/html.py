@@ -46,11 +46,24 @@ def _tracking_links(out: Path) -> list[str]:
     The report may be written in a staging folder (``.NAME.staging-*`` beside the final
     folder NAME, see ``io/outputs.py``); the tracking files are then in the final folder.
     """
+    roots = _final_roots(out)
+    return [f for f in _QC_FILES if any((r / f).exists() for r in roots)]
+
+
+def _final_roots(out: Path) -> list[Path]:
+    """``out`` and, when it is a staging folder (``.NAME.staging-*``), the final NAME."""
     roots = [out]
     m = re.match(r"^\.(.+)\.staging-", out.name)
     if m:
         roots.append(out.parent / m.group(1))
-    return [f for f in _QC_FILES if any((r / f).exists() for r in roots)]
+    return roots
+
+
+def _fit_link(out: Path) -> str | None:
+    """``../fit_report.html`` when this report is the analysis of a ``flagella fit`` run
+    (written into the fit's ``analysis/`` folder), else None."""
+    return "../fit_report.html" if any(
+        (r.parent / "fit_report.html").exists() for r in _final_roots(out)) else None
 
 
 def _ci(v) -> str:
@@ -161,6 +174,11 @@ def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None
     if qc:
         body.append("<h2>Tracking quality</h2><ul>" + "".join(
             f"<li><a href='{html.escape(h)}'>{html.escape(h)}</a></li>" for h in qc) + "</ul>")
+    fit = _fit_link(out)
+    if fit:
+        body.append(f"<p>The model fitted to this recording: <a href='{fit}'>fit report</a> "
+                    "(Suppl. Fig. 6, fitted parameters with intervals, conflicts, rotation "
+                    "budget).</p>")
     body.append("<h2>Figures</h2>")
     for src, cap in items:
         body.append(f"<figure><img src='{src}' alt='{html.escape(cap)}'>"
