@@ -42,6 +42,26 @@ def test_fit_reproduces_the_rotation_of_a_torque_free_cell_with_its_own_k2():
     json.dumps(d, allow_nan=True)  # serialisable
 
 
+@pytest.mark.slow
+def test_fitting_k2_recovers_the_second_harmonic_wavelength_and_the_rotation():
+    # the same torque-free cell (λ2 = 30 µm, λ = 45 µm), with the model's second-harmonic
+    # wavelength among the fitted parameters: the truth's λ2 must lie in its 95 % interval
+    # and the rotation must come back closer than with k2 = k (measured: 1.3 % vs 9.5 %)
+    beat = BalancedBeat(beat_hz=20.0, c1_per_um=0.15, c2_per_um=0.05,
+                        phi_rad=lambda t: 4.71 + 0.3 * np.sin(2 * np.pi * t / 3),
+                        wavelength_um=45.0, wavelength2_um=30.0, length_um=40.0,
+                        head_offset_um=5.0)
+    syn = balanced_recording(beat, duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
+                             seed=3)
+    exp = add_predictions(analyze(syn.recording))
+    fit = fit_model(exp, max_evaluations=60, also=("second_harmonic_wavelength_um",))
+    iv = fit.intervals["second_harmonic_wavelength_um"]
+    assert iv["low"] <= 30.0 <= iv["high"]
+    assert iv["high"] - iv["low"] < 6.0  # determined, not a flat direction
+    assert fit.achieved["rotation_hz"] == pytest.approx(syn.mean_rotation_hz, rel=0.05)
+    assert fit.achieved["mode_distance"] < 0.1
+
+
 TRUTH = FilamentParams(kappa=2.4, T1=0.8, T2=0.16, psi=1.2, beat_hz=24.0, length_um=44.3,
                        wavelength_over_length=0.7)
 
