@@ -33,3 +33,26 @@ def test_predicted_rotation_matches_a_cell_turning_as_rft_says(phi):
     assert np.sign(pred["exact_midlines"]) == np.sign(omega)
     assert 0.2 < pred["exact_midlines"] / omega < 1.2
     assert np.isfinite(pred["eq4"]) and np.isfinite(pred["corrected"])
+
+
+def test_simulated_filament_rotation_is_predicted_by_the_recommended_balance():
+    """The converged filament (amplitude growing along s, C1 ~ 0.36 /µm: far from eq. S9's
+    two constant harmonics) turns at its simulated Ω; the recommended prediction (torque
+    balance on the shapes) must find it, and the harmonic model's disagreement is said."""
+    from flagella.io.recording import Recording
+    from flagella.simulation import FilamentParams, simulate
+
+    sim = simulate(FilamentParams(), duration_s=6.0, fps=500)
+    truth = sim.observables.rotation_hz
+    mid = sim.beads_um[250:]  # transient dropped
+    res = add_predictions(analyze(Recording(fps=500, midlines_um=mid, tether_um=np.zeros(2))))
+    # midlines that start at the tether: the rotation is measured from the points >= 1 µm out
+    assert res.summary["rotation_hz"]["mean"] == pytest.approx(truth, rel=0.1)
+    rec = res.summary["predicted_rotation_recommended"]
+    assert rec["estimate"] == "balance_midlines"
+    assert rec["rotation_hz"] == pytest.approx(truth, rel=0.2)
+    # the harmonic model (C1 at 25 µm taken as constant along s) is far off here, and says so
+    b = res.summary["predicted_rotation_hz"]["balance"]
+    assert abs(b - truth) > 0.5 * abs(truth)
+    assert any("eq. S9" in w and "trust balance_midlines" in w
+               for w in res.summary["warnings"])

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
-__all__ = ["add_predictions", "balance_from_windows", "head_offset_um"]
+__all__ = ["add_predictions", "balance_from_windows", "head_offset_um", "recommended_prediction"]
 
 
 def head_offset_um(result) -> float:
@@ -110,4 +110,55 @@ def add_predictions(result):
     summary = dict(s)
     summary["predicted_rotation_hz"] = {k: float(v) if np.isfinite(v) else None
                                         for k, v in pred.items()}
+    rec, note = recommended_prediction(summary["predicted_rotation_hz"], result.profile)
+    summary["predicted_rotation_recommended"] = rec
+    if note:
+        summary["warnings"] = [*summary.get("warnings", []), note]
     return replace(result, summary=summary)
+
+
+#: Relative disagreement of the two torque balances above which the harmonic model is
+#: said not to describe the waveform.
+BALANCE_DISAGREEMENT = 0.3
+
+
+def recommended_prediction(pred: dict, profile=None) -> tuple[dict, str | None]:
+    """Which predicted rotation to trust, and a warning when the harmonic model fails.
+
+    The torque balance on the tracked midlines (``balance_midlines``) assumes no model of
+    the waveform, so it is recommended whenever the recording has positions; otherwise the
+    balance of the harmonic model (``balance``: C1, C2, φ of the reference arclength,
+    constant along s as in eq. S9). When both exist and differ by more than
+    ``BALANCE_DISAGREEMENT`` (relative), the waveform is not the two constant-amplitude
+    harmonics of eq. S9 (amplitudes changing along s, large bends): a warning says so, with
+    C1's range along s when ``profile`` (:class:`~flagella.analysis.harmonics.
+    HarmonicProfile`) is given.
+
+    Returns
+    -------
+    recommended : dict
+        ``estimate`` (key of ``pred``), ``rotation_hz``, ``why``.
+    warning : str or None
+    """
+    bm, b = pred.get("balance_midlines"), pred.get("balance")
+    if bm is not None:
+        rec = {"estimate": "balance_midlines", "rotation_hz": bm,
+               "why": "instantaneous torque balance of resistive-force theory on the tracked "
+                      "shapes: no model of the waveform"}
+    else:
+        rec = {"estimate": "balance", "rotation_hz": b,
+               "why": "instantaneous torque balance of the two-harmonic waveform (eq. S9) "
+                      "rebuilt from the measured harmonics; no positions for the shapes"}
+    if bm is None or b is None:
+        return rec, None
+    scale = max(abs(b), abs(bm))
+    if scale == 0 or abs(b - bm) <= BALANCE_DISAGREEMENT * scale:
+        return rec, None
+    c1 = ""
+    if profile is not None and np.isfinite(profile.c1_per_um).any():
+        c1 = (f"; C1 ranges from {np.nanmin(profile.c1_per_um):.3g} to "
+              f"{np.nanmax(profile.c1_per_um):.3g} 1/µm along s")
+    return rec, (f"the rotation predicted from the measured harmonics ({b:.3g} Hz) and from "
+                 f"the tracked shapes ({bm:.3g} Hz) differ by more than "
+                 f"{100 * BALANCE_DISAGREEMENT:.0f} %: the beat is not eq. S9's two harmonics "
+                 f"of constant amplitude{c1}; trust balance_midlines")

@@ -130,9 +130,18 @@ def constant_head_tether(head_um: np.ndarray | None, *, tol_um: float = 1e-3) ->
 def rotation_angle(midlines_um: np.ndarray, tether_um: np.ndarray) -> np.ndarray:
     """Unwrapped angle α(t) (rad) between the x axis and the tether → first-point vector.
 
-    Frames without a tracked point are filled by linear interpolation of α.
+    The first point is the first tracked point at least ``MIN_TETHER_RADIUS_UM`` from the
+    tether: midlines that start at the tether itself (a simulation, an XYZ file with the
+    tether at its first point) would otherwise give a constant angle, Ω = 0. Frames without
+    such a point are filled by linear interpolation of α.
     """
-    p = first_tracked_points(midlines_um) - np.asarray(tether_um, dtype=float)[None, :]
+    m = np.asarray(midlines_um, dtype=float) - np.asarray(tether_um, dtype=float)[None, None]
+    far = np.isfinite(m).all(axis=2)
+    with np.errstate(invalid="ignore"):
+        far &= np.hypot(m[..., 0], m[..., 1]) >= MIN_TETHER_RADIUS_UM
+    first = np.argmax(far, axis=1)
+    p = m[np.arange(m.shape[0]), first]
+    p[~far.any(axis=1)] = np.nan
     ok = np.isfinite(p).all(axis=1)
     if ok.sum() < 2:
         raise InputError("fewer than two frames with a tracked head-end point")

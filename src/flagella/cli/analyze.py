@@ -220,8 +220,14 @@ def _add_theory(res, say):
         from flagella.analysis.predictions import add_predictions
     except ImportError:  # theory not available in this tree
         return res
+    import sys
+
     say("theory predictions")
-    return add_predictions(res)
+    before = len(res.summary.get("warnings", []))
+    res = add_predictions(res)
+    for n in res.summary.get("warnings", [])[before:]:
+        print(f"WARNING: {n}", file=sys.stderr, flush=True)
+    return res
 
 
 def check_options(args) -> Path:

@@ -123,6 +123,10 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
     if pred:
         rows.append(("predicted Ω: torque balance (harmonics / midlines)",
                      f"{_fmt(pred.get('balance'))} / {_fmt(pred.get('balance_midlines'))} Hz"))
+        rec = s.get("predicted_rotation_recommended")
+        if rec:
+            rows.append(("predicted Ω, recommended", f"{_fmt(rec.get('rotation_hz'))} Hz "
+                         f"({rec.get('estimate')}: {rec.get('why')})"))
         rows.append(("predicted Ω: eq. 4 / corrected / exact RFT with rod (S7)",
                      " / ".join(_fmt(pred.get(k)) for k in ("eq4", "corrected", "exact"))
                      + " Hz"))
