@@ -17,18 +17,23 @@ from flagella.simulation.run import simulate
 from flagella.synthetic.balanced import BalancedBeat, balanced_recording
 
 
-@pytest.mark.slow
-def test_fit_reproduces_the_rotation_of_a_torque_free_cell_with_its_own_k2():
-    # a prescribed two-harmonic beat, not the filament model: its second harmonic has a
-    # wavelength of its own (30 vs 45 µm), its φ wanders, and the cell turns exactly as the
-    # instantaneous torque balance of its shape says (synthetic/balanced.py)
+@pytest.fixture(scope="module")
+def torque_free_cell():
+    """A prescribed two-harmonic beat, not the filament model: its second harmonic has a
+    wavelength of its own (30 vs 45 µm), its φ wanders, and the cell turns exactly as the
+    instantaneous torque balance of its shape says (synthetic/balanced.py); and its analysis."""
     beat = BalancedBeat(beat_hz=20.0, c1_per_um=0.15, c2_per_um=0.05,
                         phi_rad=lambda t: 4.71 + 0.3 * np.sin(2 * np.pi * t / 3),
                         wavelength_um=45.0, wavelength2_um=30.0, length_um=40.0,
                         head_offset_um=5.0)
     syn = balanced_recording(beat, duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
                              seed=3)
-    exp = add_predictions(analyze(syn.recording))
+    return syn, add_predictions(analyze(syn.recording))
+
+
+@pytest.mark.slow
+def test_fit_reproduces_the_rotation_of_a_torque_free_cell_with_its_own_k2(torque_free_cell):
+    syn, exp = torque_free_cell
     fit = fit_model(exp, max_evaluations=60)
     a = fit.achieved
     assert a["rotation_hz"] == pytest.approx(syn.mean_rotation_hz, rel=0.15)
@@ -43,17 +48,12 @@ def test_fit_reproduces_the_rotation_of_a_torque_free_cell_with_its_own_k2():
 
 
 @pytest.mark.slow
-def test_fitting_k2_recovers_the_second_harmonic_wavelength_and_the_rotation():
+def test_fitting_k2_recovers_the_second_harmonic_wavelength_and_the_rotation(
+        torque_free_cell):
     # the same torque-free cell (λ2 = 30 µm, λ = 45 µm), with the model's second-harmonic
     # wavelength among the fitted parameters: the truth's λ2 must lie in its 95 % interval
     # and the rotation must come back closer than with k2 = k (measured: 1.3 % vs 9.5 %)
-    beat = BalancedBeat(beat_hz=20.0, c1_per_um=0.15, c2_per_um=0.05,
-                        phi_rad=lambda t: 4.71 + 0.3 * np.sin(2 * np.pi * t / 3),
-                        wavelength_um=45.0, wavelength2_um=30.0, length_um=40.0,
-                        head_offset_um=5.0)
-    syn = balanced_recording(beat, duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
-                             seed=3)
-    exp = add_predictions(analyze(syn.recording))
+    syn, exp = torque_free_cell
     fit = fit_model(exp, max_evaluations=60, also=("second_harmonic_wavelength_um",))
     iv = fit.intervals["second_harmonic_wavelength_um"]
     assert iv["low"] <= 30.0 <= iv["high"]
