@@ -24,8 +24,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 HERE = Path(__file__).resolve().parent
 DATA = (HERE.parent / ".." / "shared" / "data" / "human_tethered").resolve()
 
@@ -35,13 +33,9 @@ def _one_recording() -> dict:
     from flagella.analysis.predictions import add_predictions
     from flagella.distributed import dask_client
     from flagella.fitting import fit_model
-    from flagella.synthetic.balanced import BalancedBeat, balanced_recording
+    from flagella.synthetic.balanced import balanced_recording, own_k2_beat
 
-    beat = BalancedBeat(beat_hz=20.0, c1_per_um=0.15, c2_per_um=0.05,
-                        phi_rad=lambda t: 4.71 + 0.3 * np.sin(2 * np.pi * t / 3),
-                        wavelength_um=45.0, wavelength2_um=30.0, length_um=40.0,
-                        head_offset_um=5.0)
-    syn = balanced_recording(beat, duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
+    syn = balanced_recording(own_k2_beat(), duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
                              seed=3)
     t0, c0 = time.perf_counter(), time.process_time()
     exp = add_predictions(analyze(syn.recording))

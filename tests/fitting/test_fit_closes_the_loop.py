@@ -14,7 +14,7 @@ from flagella.io.midlines import write_midline_csv
 from flagella.io.recording import Recording
 from flagella.simulation.params import FilamentParams
 from flagella.simulation.run import simulate
-from flagella.synthetic.balanced import BalancedBeat, balanced_recording
+from flagella.synthetic.balanced import balanced_recording, own_k2_beat
 
 
 @pytest.fixture(scope="module")
@@ -22,11 +22,7 @@ def torque_free_cell():
     """A prescribed two-harmonic beat, not the filament model: its second harmonic has a
     wavelength of its own (30 vs 45 µm), its φ wanders, and the cell turns exactly as the
     instantaneous torque balance of its shape says (synthetic/balanced.py); and its analysis."""
-    beat = BalancedBeat(beat_hz=20.0, c1_per_um=0.15, c2_per_um=0.05,
-                        phi_rad=lambda t: 4.71 + 0.3 * np.sin(2 * np.pi * t / 3),
-                        wavelength_um=45.0, wavelength2_um=30.0, length_um=40.0,
-                        head_offset_um=5.0)
-    syn = balanced_recording(beat, duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
+    syn = balanced_recording(own_k2_beat(), duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
                              seed=3)
     return syn, add_predictions(analyze(syn.recording))
 

@@ -73,8 +73,10 @@ def test_bond_um_sets_the_converged_resolution():
     assert r.summary()["discretisation"]["n_segments"] == round(41 / 0.9)
 
 
-def test_second_harmonic_wavelength_none_is_the_fundamental():
-    opts = SimOptions(n_segments=24, error_estimate=False)
+@pytest.mark.parametrize("opts", [SimOptions(n_segments=24, error_estimate=False), PAPER],
+                         ids=["converged", "paper"])
+def test_second_harmonic_wavelength_none_is_the_fundamental(opts):
+    # unset k2 and k2 = k give the same run to the bit; another k2 changes the rotation
     a = simulate(P, duration_s=0.2, options=opts)
     b = simulate(P.replace(second_harmonic_wavelength_um=P.wavelength_um), duration_s=0.2,
                  options=opts)
@@ -89,13 +91,3 @@ def test_optional_parameters_validate():
         FilamentParams(second_harmonic_wavelength_um=-1.0)
     with pytest.raises(ParameterError, match="head_drag_nNs_per_um"):
         FilamentParams(head_drag_nNs_per_um=-1.0)
-
-
-def test_second_harmonic_wavelength_in_the_paper_mode():
-    a = simulate(P, duration_s=0.2, options=PAPER)
-    b = simulate(P.replace(second_harmonic_wavelength_um=P.wavelength_um), duration_s=0.2,
-                 options=PAPER)
-    assert (a.beads_um == b.beads_um).all()
-    c = simulate(P.replace(second_harmonic_wavelength_um=0.5 * P.wavelength_um),
-                 duration_s=0.2, options=PAPER)
-    assert abs(c.observables.rotation_hz - a.observables.rotation_hz) > 1e-3

@@ -32,7 +32,7 @@ from flagella.io.recording import Recording
 from flagella.synthetic.waveforms import TimeFunction, _eval
 from flagella.theory.drag import DEFAULT_DRAG, Drag
 
-__all__ = ["BalancedBeat", "BalancedRecording", "balanced_recording"]
+__all__ = ["BalancedBeat", "BalancedRecording", "balanced_recording", "own_k2_beat"]
 
 
 @dataclass(frozen=True)
@@ -111,6 +111,16 @@ class BalancedRecording:
     def mean_rotation_hz(self) -> float:
         """⟨Ω⟩ over the recording, Hz."""
         return float(np.mean(self.rotation_hz))
+
+
+def own_k2_beat() -> BalancedBeat:
+    """The fit's reference truth: 20 Hz, C1 = 0.15 and C2 = 0.05 1/µm, λ = 45 µm and a second
+    harmonic of its own wavelength λ2 = 30 µm, φ wandering by ±0.3 rad over 3 s, L = 40 µm,
+    a 5 µm head (used by the fit's tests and benchmark)."""
+    return BalancedBeat(beat_hz=20.0, c1_per_um=0.15, c2_per_um=0.05,
+                        phi_rad=lambda t: 4.71 + 0.3 * np.sin(2 * np.pi * t / 3),
+                        wavelength_um=45.0, wavelength2_um=30.0, length_um=40.0,
+                        head_offset_um=5.0)
 
 
 def _body_shape(beat: BalancedBeat, t: np.ndarray, s: np.ndarray):
