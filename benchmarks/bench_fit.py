@@ -31,7 +31,6 @@ DATA = (HERE.parent / ".." / "shared" / "data" / "human_tethered").resolve()
 
 def _one_recording() -> dict:
     from flagella.analysis.pipeline import analyze
-    from flagella.analysis.predictions import add_predictions
     from flagella.distributed import dask_client
     from flagella.fitting import fit_model
     from flagella.synthetic.balanced import balanced_recording, own_k2_beat
@@ -39,7 +38,7 @@ def _one_recording() -> dict:
     syn = balanced_recording(own_k2_beat(), duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
                              seed=3)
     t0, c0 = time.perf_counter(), time.process_time()
-    exp = add_predictions(analyze(syn.recording))
+    exp = analyze(syn.recording)
     with dask_client(n_workers=2) as client:
         t1 = time.perf_counter()
         fit = fit_model(exp, client=client)

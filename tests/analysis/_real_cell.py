@@ -20,7 +20,6 @@ def real_cell_path():
 def real_cell(fps: float = 500.0):
     """AnalysisResult of the shared real cell at ``fps`` (predictions added)."""
     from flagella.analysis.pipeline import analyze
-    from flagella.analysis.predictions import add_predictions
     from flagella.io.midlines import read_recording
 
-    return add_predictions(analyze(read_recording(real_cell_path(), fps=fps)))
+    return analyze(read_recording(real_cell_path(), fps=fps))

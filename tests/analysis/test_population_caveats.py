@@ -21,7 +21,6 @@ CELLS = ("Skeletonexpnt004Cell1", "Skeletonexpnt006Cell1", "Skeletonexpnt006Cell
 @lru_cache(maxsize=1)
 def _kymographs():
     from flagella.analysis.pipeline import analyze
-    from flagella.analysis.predictions import add_predictions
     from flagella.io.recording import Recording
 
     out = []
@@ -31,7 +30,7 @@ def _kymographs():
             pytest.skip(f"shared kymograph not found: {p}")
         c = -np.load(p)  # the source's sign is opposite to ours (--flip-sign)
         rec = Recording(fps=500.0, curvature_per_um=c, source=str(p))
-        out.append(add_predictions(analyze(rec)).summary)
+        out.append(analyze(rec).summary)
     return out
 
 

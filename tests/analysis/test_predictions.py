@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from flagella.analysis.pipeline import analyze
-from flagella.analysis.predictions import add_predictions
 from flagella.synthetic import SyntheticBeat, synthetic_recording
 from flagella.theory import rft_small_curvature
 
@@ -21,7 +20,7 @@ def test_predicted_rotation_matches_a_cell_turning_as_rft_says(phi):
                          rotation_hz=omega)
     # Ω is sensitive: dΩ/dφ ≈ 1 Hz/rad and dΩ/dC0 ≈ −80 Hz·µm here, so keep noise low
     syn = synthetic_recording(beat, duration_s=6, noise_um=0.005, seed=7)
-    res = add_predictions(analyze(syn.recording))
+    res = analyze(syn.recording)
     pred = res.summary["predicted_rotation_hz"]
     assert res.summary["rotation_hz"]["mean"] == pytest.approx(omega, abs=3e-3)
     assert pred["exact"] == pytest.approx(omega, rel=0.05, abs=0.01)
@@ -48,7 +47,7 @@ def test_simulated_filament_rotation_is_predicted_by_the_recommended_balance():
     sim = simulate(FilamentParams(), duration_s=6.0, fps=500)
     truth = sim.observables.rotation_hz
     mid = sim.beads_um[250:]  # transient dropped
-    res = add_predictions(analyze(Recording(fps=500, midlines_um=mid, tether_um=np.zeros(2))))
+    res = analyze(Recording(fps=500, midlines_um=mid, tether_um=np.zeros(2)))
     # midlines that start at the tether: the rotation is measured from the points >= 1 µm out
     assert res.summary["rotation_hz"]["mean"] == pytest.approx(truth, rel=0.1)
     rec = res.summary["predicted_rotation_recommended"]

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from flagella.analysis.pipeline import analyze
-from flagella.analysis.predictions import add_predictions
 from flagella.fitting import crop_from_arclength, fit_model
 from flagella.io.midlines import write_midline_csv
 from flagella.io.recording import Recording
@@ -24,7 +23,7 @@ def torque_free_cell():
     instantaneous torque balance of its shape says (synthetic/balanced.py); and its analysis."""
     syn = balanced_recording(own_k2_beat(), duration_s=4.0, noise_um=0.02, tip_missing_max_points=2,
                              seed=3)
-    return syn, add_predictions(analyze(syn.recording))
+    return syn, analyze(syn.recording)
 
 
 @pytest.fixture(scope="module")

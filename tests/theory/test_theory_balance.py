@@ -87,12 +87,11 @@ def test_predicted_rotation_of_a_torque_free_cell_is_unbiased():
     # the demo cell's rotation by 30 % (⟨C2 sin φ⟩ ≠ C2 sin⟨φ⟩ when φ wanders), and the
     # second-order time derivative of the midlines by 17 %
     from flagella.analysis.pipeline import analyze
-    from flagella.analysis.predictions import add_predictions
     from flagella.synthetic.balanced import balanced_recording
 
     syn = balanced_recording(_drifting_beat(), duration_s=12.0, noise_um=0.02,
                              tip_missing_max_points=3, seed=1)
-    pred = add_predictions(analyze(syn.recording)).summary["predicted_rotation_hz"]
+    pred = analyze(syn.recording).summary["predicted_rotation_hz"]
     truth = syn.mean_rotation_hz
     assert pred["balance"] == pytest.approx(truth, rel=0.04)
     assert pred["balance_midlines"] == pytest.approx(truth, rel=0.08)

@@ -75,7 +75,7 @@ def second_harmonic_correlation(
     def r_of(p0: float) -> float:
         return cosine_similarity(a, s * np.cos(p0) + k * np.sin(p0))
 
-    curve = np.array([r_of(p) for p in grid])
+    curve = _cosine_curve(a, s, k, grid)
     if not np.isfinite(curve).any():
         return Correlation(float("nan"), float("nan"), grid, curve)
     i = int(np.nanargmax(curve))
@@ -84,6 +84,21 @@ def second_harmonic_correlation(
                           method="bounded", options={"xatol": 1e-6})
     p0 = float(np.mod(res.x, 2 * np.pi))
     return Correlation(R=r_of(p0), phi0_rad=p0, curve_phi0_rad=grid, curve_R=curve)
+
+
+def _cosine_curve(a: np.ndarray, s: np.ndarray, k: np.ndarray,
+                  grid: np.ndarray) -> np.ndarray:
+    """:func:`cosine_similarity` of ``a`` with ``s cos φ0 + k sin φ0`` at every φ0 of
+    ``grid`` at once (the same pairs dropped at every φ0: those where a, s or k is NaN)."""
+    ok = np.isfinite(a) & np.isfinite(s) & np.isfinite(k)
+    a, s, k = a[ok], s[ok], k[ok]
+    if not len(a):
+        return np.full(len(grid), np.nan)
+    b = s[:, None] * np.cos(grid) + k[:, None] * np.sin(grid)
+    den = np.sqrt(np.mean(a**2) * np.mean(b**2, axis=0))
+    num = np.mean(a[:, None] * b, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, num / den, np.nan)
 
 
 def _quadratic_max(g: np.ndarray, q: np.ndarray, a2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Predictions", "add_predictions", "balance_from_windows", "closed_form_applicability",
+__all__ = ["Predictions", "balance_from_windows", "closed_form_applicability",
            "compute_predictions", "head_offset_um", "recommended_prediction"]
 
 #: Largest ratio of the 90th to the 10th percentile of C1(s) and of C2(s) for eq. S9's
@@ -301,10 +301,3 @@ def recommended_prediction(pred: dict, profile=None) -> tuple[dict, str | None]:
                  f"than {100 * BALANCE_DISAGREEMENT:.0f} %: higher harmonics or a part of the "
                  f"beat not locked to its phase turn the cell{c1}; the balance on the tracked "
                  "shapes is the one to trust")
-
-
-def add_predictions(result):
-    """Return ``result`` unchanged: the predictions are a stage of
-    :func:`~flagella.analysis.pipeline.analyze` and already in its summary (kept so that
-    older callers keep working)."""
-    return result

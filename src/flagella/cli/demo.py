@@ -149,15 +149,13 @@ def run(args) -> int:
     """Make the data, track, analyse, report, and compare with the truth."""
     import numpy as np
 
-    from flagella.analysis.pipeline import analyze
-    from flagella.analysis.predictions import add_predictions
     from flagella.errors import ParameterError
     from flagella.io.midlines import write_midline_csv
     from flagella.io.outputs import staged_output_dir
     from flagella.io.validate import check_output_dir
-    from flagella.report.outputs import write_analysis_outputs
     from flagella.synthetic import synthetic_recording
     from flagella.synthetic.demo import demo_beat, demo_recording
+    from flagella.workflow.analysis import analyze
 
     d = args.duration_s
     if not (math.isfinite(d) and 0 < d <= MAX_DURATION_S):
@@ -178,15 +176,13 @@ def run(args) -> int:
                                   point_spacing_um=0.3, seed=1)
         tracking = _track_demo_video(syn, out, keep=args.keep_video, say=say,
                                      quiet=args.quiet)
-        rec = tracking.recording
-    res = add_predictions(analyze(rec, progress=say))
-    if tracking is not None:
-        meta = tracking.recording.meta
-        res.summary["coordinates"] = {k: meta.get(k) for k in ("y_axis", "coordinates",
-                                                               "signs")}
+        rec = tracking
+    # the library's analysis, as `flagella analyze` runs it (a tracking keeps its QC, which
+    # the analysis writes into tracking/ so that the report links it)
+    analysis = analyze(rec, progress=say, warn=_warning)
+    res = analysis.result
     say("writing outputs and report")
-    # the tracking QC is written with the analysis, so that the report links it
-    paths = write_analysis_outputs(res, out, tracking=tracking)
+    paths = analysis.save(out)
     s = res.summary
     sp = res.spectrograms[res.reference_s0_um]
     t = sp.time_s
@@ -222,3 +218,10 @@ def run(args) -> int:
     _print_written(out)
     print(f"report: {paths['report'].resolve()}")
     return 0
+
+
+def _warning(msg: str) -> None:
+    """A warning of the analysis on stderr, as ``flagella analyze`` prints it."""
+    import sys
+
+    print(f"WARNING: {msg}", file=sys.stderr, flush=True)

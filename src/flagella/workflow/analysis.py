@@ -191,6 +191,19 @@ def _checked(res, *, s0_um, reference_s0_um, free_swimmer: bool, warn):
     return replace(res, summary=summary)
 
 
+def _tracked(recording):
+    """``(recording, tracking)``: a Tracking (or the tracker's TrackingResult) gives its
+    recording and itself; anything else is returned with no tracking."""
+    from flagella.tracking import TrackingResult
+    from flagella.workflow.tracking import Tracking
+
+    if isinstance(recording, Tracking):
+        recording = recording.result
+    if isinstance(recording, TrackingResult):
+        return recording.recording, recording
+    return recording, None
+
+
 def _with_context(res, tracking):
     """The coordinate frame of a tracked video, the trimmed frames."""
     extra = {}
@@ -214,10 +227,12 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
 
     Parameters
     ----------
-    recording : Recording or path-like
-        A :class:`~flagella.io.recording.Recording` (from :func:`flagella.read`), or any input
-        path ``flagella analyze`` accepts (read with the reading options below; a video is
-        tracked and its tracking kept for :meth:`Analysis.save`).
+    recording : Recording, Tracking or path-like
+        A :class:`~flagella.io.recording.Recording` (from :func:`flagella.read`), a
+        :class:`~flagella.workflow.tracking.Tracking` (from :func:`flagella.track`; its
+        tracking is kept for :meth:`Analysis.save`, as for a video path), or any input path
+        ``flagella analyze`` accepts (read with the reading options below; a video is
+        tracked and its tracking kept).
     params : AnalysisParams, optional
         Base parameters (paper defaults); the keyword options below override them.
     tether_um : (float, float), optional
@@ -273,7 +288,7 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
     frames = options.get("frames")
     if isinstance(frames, str):
         frames = parse_frames(frames)
-    tracking = None
+    recording, tracking = _tracked(recording)
     if isinstance(recording, Recording):
         if options.get("fps") is not None:
             recording = recording.with_fps(options["fps"])

@@ -133,20 +133,14 @@ class Fit:
 
 
 def _analysis_for_fit(recording, *, tether_um, progress, frames, read_kw):
-    """The analysis ``flagella fit`` targets: the pipeline with the theory's predictions."""
-    from flagella.analysis.pipeline import analyze as run_pipeline
-    from flagella.analysis.predictions import add_predictions
-    from flagella.io.recording import Recording
-    from flagella.workflow.analysis import Analysis
-    from flagella.workflow.inputs import load, trim_frames
+    """The analysis ``flagella fit`` targets: :func:`flagella.analyze` with its defaults (the
+    same summary ``flagella analyze`` writes for the input)."""
+    from flagella.workflow.analysis import Analysis, analyze
 
     if isinstance(recording, Analysis):
         return recording
-    if isinstance(recording, Recording):
-        rec = trim_frames(recording, frames)
-    else:
-        rec, _ = load(recording, frames=frames, progress=progress, **read_kw)
-    return Analysis(add_predictions(run_pipeline(rec, tether_um=tether_um, progress=progress)))
+    return analyze(recording, tether_um=tether_um, progress=progress, frames=frames,
+                   **read_kw)
 
 
 def fit(recording, *, tether_um=None, start_um: float | None = None,
