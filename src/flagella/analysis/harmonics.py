@@ -173,14 +173,15 @@ def noise_gain(analysed: np.ndarray, probe: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    analysed, probe : ndarray, shape (M, M)
-        Linear operators along s acting on a kymograph's columns.
+    analysed, probe : ndarray, shape (K, M)
+        Linear operators along s acting on a kymograph's M columns (K = M), or K rows of
+        such operators (the gains of those output columns only).
 
     Returns
     -------
-    ndarray, shape (M,)
+    ndarray, shape (K,)
     """
-    m = analysed.shape[0]
+    m = analysed.shape[1]
     d = np.zeros((m, m + 2))
     j = np.arange(m)
     d[j, j], d[j, j + 1], d[j, j + 2] = 1.0, -2.0, 1.0

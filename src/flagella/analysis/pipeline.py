@@ -1029,7 +1029,8 @@ def _stability(c, sm, probe, modes, j, f_win, starts, fps, p) -> dict:
         wh = window_harmonics(x, fps=fps, f_win_hz=f_win, starts=starts,
                               window_frames=p.window_frames)
     else:
-        gain = np.array([noise_gain(op, probe["operator"])[j] for op in ops])
+        rows = np.stack([op[j] for op in ops])  # row j of each operator: column j's gain
+        gain = noise_gain(rows, np.repeat(probe["operator"][j : j + 1], len(ops), axis=0))
         res = np.repeat(probe["residual"][:, j : j + 1], len(ops), axis=1)
         wh = window_harmonics(x, fps=fps, f_win_hz=f_win, starts=starts,
                               window_frames=p.window_frames, noise_probe=res, noise_gain=gain)
