@@ -22,7 +22,8 @@ from flagella.fitting.targets import align_modes, mode_distance_n
 __all__ = ["conflicts", "rotation_budget"]
 
 _LABEL = {"modes": "the principal modes", "c1": "C1(s)", "r21": "C2/C1(s)", "phi": "φ(s)",
-          "c0": "the mean curvature C0(s)", "rotation": "the rotation Ω"}
+          "c0": "the mean curvature C0(s)", "rotation": "the rotation Ω",
+          "junction": "the junction angle (first tracked segment against the head axis)"}
 
 
 def conflicts(obj, final, m, iref, rot, jac, r_fin, p_all, values, to_params, spec, z):

@@ -82,11 +82,12 @@ def evaluate_model(params, spec: EvalSpec, *, with_shapes: bool = False) -> dict
         phase 2θ1 − θ2 the fit compares), ``k2_per_um``, ``rotation_hz``, ``beat_hz``,
         ``wavelength_um``, ``c0_per_um``, ``c0`` (P,; window-mean curvature at the profile
         points), ``phi_slope_per_um``, ``balance_hz`` (torque balance on the simulated tracked
-        shapes, about the tether); with ``with_shapes`` also
+        shapes, about the tether), ``junction_rad`` (mean angle of the first tracked segment
+        to the tether → first point axis); with ``with_shapes`` also
         ``midlines_um``. On failure ``{"error": message}``.
     """
     from flagella.analysis.kymograph import kymograph_from_midlines
-    from flagella.fitting.targets import waveform_targets
+    from flagella.fitting.targets import junction_series_rad, waveform_targets
     from flagella.theory import torque_balance_midlines
 
     try:
@@ -102,6 +103,7 @@ def evaluate_model(params, spec: EvalSpec, *, with_shapes: bool = False) -> dict
                              source="<simulation>")
         pts = kymo.points_um
         bal = torque_balance_midlines(pts, fps=spec.fps, beat_hz=t.beat_hz).rotation_hz
+        jun = junction_series_rad(pts, np.zeros(2))
         out = {"modes": t.modes, "s_um": t.s_um, "c1": t.c1_per_um, "c2": t.c2_per_um,
                "phi": t.phi_rad, "phase": t.local_phase_rad,
                "k2_per_um": t.wavenumber2_per_um,
@@ -109,7 +111,8 @@ def evaluate_model(params, spec: EvalSpec, *, with_shapes: bool = False) -> dict
                "beat_hz": t.beat_hz, "wavelength_um": t.wavelength_um,
                "c0_per_um": t.c0_per_um, "c0": t.windows["c0"].mean(axis=0),
                "phi_slope_per_um": t.phi_slope_per_um,
-               "balance_hz": float(bal)}
+               "balance_hz": float(bal),
+               "junction_rad": float(np.mean(jun)) if jun is not None else float("nan")}
         if with_shapes:
             out["midlines_um"] = pts
         return out

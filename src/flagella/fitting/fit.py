@@ -49,7 +49,7 @@ from flagella.fitting import selection
 from flagella.fitting.budget import conflicts as find_conflicts
 from flagella.fitting.budget import rotation_budget
 from flagella.fitting.evaluate import EvalSpec, ModelRunner, evaluate_model
-from flagella.fitting.objective import FLOORS, Objective, wrap
+from flagella.fitting.objective import FLOORS, Objective, rotation_tolerance_hz, wrap
 from flagella.fitting.optimize import jacobian, levenberg_marquardt
 from flagella.fitting.parameters import (
     ALL_PARAMETERS,
@@ -62,6 +62,7 @@ from flagella.fitting.targets import (
     WaveformTargets,
     align_modes,
     bootstrap_deviations,
+    junction_series_rad,
     mode_distance_n,
     waveform_targets,
 )
@@ -177,7 +178,7 @@ def _start_um(exp: AnalysisResult, start_um: float | None) -> float:
 
 
 def _psi_scan(run, base, t2_ratio: float, tgt_rot: float | None, m: WaveformTargets,
-              iref: int) -> tuple[float, float, dict]:
+              iref: int, rot_tol_hz: float | None = None) -> tuple[float, float, dict]:
     """ψ and T2/T1 from four runs at ψ = 0, π/2, π, 3π/2 (Ω = T2(a sin ψ + b cos ψ) + c,
     C2/C1 ∝ T2/T1, the local phase ≈ ψ + const)."""
     psis = np.array([0.0, 0.5, 1.0, 1.5]) * np.pi
@@ -198,7 +199,7 @@ def _psi_scan(run, base, t2_ratio: float, tgt_rot: float | None, m: WaveformTarg
     om_g = scale * (ca * np.sin(grid) + cb * np.cos(grid)) + cc
     cost = wrap(grid + off - m.local_phase_rad[iref]) ** 2 / FLOORS["phi"] ** 2
     if tgt_rot is not None:
-        f = max(FLOORS["rotation_hz"], FLOORS["rotation_rel"] * abs(tgt_rot))
+        f = rotation_tolerance_hz(tgt_rot) if rot_tol_hz is None else rot_tol_hz
         cost = cost + (om_g - tgt_rot) ** 2 / f**2
     psi = float(grid[int(np.argmin(cost))])
     return psi, ratio, {"a_hz": float(ca), "b_hz": float(cb), "c_hz": float(cc),
@@ -297,6 +298,10 @@ class _Setup:
     max_tip_um: float
     phase_measured: bool
     median_tip_um: float = 0.0
+    #: model tolerance of Ω, Hz (:func:`~flagella.fitting.objective.rotation_tolerance_hz`)
+    rot_tol_hz: float | None = None
+    #: measured mean junction angle, rad (None: no positions or no head axis)
+    junction_rad: float | None = None
 
     def to_params(self, vals: dict):
         return apply_values(self.p0, vals, length0_um=self.length0)
@@ -334,7 +339,9 @@ def _set_up(exp: AnalysisResult, *, base, start_um, duration_s, fit_rotation, ma
     rot_summary = exp.summary.get("rotation_hz") or {}
     rot = (None if rot_t is None else float(rot_summary["mean"]) if "mean" in rot_summary
            else float(np.mean(rot_t)))
-    boot = bootstrap_deviations(m, rotation_hz_t=rot_t, n_boot=n_boot)
+    jun_t = junction_series_rad(kymo.points_um, exp.tether_um)
+    boot = bootstrap_deviations(m, rotation_hz_t=rot_t, junction_rad_t=jun_t, n_boot=n_boot)
+    rot_tol = None if rot is None else rotation_tolerance_hz(rot)
     start = _start_um(exp, start_um)
     length_tracked = float(exp.summary["flagellum_length_um"])
     # the filament is at least as long as the part tracked in every frame; the fitted tip
@@ -366,7 +373,9 @@ def _set_up(exp: AnalysisResult, *, base, start_um, duration_s, fit_rotation, ma
     return _Setup(m=m, boot=boot, rot=rot, rot_t=rot_t, iref=iref, start=start,
                   length_tracked=length_tracked, length0=length0, p0=p0, params=params,
                   spec=spec, beat=beat, n_modes=n_modes, max_tip_um=max_tip_um,
-                  phase_measured=phase_measured, median_tip_um=median_tip)
+                  phase_measured=phase_measured, median_tip_um=median_tip,
+                  rot_tol_hz=rot_tol,
+                  junction_rad=None if jun_t is None else float(np.mean(jun_t)))
 
 
 def _initial_values(su: _Setup) -> dict:
@@ -399,7 +408,7 @@ def _stage1(su: _Setup, values: dict, *, client, bar_for, say, max_evaluations):
     p1 = [p for p in su.params if p.stage == 1]
     say(f"stage 1: {', '.join(p.name for p in p1)} against the modes and C1(s)")
     run = ModelRunner(su.spec, client, bar_for("stage 1", max_evaluations))
-    obj1 = Objective(su.m, su.boot, su.rot, ("modes", "c1"))
+    obj1 = Objective(su.m, su.boot, su.rot, ("modes", "c1"), rotation_tol_hz=su.rot_tol_hz)
     t0 = time.perf_counter()
     res1 = _optimise(run, obj1, p1, values, su.to_params, max_evaluations)
     values = {**values, **{p.name: p.from_z(zj) for p, zj in zip(p1, res1.z, strict=True)}}
@@ -417,16 +426,21 @@ def _stage2(su: _Setup, values: dict, p1: list, *, client, bar_for, say, max_eva
     against every target."""
     rot = su.rot
     p2 = [p for p in su.params if p.stage == 2]
-    comps = ("modes", "c1", "r21", "phi", "c0") + (("rotation",) if rot is not None else ())
+    comps = (("modes", "c1", "r21", "phi", "c0")
+             + (("junction",) if su.junction_rad is not None else ())
+             + (("rotation",) if rot is not None else ()))
     say("stage 2: all parameters against the modes, C1(s), C2/C1(s), φ(s), C0(s)"
+        + (", the junction angle" if su.junction_rad is not None else "")
         + (" and Ω" if rot is not None else " (no rotation measured)"))
     run = ModelRunner(su.spec, client, bar_for("stage 2", max_evaluations + 4))
     t0 = time.perf_counter()
     t2_ratio = values.get("T2_over_T1", 0.15)
-    psi, ratio, scan = _psi_scan(run, su.to_params(values), t2_ratio, rot, su.m, su.iref)
+    psi, ratio, scan = _psi_scan(run, su.to_params(values), t2_ratio, rot, su.m, su.iref,
+                                 su.rot_tol_hz)
     values = {**values, "psi": psi, "T2_over_T1": ratio}
     p_all = p1 + p2
-    obj2 = Objective(su.m, su.boot, rot, comps)
+    obj2 = Objective(su.m, su.boot, rot, comps, rotation_tol_hz=su.rot_tol_hz,
+                     junction_rad=su.junction_rad)
     res2 = _optimise(run, obj2, p_all, values, su.to_params, max_evaluations)
     values = {**values, **{p.name: p.from_z(zj) for p, zj in zip(p_all, res2.z, strict=True)}}
     if run.bar is not None:
@@ -542,6 +556,8 @@ def _targets_and_achieved(su: _Setup, final, chi2, dof) -> tuple[dict, dict]:
         "flagellum_length_um": su.length_tracked, "s0_um": float(m.s_profile_um[iref]),
         "c1_per_um": float(m.c1_per_um[iref]), "c2_over_c1": float(m.c2_over_c1[iref]),
         "phi_rad": float(m.phi_rad[iref]), "rotation_hz": su.rot,
+        "junction_rad": su.junction_rad,
+        "rotation_tolerance_hz": su.rot_tol_hz,
         "profile": m.summary(),
         "profile_sd": {"c1_per_um": (np.std(boot["c1"], axis=0) * m.c1_per_um).tolist(),
                        "c2_over_c1": np.std(boot["r21"], axis=0).tolist(),
@@ -554,6 +570,7 @@ def _targets_and_achieved(su: _Setup, final, chi2, dof) -> tuple[dict, dict]:
         "c1_per_um": float(final["c1"][iref]),
         "c2_over_c1": float(final["c2"][iref] / final["c1"][iref]),
         "phi_rad": float(final["phi"][iref]), "rotation_hz": final["rotation_hz"],
+        "junction_rad": final.get("junction_rad"),
         "mode_distance": mode_distance_n(m.modes, al, 2),
         "mode_distance_3": mode_distance_n(m.modes, al, su.n_modes),
         "chi2": chi2, "dof": dof,

@@ -2,7 +2,9 @@
 
 Residuals (docs/fitting.md, "Targets and weights"): the aligned principal modes, C1(s)
 relative, C2/C1(s), the local phase of the second harmonic (rad, wrapped), the mean
-curvature C0(s) (1/µm; the slow part) and the mean rotation Ω (Hz), whitened by the
+curvature C0(s) (1/µm; the slow part), the mean junction angle (rad; the first tracked
+segment against the head axis, when positions are tracked) and the mean rotation Ω (Hz,
+always last), whitened by the
 targets' covariance: the block bootstrap of
 :func:`~flagella.fitting.targets.bootstrap_deviations` plus a model tolerance
 (:data:`FLOORS`), so that χ² counts standard deviations and, for Gaussian targets,
@@ -17,14 +19,26 @@ from scipy.linalg import cholesky, solve_triangular
 
 from flagella.fitting.targets import WaveformTargets, align_modes
 
-__all__ = ["FLOORS", "PROFILE_FLOOR_CORRELATION", "Objective", "wrap"]
+__all__ = ["FLOORS", "PROFILE_FLOOR_CORRELATION", "Objective", "rotation_tolerance_hz", "wrap"]
 
 #: Model tolerance added to the bootstrap variance (mode entries, C1 relative, C2/C1,
-#: phase rad, C0 1/µm, Ω Hz and relative).
+#: phase rad, C0 1/µm, Ω Hz and relative, junction angle rad).
 FLOORS = {"mode": 0.01, "mode3": 0.02, "c1": 0.02, "r21": 0.02, "phi": 0.1, "c0": 0.002,
-          "rotation_hz": 0.02, "rotation_rel": 0.05}
+          "rotation_hz": 0.02, "rotation_rel": 0.05, "junction": 0.03}
 #: Correlation of the tolerance between the arclengths of one profile.
 PROFILE_FLOOR_CORRELATION = 0.5
+
+
+def rotation_tolerance_hz(rotation_hz: float) -> float:
+    """Model tolerance of the mean rotation Ω, Hz: the larger of the absolute and the
+    relative floor of :data:`FLOORS`.
+
+    (Not widened by the gap between the measured Ω and the torque balance on the tracked
+    shapes: on a simulated filament, whose drag law is the model's, that balance gives
+    178 % of the true Ω, because the untracked base and the head are not in the shapes, so
+    the gap is not an error of the drag law that the fit could allow for.)
+    """
+    return float(max(FLOORS["rotation_hz"], FLOORS["rotation_rel"] * abs(rotation_hz)))
 
 
 def wrap(a):
@@ -36,8 +50,10 @@ class Objective:
     """Whitened residuals of a model evaluation against the measured targets."""
 
     def __init__(self, m: WaveformTargets, boot: dict, rotation_hz: float | None,
-                 comps: tuple[str, ...]):
+                 comps: tuple[str, ...], *, rotation_tol_hz: float | None = None,
+                 junction_rad: float | None = None):
         self.m, self.rot, self.comps = m, rotation_hz, comps
+        self.junction = junction_rad
         n_m = m.modes.shape[1]
         n_s = m.modes.shape[0]
         samples, self.sizes = [], {}
@@ -50,8 +66,11 @@ class Objective:
                 f = np.concatenate([np.full(n_s, FLOORS["mode"] if j < 2 else FLOORS["mode3"])
                                     for j in range(n_m)])
                 blocks.append(np.diag(f**2))
+            elif c == "junction":
+                blocks.append(np.array([[FLOORS["junction"] ** 2]]))
             elif c == "rotation":
-                f = max(FLOORS["rotation_hz"], FLOORS["rotation_rel"] * abs(rotation_hz))
+                f = (rotation_tolerance_hz(rotation_hz) if rotation_tol_hz is None
+                     else rotation_tol_hz)
                 blocks.append(np.array([[f**2]]))
             else:
                 f = FLOORS[c]
@@ -86,6 +105,8 @@ class Objective:
             out["phi"] = wrap(e["phase"] - m.local_phase_rad)
         if "c0" in self.comps:
             out["c0"] = e["c0"] - m.c0_profile_per_um
+        if "junction" in self.comps:
+            out["junction"] = np.array([e["junction_rad"] - self.junction])
         if "rotation" in self.comps:
             out["rotation"] = np.array([e["rotation_hz"] - self.rot])
         return out

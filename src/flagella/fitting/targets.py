@@ -41,7 +41,7 @@ from flagella.analysis.spectral import (
 from flagella.errors import AnalysisError
 
 __all__ = ["WaveformTargets", "waveform_targets", "window_amplitudes", "profile_of",
-           "align_modes", "mode_distance_n", "bootstrap_deviations"]
+           "align_modes", "mode_distance_n", "bootstrap_deviations", "junction_series_rad"]
 
 
 
@@ -297,10 +297,37 @@ def mode_distance_n(ref: np.ndarray, aligned: np.ndarray, n: int = 2) -> float:
     return float(np.linalg.norm(aligned[:, :n] - a) / np.linalg.norm(a))
 
 
+def junction_series_rad(points_um: np.ndarray | None,
+                        tether_um: np.ndarray | None) -> np.ndarray | None:
+    """Angle of the first tracked segment to the head axis (tether → first point), rad, per
+    frame; None without positions or when the first point lies within
+    :data:`~flagella.analysis.attribution.MIN_ARM_UM` of the tether (no head axis).
+
+    Its mean is the slow part's junction angle that the model's ``junction_angle_rad`` and
+    static moment shape; the rotation about the tether depends on it, the kymograph does not.
+
+    Parameters
+    ----------
+    points_um : ndarray, shape (T, N, 2), µm
+        Resampled midline points (no NaN), head first.
+    tether_um : ndarray, shape (2,), µm
+    """
+    from flagella.analysis.attribution import MIN_ARM_UM, tangent_angles
+
+    if points_um is None or tether_um is None:
+        return None
+    pts = np.asarray(points_um, dtype=float)
+    if pts.ndim != 3 or pts.shape[1] < 2 or not np.all(np.isfinite(pts)):
+        return None
+    psi, _, arm = tangent_angles(pts, np.asarray(tether_um, dtype=float))
+    return psi[:, 0] if arm >= MIN_ARM_UM else None
+
+
 def bootstrap_deviations(
     t: WaveformTargets,
     *,
     rotation_hz_t: np.ndarray | None = None,
+    junction_rad_t: np.ndarray | None = None,
     block_s: float = 1.0,
     n_boot: int = 200,
     seed: int = 0,
@@ -320,7 +347,8 @@ def bootstrap_deviations(
         fit's residuals: ``modes`` (aligned modes − modes, flattened), ``c1`` (C1/C1 − 1),
         ``r21`` (C2/C1 difference), ``phi`` (wrapped local-phase difference, rad), ``c0``
         (window-mean curvature difference, 1/µm), ``rotation`` (Hz,
-        only with ``rotation_hz_t``); and ``info`` (blocks, draws).
+        only with ``rotation_hz_t``), ``junction`` (rad, only with ``junction_rad_t``, one
+        value per frame); and ``info`` (blocks, draws).
     """
     w = t.windows
     c = w["curvature"]
@@ -335,8 +363,10 @@ def bootstrap_deviations(
     rot = (None if rotation_hz_t is None else
            np.array([np.mean(rotation_hz_t[fb == b]) if (fb == b).any() else np.nan
                      for b in range(n_b)]))
+    jun = _block_means(junction_rad_t, fb, n_b)
     rng = np.random.default_rng(seed)
-    out: dict = {"modes": [], "c1": [], "r21": [], "phi": [], "c0": [], "rotation": []}
+    out: dict = {"modes": [], "c1": [], "r21": [], "phi": [], "c0": [], "rotation": [],
+                 "junction": []}
     c0_full = t.c0_profile_per_um
     n_m = t.modes.shape[1]
     for _ in range(n_boot):
@@ -355,7 +385,20 @@ def bootstrap_deviations(
         out["modes"].append((al - t.modes).ravel())
         if rot is not None:
             out["rotation"].append([np.nanmean(rot[draw]) - np.nanmean(rot)])
+        if jun is not None:
+            out["junction"].append([np.nanmean(jun[draw]) - np.nanmean(jun)])
     res = {k: np.array(v) for k, v in out.items() if len(v)}
     res["info"] = {"method": "block bootstrap over time", "block_s": float(block_s),
                    "n_blocks": int(n_b), "n_boot": int(len(out["c1"]))}
     return res
+
+
+def _block_means(series: np.ndarray | None, block_of_frame: np.ndarray,
+                 n_blocks: int) -> np.ndarray | None:
+    """Mean of a per-frame series over each block (NaN for an empty block)."""
+    if series is None:
+        return None
+    x = np.asarray(series, dtype=float)[: len(block_of_frame)]
+    fb = block_of_frame[: len(x)]
+    return np.array([np.mean(x[fb == b]) if (fb == b).any() else np.nan
+                     for b in range(n_blocks)])
