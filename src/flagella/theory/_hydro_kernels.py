@@ -14,6 +14,11 @@ surfaces, tests), so that a formula is written once:
 * :func:`blake_singular_3x3`: Blake's (1971) singular image system, written independently in
   his compact form u_i = (S_ij(r) − S_ij(R) + 2h M_jk ∂_{R_k}[h R_i/R³ − (δ_i3/R + R_i R_3/R³)])
   f_j / (8πμ) with M = diag(1, 1, −1); the ε → 0 limit the regularised one must reach.
+* :func:`stokeslet_plane_2x2`, :func:`blakelet_plane_2x2` (:func:`image_plane_2x2` its
+  image terms): the in-plane (x, y) block of the two for a source and a target at the same
+  height (a planar beat parallel to the wall), the same expressions in the same order with
+  z-separation 0 (the fast path :func:`line_mobility_plane`; a test holds them to the 3 × 3
+  kernels).
 
 Units: µm, s, nN; μ in nN·s/µm²; the tensor maps a force (nN) to a velocity (µm/s).
 """
@@ -26,7 +31,9 @@ import numpy as np
 from numba import njit
 
 __all__ = ["stokeslet_3x3", "blakelet_3x3", "blake_singular_3x3", "pair_matrix",
-           "line_mobility", "gauss_tables", "N_GAUSS_MAX"]
+           "line_mobility", "stokeslet_plane_2x2", "image_plane_2x2",
+           "blakelet_plane_2x2",
+           "line_mobility_plane", "gauss_tables", "N_GAUSS_MAX"]
 
 #: most Gauss–Legendre points the adaptive line quadrature uses on one segment
 N_GAUSS_MAX = 32
@@ -195,3 +202,141 @@ def line_mobility(x, eps, wall, gx, gw, n_min, n_max, c_res, nc, A):
                     for b in range(nc):
                         A[nc * i + a, nc * k + b] += g[a, b] * w0
                         A[nc * i + a, nc * (k + 1) + b] += g[a, b] * w1
+
+
+@njit(cache=True, error_model="numpy")
+def stokeslet_plane_2x2(dx, dy, eps):
+    """In-plane block of :func:`stokeslet_3x3` at z-separation 0: (G_xx, G_xy, G_yy) × 8πμ."""
+    r2 = dx * dx + dy * dy + 0.0
+    e2 = eps * eps
+    ir3 = 1.0 / (math.sqrt(r2 + e2) * (r2 + e2))
+    iso = (r2 + 2.0 * e2) * ir3
+    return dx * dx * ir3 + iso, dx * dy * ir3, dy * dy * ir3 + iso
+
+
+@njit(cache=True, error_model="numpy")
+def _image_entry(dab, ra, rb, R2, r3, h, e2, iR3, iR5):
+    """One in-plane entry (a, b in x, y) of the image terms of :func:`blakelet_3x3`."""
+    g = -(dab * (R2 + 2.0 * e2) + ra * rb) * iR3  # image Stokeslet
+    g += -2.0 * h * h * dab * 3.0 * e2 * iR5  # blob term
+    g += 2.0 * h * h * (dab * iR3 - 3.0 * ra * rb * iR5)  # dipole
+    sd = -dab * r3 * iR3 + 3.0 * r3 * ra * rb * iR5  # Stokes doublet
+    g += 2.0 * h * sd
+    g += -6.0 * h * e2 * iR5 * (-dab * r3)  # rotlet difference
+    return g
+
+
+@njit(cache=True, error_model="numpy")
+def image_plane_2x2(dx, dy, h, eps):
+    """In-plane block of the image terms of :func:`blakelet_3x3` (all but the Stokeslet) for
+    source and target at height h (µm), separation (dx, dy) µm: (xx, xy, yy) × 8πμ."""
+    r3 = h + h  # the target's height above the image point
+    e2 = eps * eps
+    R2 = dx * dx + dy * dy + r3 * r3
+    iR = 1.0 / math.sqrt(R2 + e2)
+    iR3 = iR * iR * iR
+    iR5 = iR3 * iR * iR
+    return (_image_entry(1.0, dx, dx, R2, r3, h, e2, iR3, iR5),
+            _image_entry(0.0, dx, dy, R2, r3, h, e2, iR3, iR5),
+            _image_entry(1.0, dy, dy, R2, r3, h, e2, iR3, iR5))
+
+
+@njit(cache=True, error_model="numpy")
+def blakelet_plane_2x2(dx, dy, h, eps):
+    """In-plane block of :func:`blakelet_3x3` for source and target at height h (µm) above
+    the wall z = 0, separation (dx, dy) µm: (G_xx, G_xy, G_yy) × 8πμ."""
+    gxx, gxy, gyy = stokeslet_plane_2x2(dx, dy, eps)
+    ixx, ixy, iyy = image_plane_2x2(dx, dy, h, eps)
+    return gxx + ixx, gxy + ixy, gyy + iyy
+
+
+@njit(cache=True, error_model="numpy")
+def _n_gauss(px, py, ex, ey, ell, eps, c_res, n_min, n_max):
+    """Gauss points on a segment (origin-relative target p, direction e, length ℓ; see
+    :func:`line_mobility`)."""
+    tt = (px * ex + py * ey) / (ell * ell)
+    tt = min(1.0, max(0.0, tt))
+    qx = px - tt * ex
+    qy = py - tt * ey
+    dist = math.sqrt(qx * qx + qy * qy + eps * eps)
+    return min(n_max, max(n_min, int(math.ceil(c_res * ell / dist))))
+
+
+@njit(cache=True, error_model="numpy")
+def _gauss_counts(px, py, ax, ay, ex, ey, ell, eps, c_res, n_min, n_max, out):
+    """:func:`_n_gauss` for every node (px, py) (P,) at once (a loop LLVM vectorises)."""
+    for i in range(px.shape[0]):
+        out[i] = _n_gauss(px[i] - ax, py[i] - ay, ex, ey, ell, eps, c_res, n_min, n_max)
+
+
+@njit(cache=True, error_model="numpy")
+def _kernel_row(px, py, yx, yy, h, eps, wall, out):
+    """In-plane kernel (G_xx, G_xy, G_yy) × 8πμ at every node (px, py) of a unit force at
+    (yx, yy), into ``out`` (3, P): Stokeslet, then the wall's images, in two branch-free
+    loops that LLVM vectorises (one fused loop it does not)."""
+    for i in range(px.shape[0]):
+        out[0, i], out[1, i], out[2, i] = stokeslet_plane_2x2(px[i] - yx, py[i] - yy, eps)
+    if wall:
+        for i in range(px.shape[0]):
+            ixx, ixy, iyy = image_plane_2x2(px[i] - yx, py[i] - yy, h, eps)
+            out[0, i] += ixx
+            out[1, i] += ixy
+            out[2, i] += iyy
+
+
+@njit(cache=True, error_model="numpy")
+def line_mobility_plane(x, h, eps, wall, gx, gw, n_min, n_max, c_res, A):
+    """:func:`line_mobility`'s in-plane block (``nc = 2``) for a polygon in the plane z = h.
+
+    ``x`` (P, 2) nodes, µm, all at height ``h`` (µm) above the wall z = 0 (used with
+    ``wall``); ``A`` (2P, 2P) receives 8πμ × the velocity at node i of a unit nodal force
+    density at node j, index 2i + a. The same quadrature as :func:`line_mobility`, with the
+    in-plane 2 × 2 kernels and, per segment, the one-point (midpoint) rule of every far
+    node evaluated in one vectorised pass.
+    """
+    P = x.shape[0]
+    A[:, :] = 0.0
+    px = np.ascontiguousarray(x[:, 0])
+    py = np.ascontiguousarray(x[:, 1])
+    nk = np.empty(P, np.int64)
+    g = np.empty((3, P))
+    for k in range(P - 1):
+        ax = px[k]
+        ay = py[k]
+        ex = px[k + 1] - ax
+        ey = py[k + 1] - ay
+        ell = math.sqrt(ex * ex + ey * ey + 0.0)
+        if ell == 0.0:
+            continue
+        _gauss_counts(px, py, ax, ay, ex, ey, ell, eps, c_res, n_min, n_max, nk)
+        s1 = gx[1, 0]
+        w1 = gw[1, 0] * ell
+        _kernel_row(px, py, ax + s1 * ex, ay + s1 * ey, h, eps, wall, g)
+        for i in range(P):
+            n = nk[i]
+            if n == 1:
+                _add_hat(A, i, k, g[0, i], g[1, i], g[2, i], w1 * (1.0 - s1), w1 * s1)
+                continue
+            for gq in range(n):
+                s = gx[n, gq]
+                w = gw[n, gq] * ell
+                dx = px[i] - (ax + s * ex)
+                dy = py[i] - (ay + s * ey)
+                if wall:
+                    gxx, gxy, gyy = blakelet_plane_2x2(dx, dy, h, eps)
+                else:
+                    gxx, gxy, gyy = stokeslet_plane_2x2(dx, dy, eps)
+                _add_hat(A, i, k, gxx, gxy, gyy, w * (1.0 - s), w * s)
+
+
+@njit(cache=True, error_model="numpy")
+def _add_hat(A, i, k, gxx, gxy, gyy, w0, w1):
+    """Add a symmetric 2 × 2 kernel, weighted by the hats of nodes k and k + 1, into row i."""
+    A[2 * i, 2 * k] += gxx * w0
+    A[2 * i, 2 * k + 1] += gxy * w0
+    A[2 * i + 1, 2 * k] += gxy * w0
+    A[2 * i + 1, 2 * k + 1] += gyy * w0
+    A[2 * i, 2 * k + 2] += gxx * w1
+    A[2 * i, 2 * k + 3] += gxy * w1
+    A[2 * i + 1, 2 * k + 2] += gxy * w1
+    A[2 * i + 1, 2 * k + 3] += gyy * w1

@@ -149,7 +149,10 @@ def line_mobility_matrix(nodes_um: np.ndarray, *, epsilon_um: float, mu: float, 
     wall : bool
         Include the regularised Blake image system of the wall z = 0.
     in_plane : bool
-        Return only the (x, y) block, shape (2P, 2P), index 2i + a (a = x, y).
+        Return only the (x, y) block, shape (2P, 2P), index 2i + a (a = x, y). With every
+        node at one height (a planar beat parallel to the wall) it is assembled by the
+        in-plane kernel ``_hydro_kernels.line_mobility_plane`` (the same numbers, ≈ 3×
+        faster).
 
     Returns
     -------
@@ -164,9 +167,15 @@ def line_mobility_matrix(nodes_um: np.ndarray, *, epsilon_um: float, mu: float, 
         raise ParameterError("with the wall (z = 0) every node needs z > 0 (height_um > 0)")
     nc = 2 if in_plane else 3
     A = np.empty((nc * len(x), nc * len(x)))
-    K.line_mobility(x, float(epsilon_um), bool(wall), _GX, _GW, 1, K.N_GAUSS_MAX,
-                    float(c_res), nc, A)
-    return A / (8 * math.pi * mu)
+    if in_plane and (x[:, 2] == x[0, 2]).all():  # a planar line parallel to the wall
+        K.line_mobility_plane(np.ascontiguousarray(x[:, :2]), float(x[0, 2]),
+                              float(epsilon_um), bool(wall), _GX, _GW, 1, K.N_GAUSS_MAX,
+                              float(c_res), A)
+    else:
+        K.line_mobility(x, float(epsilon_um), bool(wall), _GX, _GW, 1, K.N_GAUSS_MAX,
+                        float(c_res), nc, A)
+    A /= 8 * math.pi * mu
+    return A
 
 
 def hat_mass_matrix(nodes_um: np.ndarray) -> np.ndarray:
