@@ -30,10 +30,12 @@ Units: µm, s, nN (as the rest of the simulation).
 
 from __future__ import annotations
 
+import math
 import sys
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve, lu_factor, lu_solve
+from numba import njit
+from scipy.linalg.lapack import dgetrf, dgetrs, dpotrf, dpotrs
 
 from flagella.simulation import _angle_kernels as A
 from flagella.simulation.converged import AngleModel, elastic_energy_angles
@@ -54,7 +56,8 @@ def hydro_for(params: FilamentParams, options: SimOptions) -> HydroParams:
 
 
 def _jacobian(model: AngleModel, q: np.ndarray) -> np.ndarray:
-    """J (2(N+1), nq): node velocities (x, y interleaved) per generalised rate."""
+    """J (2(N+1), nq): node velocities (x, y interleaved) per generalised rate (dense; the
+    integrator uses its structure: :func:`_wj`, :func:`_jt`, :func:`_jv`)."""
     n = model.nseg
     off = model.nq - n
     th = q[off:]
@@ -74,8 +77,89 @@ def _nodes(model: AngleModel, q: np.ndarray) -> np.ndarray:
     return x
 
 
+@njit(cache=True)
+def _wj(th, delta, off, wd, wo, out):
+    """(W ⊗ I₂) J into ``out`` (2P, nq) from J's structure, O(P nq).
+
+    Column off + j of J is Δ n_j on every node i > j (n_j = (−sin θ_j, cos θ_j)), so
+    column off + j of (W ⊗ I₂) J is Δ n_j c_i, c_i = Σ_{l>j} W_il (W tridiagonal: diagonal
+    ``wd`` (P,), off-diagonal ``wo`` (P−1,), µm); columns 0, 1 (free: X0, Y0) are the row
+    sums of W on x, y. th (N,) rad, delta µm.
+    """
+    P = wd.shape[0]
+    out[:, :] = 0.0
+    for j in range(P - 1):
+        nx = -delta * math.sin(th[j])
+        ny = delta * math.cos(th[j])
+        for i in range(j, P):
+            c = wd[i] if i > j else 0.0
+            if i + 1 < P:
+                c += wo[i]  # i + 1 > j always
+            if i - 1 > j:
+                c += wo[i - 1]
+            out[2 * i, off + j] = nx * c
+            out[2 * i + 1, off + j] = ny * c
+    if off == 2:
+        for i in range(P):
+            c = wd[i] + (wo[i - 1] if i > 0 else 0.0) + (wo[i] if i + 1 < P else 0.0)
+            out[2 * i, 0] = c
+            out[2 * i + 1, 1] = c
+
+
+@njit(cache=True)
+def _jt(th, delta, off, Y, out):
+    """Jᵀ Y into ``out`` (nq, m) for Y (2P, m) from J's structure, O(P m).
+
+    Row off + j is Δ n_jᵀ Σ_{i>j} Y_i (Y_i the rows 2i, 2i + 1): a running sum from the
+    distal end; rows 0, 1 (free) are Σ_i Y_i.
+    """
+    P = Y.shape[0] // 2
+    nx = -delta * np.sin(th)
+    ny = delta * np.cos(th)
+    for k in range(Y.shape[1]):
+        sx = 0.0
+        sy = 0.0
+        for i in range(P - 1, 0, -1):
+            sx += Y[2 * i, k]
+            sy += Y[2 * i + 1, k]
+            out[off + i - 1, k] = nx[i - 1] * sx + ny[i - 1] * sy
+        if off == 2:
+            out[0, k] = sx + Y[0, k]
+            out[1, k] = sy + Y[1, k]
+
+
+def _jv(model: AngleModel, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """Node velocities V = J q̇, shape (2P,), µm/s, by a cumulative sum (O(P))."""
+    n = model.nseg
+    off = model.nq - n
+    th = q[off:]
+    V = np.zeros((n + 1, 2))
+    V[1:, 0] = np.cumsum(-model.delta * np.sin(th) * qd[off:])
+    V[1:, 1] = np.cumsum(model.delta * np.cos(th) * qd[off:])
+    if off == 2:
+        V += qd[:2]
+    return V.reshape(-1)
+
+
+def _hat_bands(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Diagonal (P,) and off-diagonal (P−1,) of the hat mass matrix W, µm
+    (:func:`flagella.theory.stokeslets.hat_mass_matrix`, without the dense P × P)."""
+    ell = np.linalg.norm(np.diff(x, axis=0), axis=1)
+    d = np.zeros(len(x))
+    d[:-1] += ell / 3
+    d[1:] += ell / 3
+    return d, ell / 6
+
+
 class _Drag:
-    """The nonlocal drag at one state: M = JᵀZJ (nq, nq), and what the power needs."""
+    """The nonlocal drag at one state: M = JᵀZJ (nq, nq), and what the power needs.
+
+    One LU of the in-plane mobility A (2P, 2P), factorised in place as Aᵀ (its C-ordered
+    memory read as Fortran, no copy), C = A⁻ᵀ(W ⊗ I₂)J (one solve, nq right-hand sides),
+    then M = sym(Jᵀ C) = sym(Jᵀ(W ⊗ I₂)A⁻¹J); the products with J use its structure
+    (:func:`_wj`, :func:`_jt`). :func:`_dissipation_reference` is the dense transcription
+    the tests hold it to.
+    """
 
     def __init__(self, model: AngleModel, q: np.ndarray, *, mode: str, hydro: HydroParams):
         x = _nodes(model, q)
@@ -83,33 +167,70 @@ class _Drag:
         x3 = np.column_stack([x, np.full(P, hydro.height_um)])
         Ap = line_mobility_matrix(x3, epsilon_um=hydro.epsilon, mu=hydro.mu,
                                   wall=mode == "wall", c_res=hydro.c_res, in_plane=True)
-        self.lu = lu_factor(Ap, check_finite=False)
-        self.J = _jacobian(model, q)
-        self.W = hat_mass_matrix(x)
-        self.x = x
-        G = self._w2(self.J).T @ lu_solve(self.lu, self.J, check_finite=False)
+        self.lu, self.piv, info = dgetrf(Ap.T, overwrite_a=True)  # LU of Aᵀ
+        if info != 0:
+            raise np.linalg.LinAlgError(f"singular mobility (dgetrf info {info})")
+        self.model, self.q, self.x = model, q, x
+        self.wd, self.wo = _hat_bands(x)
+        off = model.nq - model.nseg
+        th = q[off:]
+        WJ = np.empty((2 * P, model.nq), order="F")
+        _wj(th, model.delta, off, self.wd, self.wo, WJ)
+        self.C, info = dgetrs(self.lu, self.piv, WJ, overwrite_b=True)  # Aᵀ C = (W ⊗ I₂)J
+        G = np.empty((model.nq, model.nq))
+        _jt(th, model.delta, off, self.C, G)
         self.M = 0.5 * (G + G.T)
         if model.free:
             self.M[0, 0] += model.a[A.A_HEAD]
             self.M[1, 1] += model.a[A.A_HEAD]
 
+    def velocities(self, qd: np.ndarray) -> np.ndarray:
+        """Node velocities V = J q̇, shape (2P,), µm/s."""
+        return _jv(self.model, self.q, qd)
+
     def _w2(self, y: np.ndarray) -> np.ndarray:
         """(W ⊗ I₂) y for y (2P, …): W is tridiagonal (O(P) instead of a dense product)."""
-        W = self.W
-        P = len(W)
+        P = len(self.wd)
         z = y.reshape(P, 2, -1)
-        out = np.diagonal(W)[:, None, None] * z
-        off = np.diagonal(W, 1)[:, None, None]
+        out = self.wd[:, None, None] * z
+        off = self.wo[:, None, None]
         out[:-1] += off * z[1:]
         out[1:] += off * z[:-1]
         return out.reshape(y.shape)
 
     def nodal_forces(self, qd: np.ndarray) -> np.ndarray:
-        """Forces (P, 2), nN, the nodes exert on the fluid at rates q̇: Z V, V = J q̇."""
-        V = self.J @ qd
-        f = 0.5 * (self._w2(lu_solve(self.lu, V, check_finite=False))
-                   + lu_solve(self.lu, self._w2(V), trans=1, check_finite=False))
+        """Forces (P, 2), nN, the nodes exert on the fluid at rates q̇: Z V, V = J q̇,
+        Z = sym((W ⊗ I₂) A⁻¹)."""
+        AiV, _ = dgetrs(self.lu, self.piv, self.velocities(qd), trans=1)  # A⁻¹V
+        f = 0.5 * (self._w2(AiV) + self.C @ qd)  # C q̇ = A⁻ᵀ(W ⊗ I₂)V
         return f.reshape(-1, 2)
+
+
+def _dissipation_reference(model: AngleModel, q: np.ndarray, *, mode: str,
+                           hydro: HydroParams) -> np.ndarray:
+    """The dense, readable M(q) = sym(Jᵀ (W ⊗ I₂) A⁻¹ J) (+ head drag), shape (nq, nq).
+
+    General 3-D quadrature (``_hydro_kernels.line_mobility``, not the in-plane kernel), the
+    dense Kronecker mass matrix and a dense solve: the slow reference of :class:`_Drag`.
+    """
+    from flagella.theory import _hydro_kernels as HK
+    from flagella.theory.stokeslets import _GW, _GX
+
+    x = _nodes(model, q)
+    P = len(x)
+    x3 = np.column_stack([x, np.full(P, hydro.height_um)])
+    Amob = np.empty((2 * P, 2 * P))
+    HK.line_mobility(x3, hydro.epsilon, mode == "wall", _GX, _GW, 1, HK.N_GAUSS_MAX,
+                     hydro.c_res, 2, Amob)
+    Amob /= 8 * np.pi * hydro.mu
+    J = _jacobian(model, q)
+    W2 = np.kron(hat_mass_matrix(x), np.eye(2))
+    G = J.T @ W2 @ np.linalg.solve(Amob, J)
+    M = 0.5 * (G + G.T)
+    if model.free:
+        M[0, 0] += model.a[A.A_HEAD]
+        M[1, 1] += model.a[A.A_HEAD]
+    return M
 
 
 def dissipation_nonlocal(model: AngleModel, q: np.ndarray, *, mode: str,
@@ -127,7 +248,7 @@ def _power(model: AngleModel, drag: _Drag, qd, m, w, acc, acc_head) -> None:
     dissipated, generated, normal, tangential; node-lumped)."""
     n = model.nseg
     off = model.nq - n
-    V = (drag.J @ qd).reshape(n + 1, 2)
+    V = drag.velocities(qd).reshape(n + 1, 2)
     F = drag.nodal_forces(qd)
     seg = np.diff(drag.x, axis=0)
     t = np.zeros((n + 1, 2))
@@ -164,6 +285,15 @@ def _stiffness(model: AngleModel) -> np.ndarray:
     K[i, i + 1] -= kb
     K[i + 1, i] -= kb
     return K
+
+
+def _spd_solve(S: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """S⁻¹b for a symmetric positive definite S (overwritten) by Cholesky (LAPACK potrf)."""
+    c, info = dpotrf(S.T, lower=False, clean=False, overwrite_a=True)  # Sᵀ = S, no copy
+    if info != 0:
+        raise np.linalg.LinAlgError(f"not positive definite (dpotrf info {info})")
+    x, info = dpotrs(c, b)
+    return x
 
 
 def _hermite(t0, h, q0, qd0, q1, qd1, t):
@@ -223,8 +353,7 @@ def integrate_nonlocal(model: AngleModel, options: SimOptions, *, frames, sample
             drag = _Drag(model, qs, mode=mode, hydro=hydro)
             rhs = drag.M @ qb
             rhs[model.nq - model.nseg:] += h * (m[:-1] - m[1:])
-            qn = cho_solve(cho_factor(alpha * drag.M + h * K, check_finite=False), rhs,
-                           check_finite=False)
+            qn = _spd_solve(alpha * drag.M + h * K, rhs)
         except (np.linalg.LinAlgError, ValueError):
             qn = np.full_like(q, np.nan)
         if not np.isfinite(qn).all():
