@@ -67,9 +67,49 @@ def bench_filament(beats: int = 12) -> dict:
     return out
 
 
+def bench_drag_step(n_segments: int = 98, repeats: int = 200) -> dict:
+    """Per-step CPU ms of the nonlocal drag at ``n_segments``: the in-plane mobility
+    assembly, the whole drag (assembly, LU, one solve, M = sym(JᵀC)) and the rest of the
+    step (the Cholesky of the SBDF4 matrix); best of three."""
+    from flagella.simulation import nonlocal_run as NL
+    from flagella.simulation.converged import build_angle_model
+    from flagella.theory.stokeslets import line_mobility_matrix
+
+    p = FilamentParams()
+    model = build_angle_model(p, free=False, nseg=n_segments)
+    q = 0.6 * np.sin(np.linspace(0.0, 2 * np.pi, model.nq))
+    x = NL._nodes(model, q)
+    out = {}
+    for mode in ("stokeslet", "wall"):
+        hy = NL.hydro_for(p, SimOptions(hydrodynamics=mode))
+        x3 = np.column_stack([x, np.full(len(x), hy.height_um)])
+        drag = NL._Drag(model, q, mode=mode, hydro=hy)
+        S = 25 / 12 * drag.M + 1e-3 * NL._stiffness(model)
+        parts = {"mobility": lambda hy=hy, x3=x3, mode=mode: line_mobility_matrix(
+                     x3, epsilon_um=hy.epsilon, mu=hy.mu, wall=mode == "wall",
+                     c_res=hy.c_res, in_plane=True),
+                 "drag": lambda hy=hy, mode=mode: NL._Drag(model, q, mode=mode, hydro=hy),
+                 "cholesky": lambda S=S: NL._spd_solve(S.copy(), q)}
+        res = {}
+        for name, fn in parts.items():
+            best = np.inf
+            for _ in range(3):
+                c = time.process_time()
+                for _ in range(repeats):
+                    fn()
+                best = min(best, (time.process_time() - c) / repeats * 1e3)
+            res[name] = best
+        out[mode] = res
+        print(f"drag step {mode}, {n_segments} segments: mobility {res['mobility']:.3f} ms, "
+              f"whole drag {res['drag']:.3f} ms (LU + solve + products "
+              f"{res['drag'] - res['mobility']:.3f}), Cholesky {res['cholesky']:.3f} ms")
+    return out
+
+
 def main() -> dict:
     print("load average:", os.getloadavg())
-    res = {"balance": bench_balance(), "filament": bench_filament()}
+    res = {"balance": bench_balance(), "filament": bench_filament(),
+           "drag_step": bench_drag_step()}
     print("load average:", os.getloadavg())
     return res
 
