@@ -110,7 +110,7 @@ class _DenseDrag:
     def velocities(self, qd):
         return self.J @ qd
 
-    def nodal_forces(self, qd):
+    def nodal_forces(self, qd, V=None):
         return (self.Z @ (self.J @ qd)).reshape(-1, 2)
 
 

@@ -23,7 +23,9 @@ q* = 4q_n − 6q_{n−1} + 4q_{n−2} − q_{n−3}: one linear solve (25/12 M* 
 h g(t_{n+1}) per step (BDF1–3 while the history fills), here by a dense Cholesky (M* is
 dense). The bending modes are stiff with real eigenvalues, inside BDF4's stability sector;
 M* is symmetric positive definite (a failed Cholesky stops the run as a non-finite state).
-Cost per step: one mobility assembly O(N²) and an O(N³) factorisation (N ≈ 100).
+Cost per step: one mobility assembly O(N²) (the in-plane kernel), one LU of the mobility
+(2P × 2P) and one solve with nq right-hand sides, O(N³); the products with J use its
+structure (cumulative sums, O(N²)) (N ≈ 100).
 
 Units: µm, s, nN (as the rest of the simulation).
 """
@@ -141,14 +143,21 @@ def _jv(model: AngleModel, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     return V.reshape(-1)
 
 
-def _hat_bands(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Diagonal (P,) and off-diagonal (P−1,) of the hat mass matrix W, µm
-    (:func:`flagella.theory.stokeslets.hat_mass_matrix`, without the dense P × P)."""
-    ell = np.linalg.norm(np.diff(x, axis=0), axis=1)
-    d = np.zeros(len(x))
-    d[:-1] += ell / 3
-    d[1:] += ell / 3
-    return d, ell / 6
+@njit(cache=True)
+def _hat_bands(x):
+    """Diagonal (P,) and off-diagonal (P−1,) of the hat mass matrix W, µm, of the nodes
+    x (P, 2) (:func:`flagella.theory.stokeslets.hat_mass_matrix` without the dense P × P)."""
+    P = x.shape[0]
+    d = np.zeros(P)
+    o = np.empty(P - 1)
+    for i in range(P - 1):
+        dx = x[i + 1, 0] - x[i, 0]
+        dy = x[i + 1, 1] - x[i, 1]
+        ell = math.sqrt(dx * dx + dy * dy)
+        d[i] += ell / 3
+        d[i + 1] += ell / 3
+        o[i] = ell / 6
+    return d, o
 
 
 class _Drag:
@@ -198,10 +207,12 @@ class _Drag:
         out[1:] += off * z[:-1]
         return out.reshape(y.shape)
 
-    def nodal_forces(self, qd: np.ndarray) -> np.ndarray:
-        """Forces (P, 2), nN, the nodes exert on the fluid at rates q̇: Z V, V = J q̇,
-        Z = sym((W ⊗ I₂) A⁻¹)."""
-        AiV, _ = dgetrs(self.lu, self.piv, self.velocities(qd), trans=1)  # A⁻¹V
+    def nodal_forces(self, qd: np.ndarray, V: np.ndarray | None = None) -> np.ndarray:
+        """Forces (P, 2), nN, the nodes exert on the fluid at rates q̇: Z V, V = J q̇
+        (pass V (2P,) if known), Z = sym((W ⊗ I₂) A⁻¹)."""
+        if V is None:
+            V = self.velocities(qd)
+        AiV, _ = dgetrs(self.lu, self.piv, V, trans=1)  # A⁻¹V
         f = 0.5 * (self._w2(AiV) + self.C @ qd)  # C q̇ = A⁻ᵀ(W ⊗ I₂)V
         return f.reshape(-1, 2)
 
@@ -243,23 +254,38 @@ def dissipation_nonlocal(model: AngleModel, q: np.ndarray, *, mode: str,
     return _Drag(model, q, mode=mode, hydro=hydro).M
 
 
+@njit(cache=True)
+def _add_dissipation(x, V, F, w, acc):
+    """Add w × the nodal dissipation V·F (row 0), its normal (row 2) and tangential (row 3)
+    parts to ``acc`` (4, P); t̂ the nodal tangent (mean of the adjacent segments).
+    x, V, F (P, 2): nodes µm, velocities µm/s, forces on the fluid nN."""
+    P = x.shape[0]
+    for i in range(P):
+        tx = 0.0
+        ty = 0.0
+        if i < P - 1:
+            tx += x[i + 1, 0] - x[i, 0]
+            ty += x[i + 1, 1] - x[i, 1]
+        if i > 0:
+            tx += x[i, 0] - x[i - 1, 0]
+            ty += x[i, 1] - x[i - 1, 1]
+        norm = math.sqrt(tx * tx + ty * ty)
+        tx /= norm
+        ty /= norm
+        p = V[i, 0] * F[i, 0] + V[i, 1] * F[i, 1]
+        pt = (V[i, 0] * tx + V[i, 1] * ty) * (F[i, 0] * tx + F[i, 1] * ty)
+        acc[0, i] += w * p
+        acc[2, i] += w * (p - pt)
+        acc[3, i] += w * pt
+
+
 def _power(model: AngleModel, drag: _Drag, qd, m, w, acc, acc_head) -> None:
     """Add w × the power densities at rates q̇ to the accumulators (rows as the RFT model:
     dissipated, generated, normal, tangential; node-lumped)."""
     n = model.nseg
     off = model.nq - n
-    V = drag.velocities(qd).reshape(n + 1, 2)
-    F = drag.nodal_forces(qd)
-    seg = np.diff(drag.x, axis=0)
-    t = np.zeros((n + 1, 2))
-    t[:-1] += seg
-    t[1:] += seg
-    t /= np.linalg.norm(t, axis=1, keepdims=True)
-    p = (V * F).sum(1)
-    pt = (V * t).sum(1) * (F * t).sum(1)
-    acc[0] += w * p
-    acc[2] += w * (p - pt)
-    acc[3] += w * pt
+    V = drag.velocities(qd)
+    _add_dissipation(drag.x, V.reshape(n + 1, 2), drag.nodal_forces(qd, V), w, acc)
     th = qd[off:]
     acc[1, 1:n] += w * m[1:n] * (th[1:] - th[:-1])
     if model.free:
