@@ -270,18 +270,18 @@ def _gauss_counts(px, py, ax, ay, ex, ey, ell, eps, c_res, n_min, n_max, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _kernel_row(px, py, yx, yy, h, eps, wall, out):
-    """In-plane kernel (G_xx, G_xy, G_yy) × 8πμ at every node (px, py) of a unit force at
-    (yx, yy), into ``out`` (3, P): Stokeslet, then the wall's images, in two branch-free
-    loops that LLVM vectorises (one fused loop it does not)."""
-    for i in range(px.shape[0]):
-        out[0, i], out[1, i], out[2, i] = stokeslet_plane_2x2(px[i] - yx, py[i] - yy, eps)
+def _kernel_at(dx, dy, h, eps, wall, out):
+    """In-plane kernel (G_xx, G_xy, G_yy) × 8πμ at the separations (dx, dy) (m,), µm, into
+    ``out`` (3, ≥ m): Stokeslet, then the wall's images, in two branch-free loops that LLVM
+    vectorises (one fused loop it does not)."""
+    for c in range(dx.shape[0]):
+        out[0, c], out[1, c], out[2, c] = stokeslet_plane_2x2(dx[c], dy[c], eps)
     if wall:
-        for i in range(px.shape[0]):
-            ixx, ixy, iyy = image_plane_2x2(px[i] - yx, py[i] - yy, h, eps)
-            out[0, i] += ixx
-            out[1, i] += ixy
-            out[2, i] += iyy
+        for c in range(dx.shape[0]):
+            ixx, ixy, iyy = image_plane_2x2(dx[c], dy[c], h, eps)
+            out[0, c] += ixx
+            out[1, c] += ixy
+            out[2, c] += iyy
 
 
 @njit(cache=True, error_model="numpy")
@@ -290,16 +290,24 @@ def line_mobility_plane(x, h, eps, wall, gx, gw, n_min, n_max, c_res, A):
 
     ``x`` (P, 2) nodes, µm, all at height ``h`` (µm) above the wall z = 0 (used with
     ``wall``); ``A`` (2P, 2P) receives 8πμ × the velocity at node i of a unit nodal force
-    density at node j, index 2i + a. The same quadrature as :func:`line_mobility`, with the
-    in-plane 2 × 2 kernels and, per segment, the one-point (midpoint) rule of every far
-    node evaluated in one vectorised pass.
+    density at node j, index 2i + a. The same quadrature as :func:`line_mobility` (and the
+    same order of the sums), with the in-plane 2 × 2 kernels evaluated in vectorised
+    passes: per segment, the one-point (midpoint) rule of every far node at once, then the
+    Gauss points of all near nodes at once.
     """
     P = x.shape[0]
     A[:, :] = 0.0
     px = np.ascontiguousarray(x[:, 0])
     py = np.ascontiguousarray(x[:, 1])
     nk = np.empty(P, np.int64)
-    g = np.empty((3, P))
+    far = np.empty((3, P))
+    m = P * n_max  # the most near Gauss points of one segment
+    near = np.empty((3, m))
+    dx = np.empty(m)
+    dy = np.empty(m)
+    w0 = np.empty(m)
+    w1 = np.empty(m)
+    node = np.empty(m, np.int64)
     for k in range(P - 1):
         ax = px[k]
         ay = py[k]
@@ -310,23 +318,31 @@ def line_mobility_plane(x, h, eps, wall, gx, gw, n_min, n_max, c_res, A):
             continue
         _gauss_counts(px, py, ax, ay, ex, ey, ell, eps, c_res, n_min, n_max, nk)
         s1 = gx[1, 0]
-        w1 = gw[1, 0] * ell
-        _kernel_row(px, py, ax + s1 * ex, ay + s1 * ey, h, eps, wall, g)
+        wm = gw[1, 0] * ell
+        yx = ax + s1 * ex
+        yy = ay + s1 * ey
+        for i in range(P):
+            dx[i] = px[i] - yx
+            dy[i] = py[i] - yy
+        _kernel_at(dx[:P], dy[:P], h, eps, wall, far)
+        c = 0
         for i in range(P):
             n = nk[i]
             if n == 1:
-                _add_hat(A, i, k, g[0, i], g[1, i], g[2, i], w1 * (1.0 - s1), w1 * s1)
+                _add_hat(A, i, k, far[0, i], far[1, i], far[2, i], wm * (1.0 - s1), wm * s1)
                 continue
             for gq in range(n):
                 s = gx[n, gq]
                 w = gw[n, gq] * ell
-                dx = px[i] - (ax + s * ex)
-                dy = py[i] - (ay + s * ey)
-                if wall:
-                    gxx, gxy, gyy = blakelet_plane_2x2(dx, dy, h, eps)
-                else:
-                    gxx, gxy, gyy = stokeslet_plane_2x2(dx, dy, eps)
-                _add_hat(A, i, k, gxx, gxy, gyy, w * (1.0 - s), w * s)
+                dx[c] = px[i] - (ax + s * ex)
+                dy[c] = py[i] - (ay + s * ey)
+                w0[c] = w * (1.0 - s)
+                w1[c] = w * s
+                node[c] = i
+                c += 1
+        _kernel_at(dx[:c], dy[:c], h, eps, wall, near)
+        for j in range(c):
+            _add_hat(A, node[j], k, near[0, j], near[1, j], near[2, j], w0[j], w1[j])
 
 
 @njit(cache=True, error_model="numpy")
