@@ -225,13 +225,13 @@ def _dissipation_reference(model: AngleModel, q: np.ndarray, *, mode: str,
     dense Kronecker mass matrix and a dense solve: the slow reference of :class:`_Drag`.
     """
     from flagella.theory import _hydro_kernels as HK
-    from flagella.theory.stokeslets import _GW, _GX
 
     x = _nodes(model, q)
     P = len(x)
     x3 = np.column_stack([x, np.full(P, hydro.height_um)])
     Amob = np.empty((2 * P, 2 * P))
-    HK.line_mobility(x3, hydro.epsilon, mode == "wall", _GX, _GW, 1, HK.N_GAUSS_MAX,
+    gx, gw = HK.gauss_tables()
+    HK.line_mobility(x3, hydro.epsilon, mode == "wall", gx, gw, 1, HK.N_GAUSS_MAX,
                      hydro.c_res, 2, Amob)
     Amob /= 8 * np.pi * hydro.mu
     J = _jacobian(model, q)

@@ -151,8 +151,8 @@ def line_mobility_matrix(nodes_um: np.ndarray, *, epsilon_um: float, mu: float, 
     in_plane : bool
         Return only the (x, y) block, shape (2P, 2P), index 2i + a (a = x, y). With every
         node at one height (a planar beat parallel to the wall) it is assembled by the
-        in-plane kernel ``_hydro_kernels.line_mobility_plane`` (the same numbers, ≈ 3×
-        faster).
+        in-plane kernel ``_hydro_kernels.line_mobility_plane`` (the same numbers: free
+        space bit for bit, the wall to round-off; ≈ 4× / 6× faster at 99 nodes).
 
     Returns
     -------
