@@ -204,6 +204,34 @@ def _body_angle(r: np.ndarray, length: float) -> np.ndarray:
     return np.unwrap(np.arctan2(vec[:, 1], vec[:, 0]))
 
 
+def _tethered_points(midlines_um, tether_um) -> tuple[np.ndarray, np.ndarray, int]:
+    """The leading points tracked in every frame (interior gaps filled), relative to the
+    tether (given, or estimated from the first point's track): ``(r (T, n, 2) µm, tether
+    (2,) µm, n)``. Raises InputError / ParameterError for what cannot be used."""
+    m = np.asarray(midlines_um, dtype=float)
+    if m.ndim != 3 or m.shape[2] != 2:
+        raise InputError(f"midlines_um must have shape (frames, points, 2), got {m.shape}")
+    n_t = m.shape[0]
+    if n_t < 3:
+        raise InputError(f"midlines_um has {n_t} frames; need at least 3")
+    m = _fill_interior_gaps(m)
+    ok = np.all(np.isfinite(m), axis=(0, 2))
+    n_use = int(np.argmin(ok)) if not ok.all() else m.shape[1]
+    if n_use < 3:
+        raise InputError(
+            f"only {n_use} leading points are tracked in all {n_t} frames; need at least 3 "
+            "(drop the frames that lose the flagellum, or fill the gaps first)"
+        )
+    m = m[:, :n_use]
+    if tether_um is None:
+        tether = _estimate_tether(m[:, 0, :])
+    else:
+        tether = np.array([_finite("tether_um", c) for c in np.asarray(tether_um).ravel()])
+        if tether.shape != (2,):
+            raise ParameterError(f"tether_um must be two numbers (x, y) in µm, got {tether_um!r}")
+    return m - tether, tether, n_use
+
+
 def rft_midlines(
     midlines_um: np.ndarray,
     *,
@@ -251,32 +279,12 @@ def rft_midlines(
     ParameterError
         Bad fps, beat_hz or tether.
     """
-    m = np.asarray(midlines_um, dtype=float)
-    if m.ndim != 3 or m.shape[2] != 2:
-        raise InputError(f"midlines_um must have shape (frames, points, 2), got {m.shape}")
-    n_t = m.shape[0]
-    if n_t < 3:
-        raise InputError(f"midlines_um has {n_t} frames; need at least 3")
     fps = _positive("fps", fps)
     drag = _drag(drag)
     if beat_hz is not None:
         beat_hz = _positive("beat_hz", beat_hz)
-    m = _fill_interior_gaps(m)
-    ok = np.all(np.isfinite(m), axis=(0, 2))
-    n_use = int(np.argmin(ok)) if not ok.all() else m.shape[1]
-    if n_use < 3:
-        raise InputError(
-            f"only {n_use} leading points are tracked in all {n_t} frames; need at least 3 "
-            "(drop the frames that lose the flagellum, or fill the gaps first)"
-        )
-    m = m[:, :n_use]
-    if tether_um is None:
-        tether = _estimate_tether(m[:, 0, :])
-    else:
-        tether = np.array([_finite("tether_um", c) for c in np.asarray(tether_um).ravel()])
-        if tether.shape != (2,):
-            raise ParameterError(f"tether_um must be two numbers (x, y) in µm, got {tether_um!r}")
-    r = m - tether
+    r, tether, n_use = _tethered_points(midlines_um, tether_um)
+    n_t = r.shape[0]
     seg = np.hypot(*np.moveaxis(np.diff(r, axis=1), 2, 0))  # (T, N-1)
     if np.any(seg <= 0):
         t_bad = int(np.flatnonzero(np.any(seg <= 0, axis=1))[0])
