@@ -45,8 +45,12 @@ def test_no_junction_without_positions_or_a_head_axis():
 @pytest.mark.data
 def test_real_cell_fit_meets_its_rotation_and_modes_with_the_junction_in_range():
     # the must-show of issue 14 on the shared real cell: the fitted Ω within 25 % of the
-    # measured one, mode distance <= 0.12, and no shape parameter at a bound (measured on
-    # 2026-12-17: Ω −0.241 Hz against −0.2456, mode distance 0.095, junction 0.41 rad)
+    # measured one and within 15 % of the torque balance on the measured shapes, mode
+    # distance <= 0.12, and no shape parameter at a bound. Measured on 2026-12-17 with the
+    # "mean shape" extension (chosen by AIC): Ω −0.230 Hz against −0.2456 measured and
+    # −0.2034 on the shapes, mode distance 0.087; without that extension the model cannot
+    # make the cell's static S-bend (C0 +0.018 /µm at 13.5 µm, −0.037 at 20.7 µm), missed
+    # C0(s) by 10.9 s.d. and turned at −0.241 Hz, 19 % above the balance on the shapes.
     if not REAL_CELL.is_file():
         pytest.skip(f"the shared real cell is not at {REAL_CELL}")
     import flagella
@@ -55,6 +59,8 @@ def test_real_cell_fit_meets_its_rotation_and_modes_with_the_junction_in_range()
     meas = fit.analysis.summary["rotation_hz"]["mean"]
     r = fit.result
     assert r.achieved["rotation_hz"] == pytest.approx(meas, rel=0.25)
+    shapes = fit.analysis.summary["predicted_rotation_hz"]["balance_midlines"]
+    assert r.achieved["rotation_hz"] == pytest.approx(shapes, rel=0.15)
     assert r.achieved["mode_distance"] <= 0.12
     assert r.targets["junction_rad"] is not None
     assert "junction_angle_rad" not in r.intervals["at_bound"]

@@ -58,7 +58,10 @@ def test_the_default_fit_recovers_rotation_and_parameters_of_an_own_k2_cell(fitt
 def test_aic_finds_the_slow_part_and_reports_every_candidate(fitted):
     _, fit = fitted
     sel = fit.model_selection
-    assert len(sel["candidates"]) == 8 and "AIC" in sel["criterion"]
+    from flagella.fitting.parameters import EXTENSIONS
+
+    # the base model and every combination of the extensions (four: 16 candidates)
+    assert len(sel["candidates"]) == 2 ** len(EXTENSIONS) and "AIC" in sel["criterion"]
     assert "static torque" in sel["chosen"]
     iv = fit.intervals["T0_over_kappa"]
     assert iv["low"] <= TRUTH.T0 / TRUTH.kappa <= iv["high"]

@@ -54,6 +54,26 @@ def test_a_junction_angle_alone_is_one_kink_of_that_angle():
     assert np.sum(np.abs(np.delete(turn, j))) < 0.01
 
 
+def test_a_static_curvature_profile_alone_is_the_rest_shape_on_the_active_part():
+    # an S-bend c(s) = 0.03 sin(2π (s − 8)/20) 1/µm at scale 0.8: at rest κθ' = κ·0.8·c(s)
+    # on the active part (statics), so the turning per joint is 0.8·c(s)·Δ there
+    s_pts = np.linspace(0.0, 40.0, 81)
+    c_pts = 0.03 * np.sin(2 * np.pi * (s_pts - 8.0) / 20.0)
+    p = FilamentParams(T1=0.0, T2=0.0, length_um=40.0, inactive_um=8.0,
+                       static_curvature_per_um=tuple(zip(s_pts, c_pts, strict=True)),
+                       static_curvature_scale=0.8)
+    assert p.has_profile_extensions
+    assert not p.replace(static_curvature_scale=0.0).has_profile_extensions
+    curv = _turning(_rest_shape(p)) / (p.length_um / 60)
+    s = np.arange(1, 60) * p.length_um / 60
+    active = (s > p.inactive_um + 1.0) & (s < p.length_um - 1.0)
+    want = 0.8 * 0.03 * np.sin(2 * np.pi * (s - 8.0) / 20.0)
+    assert np.max(np.abs(curv[active] - want[active])) < 0.02 * 0.8 * 0.03
+    assert np.max(np.abs(curv[s < p.inactive_um - 1.0])) < 0.02 * 0.8 * 0.03
+    with pytest.raises(ParameterError, match="s increasing"):
+        FilamentParams(static_curvature_per_um=((2.0, 0.1), (1.0, 0.1)))
+
+
 @pytest.mark.parametrize("ramp", [0.5, -0.8])
 def test_ramped_joint_averages_equal_a_quadrature_of_the_ramped_moment(ramp):
     p = FilamentParams(T1_ramp=ramp, T2_ramp=-ramp / 2, second_harmonic_wavelength_um=17.0)

@@ -23,8 +23,8 @@ Decisions (docs/fitting.md)
   including C2/C1(s), φ(s) and Ω. Both by Levenberg–Marquardt whose Jacobian and trial
   steps are batches of independent runs (:mod:`~flagella.fitting.optimize`), in parallel
   on Dask when a client is given. The second harmonic's own wavelength is fitted whenever
-  φ(s) is measured; the extensions (static moment, junction angle, amplitude ramps) are
-  chosen by AIC (:mod:`~flagella.fitting.selection`).
+  φ(s) is measured; the extensions (static moment, junction angle, amplitude ramps, mean
+  shape) are chosen by AIC (:mod:`~flagella.fitting.selection`).
 * **Time-resolved fit** (:mod:`~flagella.fitting.timeresolved`): T2(t), ψ(t) per window
   with everything else from the global fit; its Ω(t) against the measured Ω(t).
 * **Intervals, identifiability** (:mod:`~flagella.fitting.uncertainty`), **conflicts and
@@ -355,7 +355,9 @@ def _set_up(exp: AnalysisResult, *, base, start_um, duration_s, fit_rotation, ma
     base = base or FilamentParams()
     inactive = min(base.inactive_um, 0.5 * length0)
     p0 = base.replace(beat_hz=beat["beat_hz"], length_um=length0, inactive_um=inactive,
-                      wavelength_over_length=min(max(m.wavelength_um / length0, 0.3), 2.0))
+                      wavelength_over_length=min(max(m.wavelength_um / length0, 0.3), 2.0),
+                      static_curvature_per_um=mean_shape_profile(kymo, start),
+                      static_curvature_scale=0.0)
     # φ(s) is measured where C2's excess power is positive at enough arclengths
     phase_measured = bool(np.sum(m.c2_per_um > 0) >= MIN_PHASE_POINTS)
     extra = tuple(also)
@@ -376,6 +378,20 @@ def _set_up(exp: AnalysisResult, *, base, start_um, duration_s, fit_rotation, ma
                   phase_measured=phase_measured, median_tip_um=median_tip,
                   rot_tol_hz=rot_tol,
                   junction_rad=None if jun_t is None else float(np.mean(jun_t)))
+
+
+def mean_shape_profile(kymo, start_um: float) -> tuple[tuple[float, float], ...] | None:
+    """The recording's mean curvature C0(s) as an intrinsic-curvature profile of the model
+    (the "mean shape" extension): (s µm from the tethered end, 1/µm) at every kymograph
+    column tracked in at least half of the frames; None when fewer than two are."""
+    c = np.asarray(kymo.curvature_per_um, dtype=float)
+    keep = np.mean(np.isfinite(c), axis=0) >= 0.5
+    if keep.sum() < 2:
+        return None
+    with np.errstate(invalid="ignore"):
+        c0 = np.nanmean(c[:, keep], axis=0)
+    s = start_um + np.asarray(kymo.s_um, dtype=float)[keep]
+    return tuple((float(a), float(b)) for a, b in zip(s, c0, strict=True))
 
 
 def _initial_values(su: _Setup) -> dict:

@@ -99,6 +99,9 @@ ALL_PARAMETERS: dict[str, FitParameter] = {p.name: p for p in (
                  description="linear ramp of T1(s) along the active part (T1 its mean)"),
     FitParameter("T2_ramp", "1", False, -0.95, 0.95, 0.05, 2,
                  description="linear ramp of T2(s) along the active part (T2 its mean)"),
+    FitParameter("static_curvature_scale", "1", False, -1.0, 2.0, 0.05, 2,
+                 description="factor on the intrinsic-curvature profile taken from the "
+                             "recording's mean curvature C0(s) (the cell's mean shape)"),
 )}
 
 #: The model extensions the information criterion chooses among (fit.json
@@ -107,6 +110,7 @@ EXTENSIONS: dict[str, tuple[str, ...]] = {
     "static torque": ("T0_over_kappa",),
     "junction angle": ("junction_angle_rad",),
     "amplitude ramps": ("T1_ramp", "T2_ramp"),
+    "mean shape": ("static_curvature_scale",),
 }
 
 #: Fitted by default whenever the recording's φ(s) is measured (C2 above its noise at

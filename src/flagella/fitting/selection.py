@@ -5,7 +5,8 @@ so for Gaussian targets χ² = −2 log L + const and AIC = χ² + 2k (k: fitted
 compares models fitted to the same targets. The candidates are the base model (eq. 5 with
 k2 free) and every combination of the extensions of
 :data:`~flagella.fitting.parameters.EXTENSIONS` (a static moment T0, an intrinsic junction
-angle, linear ramps of T1(s) and T2(s)).
+angle, linear ramps of T1(s) and T2(s), the recording's mean shape as an intrinsic-curvature
+profile with a fitted factor).
 
 Cost: each candidate's χ² is first *predicted* by the Gauss–Newton step from the base
 optimum, min |r + J Δz|² over the base and the candidate's parameters (the base Jacobian is

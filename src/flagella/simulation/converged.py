@@ -144,11 +144,18 @@ def _ramp_line(params: FilamentParams, ramp: float) -> tuple[float, float]:
 
 def _static_moments(params: FilamentParams, lo: np.ndarray, hi: np.ndarray, s: np.ndarray,
                     delta: float) -> np.ndarray | None:
-    """Time-independent joint moments (N+1,), nN·µm: T0 over the active part and the
-    junction kink κ·angle/Δ at the inner joint nearest ``inactive_um`` (None: both 0)."""
-    if params.T0 == 0.0 and params.junction_angle_rad == 0.0:
+    """Time-independent joint moments (N+1,), nN·µm: T0 and the static curvature profile
+    κ·scale·c(s) over the active part, and the junction kink κ·angle/Δ at the inner joint
+    nearest ``inactive_um`` (None: all 0)."""
+    if params.T0 == 0.0 and params.junction_angle_rad == 0.0 \
+            and not params.has_static_curvature:
         return None
-    m0 = params.T0 * np.maximum(hi - lo, 0.0) / delta
+    active = np.maximum(hi - lo, 0.0) / delta
+    m0 = params.T0 * active
+    if params.has_static_curvature:
+        pts = np.asarray(params.static_curvature_per_um)
+        c = np.interp(s, pts[:, 0], pts[:, 1], left=0.0, right=0.0)
+        m0 = m0 + params.kappa * params.static_curvature_scale * c * active
     if params.junction_angle_rad != 0.0:
         j = int(np.clip(np.argmin(np.abs(s - params.inactive_um)), 1, len(s) - 2))
         m0[j] += params.kappa * params.junction_angle_rad / delta

@@ -29,6 +29,8 @@ from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from flagella.errors import ParameterError
 
 __all__ = [
@@ -133,6 +135,14 @@ class FilamentParams:
         active part and the amplitude grows from T_n(1 − ramp) at the junction to T_n(1 +
         ramp) at the tip; |ramp| <= 1. 0 (default): constant amplitudes (eq. 5). Converged
         model only.
+    static_curvature_per_um : tuple of (float, float) or None
+        An intrinsic-curvature profile along the filament: points (s µm from the tethered
+        end, curvature 1/µm), increasing in s, linearly interpolated and 0 outside them; it
+        adds the static joint moments κ·scale·c(s) over the active part (on top of ``T0``).
+        The fit takes it from a recording's mean curvature C0(s) (a cell's mean shape may be
+        an S-bend that a uniform T0 cannot make). None (default): none. Converged model only.
+    static_curvature_scale : float
+        Factor on ``static_curvature_per_um`` (1).
     """
 
     kappa: float = 1.9
@@ -157,10 +167,16 @@ class FilamentParams:
     junction_angle_rad: float = 0.0
     T1_ramp: float = 0.0
     T2_ramp: float = 0.0
+    static_curvature_per_um: tuple[tuple[float, float], ...] | None = None
+    static_curvature_scale: float = 1.0
 
     def __post_init__(self) -> None:
         owner = "FilamentParams"
+        object.__setattr__(self, "static_curvature_per_um",
+                           _profile_points(owner, self.static_curvature_per_um))
         for f in fields(self):
+            if f.name == "static_curvature_per_um":
+                continue
             if f.name in _OPTIONAL_PARAMS and getattr(self, f.name) is None:
                 continue
             object.__setattr__(self, f.name, _finite(owner, f.name, getattr(self, f.name)))
@@ -271,9 +287,16 @@ class FilamentParams:
 
     @property
     def has_profile_extensions(self) -> bool:
-        """True when a static moment, a junction angle or an amplitude ramp is set (the
-        converged model's active-moment profile; the paper's bead chain has none)."""
-        return any(getattr(self, n) != 0.0 for n in PROFILE_EXTENSIONS)
+        """True when a static moment, a junction angle, an amplitude ramp or a static
+        curvature profile is set (the converged model's active-moment profile; the paper's
+        bead chain has none)."""
+        return (any(getattr(self, n) != 0.0 for n in PROFILE_EXTENSIONS)
+                or self.has_static_curvature)
+
+    @property
+    def has_static_curvature(self) -> bool:
+        """True when ``static_curvature_per_um`` is set with a non-zero scale."""
+        return bool(self.static_curvature_per_um) and self.static_curvature_scale != 0.0
 
     def to_dict(self) -> dict[str, float | None]:
         """Plain dict of the fields (for JSON/TOML; the optional ones may be None)."""
@@ -484,6 +507,24 @@ def preset(name: str) -> FilamentParams:
     return FilamentParams(**PRESETS[name])
 
 
+def _profile_points(owner: str, pts) -> tuple[tuple[float, float], ...] | None:
+    """``static_curvature_per_um`` as a tuple of finite (s, c) pairs, s increasing."""
+    if pts is None:
+        return None
+    try:
+        arr = np.asarray(pts, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{owner}.static_curvature_per_um must be (s µm, curvature "
+                             f"1/µm) pairs, got {pts!r}") from None
+    if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2:
+        raise ParameterError(f"{owner}.static_curvature_per_um must be two or more (s µm, "
+                             f"curvature 1/µm) pairs, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)) or np.any(np.diff(arr[:, 0]) <= 0):
+        raise ParameterError(f"{owner}.static_curvature_per_um: the points must be finite "
+                             "with s increasing")
+    return tuple((float(s), float(c)) for s, c in arr)
+
+
 _PARAM_NAMES = tuple(f.name for f in fields(FilamentParams))
 _OPTION_NAMES = tuple(f.name for f in fields(SimOptions))
 
@@ -593,7 +634,8 @@ def load_config(
 
 def params_to_toml(params: FilamentParams, options: SimOptions | None = None) -> str:
     """TOML text that :func:`load_config` reads back to the same values."""
-    lines = [f"{k} = {float(v)!r}" for k, v in params.to_dict().items() if v is not None]
+    lines = [f"{k} = {[list(map(float, pt)) for pt in v]!r}" if isinstance(v, tuple)
+             else f"{k} = {float(v)!r}" for k, v in params.to_dict().items() if v is not None]
     if options is not None:
         lines.append("\n[options]")
         for k, v in asdict(options).items():

@@ -133,7 +133,7 @@ def run_point(params: dict[str, float], beats: int, options: dict[str, Any]) -> 
                          options=opts, record_frames=False)
     row: dict[str, Any] = {"complete": res.complete, "error": res.error or ""}
     row.update({k: (float(v) if v is not None else math.nan)
-                for k, v in prm.to_dict().items()})
+                for k, v in prm.to_dict().items() if not isinstance(v, tuple)})
     row["T_star"] = prm.torque_ratio
     obs = res.observables.scalars() if res.observables is not None else {}
     for k in ("rotation_hz", "mean_curvature_per_um", "beat_frequency_hz",
