@@ -187,7 +187,8 @@ def run(args) -> int:
     sp = res.spectrograms[res.reference_s0_um]
     t = sp.time_s
     truth = {
-        "fundamental_hz": (syn.beat.beat_hz, s["fundamental_hz"]),
+        # the beat rate (mean rate of the beat phase), not the spectral peak fundamental_hz
+        "beat_frequency_hz": (syn.beat.beat_hz, s["beat_frequency_hz"]),
         # the recording's C2 is the RMS of the windows' amplitudes (docs/analysis.md)
         "C2_per_um (rms)": (float(np.sqrt(np.mean(syn.beat.c2_per_um(t) ** 2))),
                             s["second_harmonic"]["amplitude_per_um"]),

@@ -122,7 +122,9 @@ def fig_spectra(res):
     ax.set_xlim(0, min(f[-1], 4.5 * f0))
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("PSD ((1/µm)²/Hz)")
-    ax.set_title(f"Power spectrum (Fig. 1e): fundamental ω0 = {f0:.2f} Hz", fontsize=10)
+    beat = getattr(res, "beat", None)
+    rate = (f"; beat rate {beat.beat_frequency_hz:.2f} Hz" if beat is not None else "")
+    ax.set_title(f"Power spectrum (Fig. 1e): spectral peak {f0:.2f} Hz{rate}", fontsize=10)
     ax.legend(fontsize=8)
     return fig
 
