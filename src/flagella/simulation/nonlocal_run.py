@@ -323,10 +323,12 @@ def _spd_solve(S: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _hermite(t0, h, q0, qd0, q1, qd1, t):
-    th = (t - t0) / h
-    th2, th3 = th * th, th * th * th
-    return ((2 * th3 - 3 * th2 + 1) * q0 + (th3 - 2 * th2 + th) * h * qd0
-            + (-2 * th3 + 3 * th2) * q1 + (th3 - th2) * h * qd1)
+    """The state at ``t`` s inside the step (t0, t0 + h], cubic Hermite (the basis the
+    compiled integrators use, :func:`~flagella.simulation._kernels.hermite_basis`)."""
+    from flagella.simulation._kernels import hermite_basis
+
+    h00, h10, h01, h11 = hermite_basis((t - t0) / h, h)
+    return h00 * q0 + h10 * qd0 + h01 * q1 + h11 * qd1
 
 
 def integrate_nonlocal(model: AngleModel, options: SimOptions, *, frames, samples, window,
