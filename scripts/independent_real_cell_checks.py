@@ -75,3 +75,17 @@ up = np.where((y[:-1] < 0) & (y[1:] >= 0))[0]
 i0, i1 = up[0], up[-1]
 print("balance (no head) over whole beats", Om[i0:i1].mean() / (2 * np.pi), "Hz over",
       len(up) - 1, "beats; all frames", Om.mean() / (2 * np.pi))
+
+# the mean shape: mean tangent angle against the head axis (tether → first point) along the
+# arclength from the first point, resampled at 0.9 µm; its slope is the mean curvature C0(s)
+# (flagella's fit targets C0 at 9.9, 13.5, 17.1, 20.7, 24.3, 27.9 µm)
+ds = 0.9; S = np.arange(0, 30, ds); prof = []
+for r in np.array(frames):
+    d = np.diff(r, axis=0); s = np.concatenate([[0], np.cumsum(np.hypot(*d.T))])
+    if s[-1] < S[-1]:
+        continue
+    x, y2 = np.interp(S, s, r[:, 0]), np.interp(S, s, r[:, 1])
+    prof.append(np.unwrap(np.arctan2(np.diff(y2), np.diff(x))) - np.arctan2(y2[0], x[0]))
+c0 = np.gradient(np.mean(prof, axis=0), ds); Sm = S[:-1] + ds / 2
+print("mean curvature C0(s), 1/µm (±1.8 µm):", {s0: round(float(c0[abs(Sm - s0) <= 1.8].mean()), 4)
+                                               for s0 in (9.9, 13.5, 17.1, 20.7, 24.3, 27.9)})
