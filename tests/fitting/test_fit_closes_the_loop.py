@@ -1,5 +1,5 @@
 """The fit against truths it did not generate (issue 10, "Must show"), its intervals over
-several seeds, and the command's options, batch and resume."""
+several seeds, and the command's options (batch and resume: test_fit_batch.py)."""
 
 import json
 import re
@@ -9,7 +9,6 @@ import pytest
 
 from flagella.analysis.pipeline import analyze
 from flagella.fitting import crop_from_arclength, fit_model
-from flagella.io.midlines import write_midline_csv
 from flagella.io.recording import Recording
 from flagella.simulation.params import FilamentParams
 from flagella.simulation.run import simulate
@@ -136,37 +135,6 @@ def test_every_fit_option_is_documented_with_its_default():
                          ("--modes", "2")):
         entry = re.search(rf"\n\s+{opt}\b(.*?)(?=\n\s+-|\Z)", text, re.S).group(1)
         assert f"(default: {default})" in " ".join(entry.split())
-
-
-# the local cluster's scheduler still binds its HTTP routes to 8787 when it is free
-# (flagella.distributed passes dashboard_address=None) and warns when another cluster has it
-@pytest.mark.filterwarnings("ignore:Port 8787 is already in use:UserWarning")
-def test_batch_writes_a_population_and_resumes_after_a_kill(truth_run, tmp_path, capsys):
-    paths = []
-    for i, (a, b) in enumerate(((0, 400), (400, 800))):
-        mid = crop_from_arclength(truth_run.beads_um[50 + a:50 + b], 6.0, ds_um=0.9)
-        paths.append(str(write_midline_csv(tmp_path / f"cell{i}.csv", mid, fps=500,
-                                           head_um=np.zeros((b - a, 2)))))
-    out = tmp_path / "pop"
-    opts = ["--out", str(out), "--tether", "0,0", "--max-evaluations", "3",
-            "--duration-s", "0.5", "--quiet", "--no-extensions", "--no-time-resolved"]
-    assert _main(["fit", *paths, *opts, "--workers", "2"]) == 0  # on a local Dask cluster
-    table = (out / "population.csv").read_text().splitlines()
-    assert len(table) == 3 and table[0].startswith("name,")
-    assert (out / "population.png").stat().st_size > 5000
-    d = json.loads((out / "cell0" / "fit.json").read_text())
-    assert {"targets", "achieved", "intervals", "conflicts"} <= set(d)
-    assert {"rotation_hz", "mode_distance", "c1_per_um", "c2_over_c1", "phi_rad"} <= set(
-        d["achieved"])
-    # a kill while cell1 was being written: its folder is incomplete, cell0 is finished
-    (out / "cell1" / "fit_report.html").unlink()
-    before = (out / "cell0" / "fit.json").stat().st_mtime_ns
-    capsys.readouterr()
-    assert _main(["fit", *paths, *opts, "--workers", "1"]) == 0
-    err = capsys.readouterr().err
-    assert "cell0.csv: already fitted" in err and "cell1.csv: already" not in err
-    assert (out / "cell0" / "fit.json").stat().st_mtime_ns == before
-    assert (out / "cell1" / "fit_report.html").is_file()
 
 
 def test_a_rotation_the_waveform_cannot_give_is_reported_as_a_conflict():
