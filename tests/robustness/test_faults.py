@@ -231,6 +231,11 @@ def test_simulate_over_an_earlier_run(sig, zygote, tmp_path, capsys):
     assert _hidden_leftovers(tmp_path) == []
 
 
+def _point_files(out):
+    """The sweep's finished point files (not the hidden temporary files of a write)."""
+    return sorted(p for p in (out / "points").glob("*.json") if not p.name.startswith("."))
+
+
 @pytest.mark.parametrize("sig", SIGNALS, ids=["SIGTERM", "SIGKILL"])
 def test_sweep_resumes(sig, zygote, scheduler, tmp_path, capsys):
     from flagella.simulation.params import SimOptions
@@ -240,8 +245,10 @@ def test_sweep_resumes(sig, zygote, scheduler, tmp_path, capsys):
     argv = ["sweep", "fig4d", "--points", "3", "--beats", "150", "--scheduler", scheduler,
             "--out", out, "--no-progress"]
     proc = _Run(zygote, argv, tmp_path / "log")
-    _check_exit(_interrupt(proc, sig, lambda: any((out / "points").glob("*.json"))), sig)
-    done = {p.name for p in (out / "points").glob("*.json")}
+    _check_exit(_interrupt(proc, sig, lambda: bool(_point_files(out))), sig)
+    # finished points only: a kill during a write leaves a hidden ".<id>.json.tmp-…" file,
+    # which the resume ignores (and which "*.json" also matches)
+    done = {p.name for p in _point_files(out)}
     assert 0 < len(done) < 6
     assert main([str(a) for a in argv]) == 0
     capsys.readouterr()
@@ -259,7 +266,7 @@ def test_sweep_resumes(sig, zygote, scheduler, tmp_path, capsys):
         assert table.loc[_point_id(prm, 150, od), "rotation_hz"] == pytest.approx(
             row["rotation_hz"], rel=1e-9)
     if sig == signal.SIGKILL:  # damaged point files are recomputed, not a traceback
-        files = sorted((out / "points").glob("*.json"))
+        files = _point_files(out)
         files[0].write_text("{}")
         files[1].write_text("[1, 2]")
         assert main([str(a) for a in argv]) == 0
