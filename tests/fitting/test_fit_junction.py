@@ -1,8 +1,9 @@
 """The junction angle as a target of the fit (issue 14).
 
 Before it was a target, the fit's ``junction_angle_rad`` was constrained only through Ω (the
-kymograph does not see the head axis): on the shared real cell it ended at its bound of
-1.2 rad, and the fitted Ω moved from −0.25 to −0.14 Hz when the rotation target moved by 2 %.
+kymograph does not see the head axis): on the shared real cell the fitted Ω moved from −0.25
+to −0.14 Hz when the rotation target moved by 2 % (junction 0.54 rad), and with a looser Ω
+tolerance the junction went to its bound of 1.2 rad and Ω to −0.29 Hz.
 """
 
 import numpy as np
