@@ -178,7 +178,7 @@ def _start_um(exp: AnalysisResult, start_um: float | None) -> float:
 
 
 def _psi_scan(run, base, t2_ratio: float, tgt_rot: float | None, m: WaveformTargets,
-              iref: int, rot_tol_hz: float | None = None) -> tuple[float, float, dict]:
+              iref: int) -> tuple[float, float, dict]:
     """ψ and T2/T1 from four runs at ψ = 0, π/2, π, 3π/2 (Ω = T2(a sin ψ + b cos ψ) + c,
     C2/C1 ∝ T2/T1, the local phase ≈ ψ + const)."""
     psis = np.array([0.0, 0.5, 1.0, 1.5]) * np.pi
@@ -199,7 +199,7 @@ def _psi_scan(run, base, t2_ratio: float, tgt_rot: float | None, m: WaveformTarg
     om_g = scale * (ca * np.sin(grid) + cb * np.cos(grid)) + cc
     cost = wrap(grid + off - m.local_phase_rad[iref]) ** 2 / FLOORS["phi"] ** 2
     if tgt_rot is not None:
-        f = rotation_tolerance_hz(tgt_rot) if rot_tol_hz is None else rot_tol_hz
+        f = rotation_tolerance_hz(tgt_rot)
         cost = cost + (om_g - tgt_rot) ** 2 / f**2
     psi = float(grid[int(np.argmin(cost))])
     return psi, ratio, {"a_hz": float(ca), "b_hz": float(cb), "c_hz": float(cc),
@@ -298,8 +298,6 @@ class _Setup:
     max_tip_um: float
     phase_measured: bool
     median_tip_um: float = 0.0
-    #: model tolerance of Ω, Hz (:func:`~flagella.fitting.objective.rotation_tolerance_hz`)
-    rot_tol_hz: float | None = None
     #: measured mean junction angle, rad (None: no positions or no head axis)
     junction_rad: float | None = None
 
@@ -341,7 +339,6 @@ def _set_up(exp: AnalysisResult, *, base, start_um, duration_s, fit_rotation, ma
            else float(np.mean(rot_t)))
     jun_t = junction_series_rad(kymo.points_um, exp.tether_um)
     boot = bootstrap_deviations(m, rotation_hz_t=rot_t, junction_rad_t=jun_t, n_boot=n_boot)
-    rot_tol = None if rot is None else rotation_tolerance_hz(rot)
     start = _start_um(exp, start_um)
     length_tracked = float(exp.summary["flagellum_length_um"])
     # the filament is at least as long as the part tracked in every frame; the fitted tip
@@ -376,7 +373,6 @@ def _set_up(exp: AnalysisResult, *, base, start_um, duration_s, fit_rotation, ma
                   length_tracked=length_tracked, length0=length0, p0=p0, params=params,
                   spec=spec, beat=beat, n_modes=n_modes, max_tip_um=max_tip_um,
                   phase_measured=phase_measured, median_tip_um=median_tip,
-                  rot_tol_hz=rot_tol,
                   junction_rad=None if jun_t is None else float(np.mean(jun_t)))
 
 
@@ -424,7 +420,7 @@ def _stage1(su: _Setup, values: dict, *, client, bar_for, say, max_evaluations):
     p1 = [p for p in su.params if p.stage == 1]
     say(f"stage 1: {', '.join(p.name for p in p1)} against the modes and C1(s)")
     run = ModelRunner(su.spec, client, bar_for("stage 1", max_evaluations))
-    obj1 = Objective(su.m, su.boot, su.rot, ("modes", "c1"), rotation_tol_hz=su.rot_tol_hz)
+    obj1 = Objective(su.m, su.boot, su.rot, ("modes", "c1"))
     t0 = time.perf_counter()
     res1 = _optimise(run, obj1, p1, values, su.to_params, max_evaluations)
     values = {**values, **{p.name: p.from_z(zj) for p, zj in zip(p1, res1.z, strict=True)}}
@@ -451,12 +447,10 @@ def _stage2(su: _Setup, values: dict, p1: list, *, client, bar_for, say, max_eva
     run = ModelRunner(su.spec, client, bar_for("stage 2", max_evaluations + 4))
     t0 = time.perf_counter()
     t2_ratio = values.get("T2_over_T1", 0.15)
-    psi, ratio, scan = _psi_scan(run, su.to_params(values), t2_ratio, rot, su.m, su.iref,
-                                 su.rot_tol_hz)
+    psi, ratio, scan = _psi_scan(run, su.to_params(values), t2_ratio, rot, su.m, su.iref)
     values = {**values, "psi": psi, "T2_over_T1": ratio}
     p_all = p1 + p2
-    obj2 = Objective(su.m, su.boot, rot, comps, rotation_tol_hz=su.rot_tol_hz,
-                     junction_rad=su.junction_rad)
+    obj2 = Objective(su.m, su.boot, rot, comps, junction_rad=su.junction_rad)
     res2 = _optimise(run, obj2, p_all, values, su.to_params, max_evaluations)
     values = {**values, **{p.name: p.from_z(zj) for p, zj in zip(p_all, res2.z, strict=True)}}
     if run.bar is not None:
@@ -573,7 +567,7 @@ def _targets_and_achieved(su: _Setup, final, chi2, dof) -> tuple[dict, dict]:
         "c1_per_um": float(m.c1_per_um[iref]), "c2_over_c1": float(m.c2_over_c1[iref]),
         "phi_rad": float(m.phi_rad[iref]), "rotation_hz": su.rot,
         "junction_rad": su.junction_rad,
-        "rotation_tolerance_hz": su.rot_tol_hz,
+        "rotation_tolerance_hz": None if su.rot is None else rotation_tolerance_hz(su.rot),
         "profile": m.summary(),
         "profile_sd": {"c1_per_um": (np.std(boot["c1"], axis=0) * m.c1_per_um).tolist(),
                        "c2_over_c1": np.std(boot["r21"], axis=0).tolist(),

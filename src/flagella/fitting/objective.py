@@ -50,8 +50,7 @@ class Objective:
     """Whitened residuals of a model evaluation against the measured targets."""
 
     def __init__(self, m: WaveformTargets, boot: dict, rotation_hz: float | None,
-                 comps: tuple[str, ...], *, rotation_tol_hz: float | None = None,
-                 junction_rad: float | None = None):
+                 comps: tuple[str, ...], *, junction_rad: float | None = None):
         self.m, self.rot, self.comps = m, rotation_hz, comps
         self.junction = junction_rad
         n_m = m.modes.shape[1]
@@ -69,8 +68,7 @@ class Objective:
             elif c == "junction":
                 blocks.append(np.array([[FLOORS["junction"] ** 2]]))
             elif c == "rotation":
-                f = (rotation_tolerance_hz(rotation_hz) if rotation_tol_hz is None
-                     else rotation_tol_hz)
+                f = rotation_tolerance_hz(rotation_hz)
                 blocks.append(np.array([[f**2]]))
             else:
                 f = FLOORS[c]

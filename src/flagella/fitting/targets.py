@@ -360,9 +360,7 @@ def bootstrap_deviations(
     wb = np.clip(np.searchsorted(edges, w["time_s"], side="right") - 1, 0, n_b - 1)
     covs = np.stack([c[fb == b].T @ c[fb == b] for b in range(n_b)])
     nfr = np.array([(fb == b).sum() for b in range(n_b)])
-    rot = (None if rotation_hz_t is None else
-           np.array([np.mean(rotation_hz_t[fb == b]) if (fb == b).any() else np.nan
-                     for b in range(n_b)]))
+    rot = _block_means(rotation_hz_t, fb, n_b)
     jun = _block_means(junction_rad_t, fb, n_b)
     rng = np.random.default_rng(seed)
     out: dict = {"modes": [], "c1": [], "r21": [], "phi": [], "c0": [], "rotation": [],
