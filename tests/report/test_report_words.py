@@ -78,3 +78,19 @@ def test_vector_figures_with_panel_letters(real, tmp_path):
     with pytest.raises(ParameterError, match="svg"):
         save_figure(fig, tmp_path / "y", figure_format="jpeg")
     plt.close(fig)
+
+
+def test_every_prediction_has_words_in_the_report_and_a_label_in_the_figure():
+    # the theory figure showed the raw key "balance_k2" before it had a label
+    from flagella.analysis.predictions import compute_predictions
+    from flagella.report.figures import _PRED_LABELS
+    from flagella.report.html import PREDICTION_WORDS
+    from flagella.theory.drag import DEFAULT_DRAG
+
+    pred = compute_predictions(c1_per_um=0.1, c2_per_um=0.03, phi_rad=1.0, wavelength_um=45.0,
+                               length_um=40.0, beat_hz=20.0, c0_per_um=0.0, drag=DEFAULT_DRAG,
+                               k1_per_um=2 * 3.14159 / 45, fps=500.0)
+    keys = set(pred.rotation_hz)
+    assert keys <= set(PREDICTION_WORDS), keys
+    # every estimate the report has words for is labelled in the figure (balance_k2 included)
+    assert set(PREDICTION_WORDS) <= set(_PRED_LABELS), set(PREDICTION_WORDS) - set(_PRED_LABELS)

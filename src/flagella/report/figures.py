@@ -409,6 +409,7 @@ _PRED_LABELS = {
     "exact_midlines": "exact RFT of the tracked shapes, rod (S7)",
     "balance_midlines": "torque balance of the tracked shapes",
     "balance_harmonics": "torque balance of the slow part and two harmonics (phase-locked)",
+    "balance_k2": "torque balance of the harmonics at one s0, measured k2",
 }
 
 
