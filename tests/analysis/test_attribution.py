@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from flagella.analysis.attribution import omega_of_angles, shapes_from_angle
+from flagella.analysis.beat_windows import window_means
 from flagella.analysis.params import AnalysisParams
 from flagella.analysis.pipeline import analyze
 from flagella.io.recording import Recording
@@ -63,10 +64,12 @@ def test_compiled_balance_equals_the_reference():
 def test_attribution_recovers_the_bands_of_a_modulated_cell(modulated_cell):
     cell, res = modulated_cell
     a = res.rotation_by_harmonic
-    for key in SETS:
-        truth = float(np.mean(cell.omega_by_bands_t_hz[key][a.frames]))
+    for key in SETS:  # the truth averaged with the weights of the measured rotation
+        truth = float(window_means(a.window, cell.omega_by_bands_t_hz[key])[0])
         assert a.rotation_hz[key] == pytest.approx(truth, abs=0.01 + 0.08 * abs(truth)), key
-    assert a.rotation_hz["all"] == pytest.approx(a.raw_hz, rel=0.02)
+    # every band together gives the one balance on the tracked shapes (same frames, weights)
+    balance = res.summary["predicted_rotation_hz"]["balance_midlines"]
+    assert a.rotation_hz["all"] == pytest.approx(balance, rel=0.02)
     # both asymmetries turn it the same way; the slow part more (truth 0.137 vs 0.106 Hz)
     assert 0.5 < a.slow_share < 0.7
     assert "slow asymmetry" in res.summary["summary_sentence"]
@@ -80,24 +83,15 @@ def test_beat_rate_and_steering_of_a_modulated_cell(modulated_cell):
     assert s["beat_frequency_hz"] == pytest.approx(cell.beat_frequency_hz, abs=0.05)
     lo, hi = s["beat_frequency_ci95_hz"]
     assert lo < cell.beat_frequency_hz < hi
-    # Ω(t) of the balance per window against the cell's own Ω(t) (the exact balance on its
-    # generated shapes), both smoothed by the analysis' smoother of the measured Ω(t): a
-    # 0.3-s Gaussian with the ends anchored on one-beat means
-    from flagella.analysis.rotation import smoothed_rotation_angle
-
-    fps = cell.recording.fps
-    ang = np.concatenate([[0.0], np.cumsum(0.5 * (cell.omega_t_hz[1:]
-                                                  + cell.omega_t_hz[:-1]))]) * 2 * np.pi / fps
-    smooth = smoothed_rotation_angle(ang, fps=fps, sigma_s=0.3,
-                                     end_frames=int(round(fps / s["beat_frequency_hz"])))
-    truth = np.gradient(smooth) * fps / (2 * np.pi)
-    t = np.arange(len(truth)) / fps
-    win_t = res.spectrograms[res.reference_s0_um].time_s
-    truth_w = np.interp(win_t, t, truth)
-    bal = res.steering.balance_at_windows_hz
-    assert np.max(np.abs(bal - truth_w)) < 0.02
-    assert np.ptp(truth_w) > 0.05  # the modulation shows in Ω(t)
-    assert res.steering.correlation > 0.9
+    # Ω(t) of the balance on the tracked shapes per steering window against the cell's own
+    # Ω(t) (the balance on its generated, noise-free shapes) with the same weights
+    st = res.steering
+    truth = window_means(st.windows, cell.omega_t_hz)
+    bal = st.drivers["balance_shapes"] * st.windows.beat_hz
+    assert np.max(np.abs(bal - truth)) < 0.01
+    assert np.max(np.abs(st.rotation_hz - truth)) < 0.01  # the measured Ω(t) too
+    assert np.ptp(truth) > 0.05  # the modulation shows in Ω(t)
+    assert st.stats["balance_shapes"].r > 0.9
 
 
 def test_a_cell_without_second_harmonic_turns_by_its_slow_part(slow_only_cell):
@@ -105,7 +99,7 @@ def test_a_cell_without_second_harmonic_turns_by_its_slow_part(slow_only_cell):
     a = res.rotation_by_harmonic
     assert abs(a.rotation_hz["1,2"]) < 0.01
     assert a.rotation_hz["0,1"] == pytest.approx(a.rotation_hz["all"], abs=0.01)
-    truth = float(np.mean(cell.omega_by_bands_t_hz["0,1"][a.frames]))
+    truth = float(window_means(a.window, cell.omega_by_bands_t_hz["0,1"])[0])
     assert a.rotation_hz["0,1"] == pytest.approx(truth, abs=0.01 + 0.08 * abs(truth))
     assert a.slow_share is None or a.slow_share > 0.9
     assert not res.summary["second_harmonic"]["resolved"]
@@ -128,7 +122,9 @@ def test_real_cell_rotation_by_harmonic(real_cell_analyses):
     res, _ = real_cell_analyses[25.0]
     rbh = res.summary["rotation_by_harmonic"]
     assert set(rbh["rotation_hz"]) == set(SETS) | {"0,1,2,3"}
-    assert rbh["rotation_hz"]["all"] == pytest.approx(rbh["raw_shapes_hz"], rel=0.02)
+    balance = res.summary["predicted_rotation_hz"]["balance_midlines"]
+    assert rbh["rotation_hz"]["all"] == pytest.approx(balance, rel=0.02)
+    assert rbh["highest_band"] == int(500 / res.summary["beat_frequency_hz"] // 2)
     for single in ("0", "1", "2"):  # a band alone is (nearly) mirror-symmetric
         assert abs(rbh["rotation_hz"][single]) < 0.1 * abs(rbh["rotation_hz"]["all"])
     assert res.summary["summary_sentence"]

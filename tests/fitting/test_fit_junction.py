@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from _data import data_dir
-from flagella.fitting.targets import junction_series_rad
+from flagella.analysis.attribution import junction_series_rad
 
 REAL_CELL = data_dir() / "human_tethered/Skeletonexpnt002Cell1_first_half/trajectory.xyz"
 

@@ -26,6 +26,20 @@ def test_balance_on_simulated_shapes_predicts_the_simulated_rotation(T2, psi):
     assert abs(bal.rotation_rod_hz - om) > 0.5 * abs(om)
 
 
+@pytest.mark.parametrize("psi", [2.26, 5.4])
+def test_balance_at_the_users_frame_rate_predicts_the_simulated_rotation(psi):
+    """At 500 frames/s, the default of ``flagella simulate``, a 30-Hz beat has 16.7 frames
+    per beat: the 4th-order centred velocity left +8.5 % in the mean rotation of the
+    balance on the default cell (measured), the 12th-order one (EDGE_FRAMES = 6) −0.2 %."""
+    fps = 500
+    sim = simulate(FilamentParams(psi=psi), duration_s=1.2, fps=fps)
+    mids = sim.beads_um[int(0.2 * fps):]  # after the start from a straight filament
+    bal = torque_balance_midlines(mids, fps=fps, quadrature="lumped",
+                                  beat_hz=sim.params.beat_hz)
+    om = sim.observables.rotation_hz
+    assert bal.rotation_hz == pytest.approx(om, rel=0.02)
+
+
 def test_single_harmonic_does_not_turn_and_mirror_flips_the_sign():
     zero = torque_balance_small_curvature(phi_rad=1.0, **{**WAVE, "c2_per_um": 0.0})
     assert abs(zero.rotation_hz) < 1e-12

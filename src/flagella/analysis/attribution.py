@@ -38,18 +38,17 @@ import numba
 import numpy as np
 
 from flagella.errors import AnalysisError
-from flagella.theory.balance import torque_balance_midlines
+from flagella.theory.balance import EDGE_FRAMES, stencil_table, torque_balance_midlines
 from flagella.theory.drag import DEFAULT_DRAG, Drag
 
 __all__ = ["BAND_SETS", "BandDecomposition", "RotationByHarmonic", "band_decomposition",
-           "balance_of_curvature_bands", "omega_of_angles", "rotation_by_harmonic",
-           "shapes_from_angle", "tangent_angles"]
+           "balance_of_curvature_bands", "junction_series_rad", "omega_of_angles",
+           "per_beat_bands", "rotation_by_harmonic", "shapes_from_angle", "tangent_angles"]
 
 #: The band combinations of ``summary.json`` ``rotation_by_harmonic``.
 BAND_SETS = ("0", "1", "2", "0,1", "0,2", "1,2", "0,1,2", "0,1,2,3", "all")
 
 MIN_ARM_UM = 1.0  # as torque_balance_midlines(min_arm_um)
-_PAD = 2  # frames beyond the first and last beat centre, for the time derivative
 _STEPS = 4  # one-period windows per beat (their step sets the time resolution)
 _GRID = 64  # θ samples per beat for the per-beat Fourier transform
 
@@ -66,8 +65,8 @@ class BandDecomposition:
     total : ndarray, shape (T', M)
         The sum of every band 0 … n_max.
     frames : ndarray of int, shape (T',)
-        Frames between the first and the last window centre, two more at each end
-        (coefficients held there) for the time derivative of the shapes.
+        Every frame (the coefficients are held before the first and after the last
+        window centre, half a beat at each end).
     n_beats : int
         Whole beats used.
     """
@@ -112,9 +111,7 @@ def band_decomposition(field_ts: np.ndarray, phase_rad: np.ndarray, *, n_max: in
     coef[:, :, 1:] *= 2.0  # one-sided: band n = Re(a_n e^{inθ})
     coef = coef.transpose(1, 2, 0) * np.exp(-1j * n[None, :, None] * start[:, None, None])
     centres = start + np.pi
-    t = np.arange(len(th), dtype=float)
-    lo_f, hi_f = np.interp([centres[0], centres[-1]], th, t)
-    frames = np.flatnonzero((t >= lo_f - _PAD) & (t <= hi_f + _PAD))
+    frames = np.arange(len(th))  # every frame: coefficients held beyond the first/last centre
     # coefficients at each frame: linear in phase between window centres (held beyond)
     pos = np.clip(np.interp(th[frames], centres, np.arange(len(centres))), 0,
                   len(centres) - 1)
@@ -138,6 +135,56 @@ def _phase_grid(f: np.ndarray, th: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     i = np.clip(np.searchsorted(th, grid) - 1, 0, len(th) - 2)
     u = ((grid - th[i]) / (th[i + 1] - th[i]))[:, None]
     return f[i] * (1 - u) + f[i + 1] * u, grid, n_beats
+
+
+def per_beat_bands(field_ts: np.ndarray, phase_rad: np.ndarray, *, n_max: int = 2
+                   ) -> np.ndarray:
+    """Fourier coefficients of a field over each whole beat of θ, band n = Re(a_n e^{inθ}).
+
+    The beats are those of :func:`~flagella.analysis.beat_windows.beat_edges` on the same
+    frames (θ from 2πm to 2π(m + 1)); the field is interpolated onto 64 points per beat.
+
+    Parameters
+    ----------
+    field_ts : ndarray, shape (T, M)
+    phase_rad : ndarray, shape (T,)
+        Increasing beat phase, rad.
+    n_max : int
+
+    Returns
+    -------
+    ndarray, complex, shape (B, n_max + 1, M)
+        a_n(s) per beat (one-sided for n ≥ 1; a_0 the beat mean).
+    """
+    fg, _, _ = _phase_grid(np.asarray(field_ts, dtype=float), _monotone(phase_rad))
+    coef = np.fft.rfft(_windows(fg, 1), axis=2)[:, :, : n_max + 1] / _GRID  # (M, B, n+1)
+    coef[:, :, 1:] *= 2.0
+    return coef.transpose(1, 2, 0)
+
+
+def junction_series_rad(points_um: np.ndarray | None,
+                        tether_um: np.ndarray | None) -> np.ndarray | None:
+    """Angle of the first tracked segment to the head axis (tether → first point), rad, per
+    frame; None without positions or when the first point lies within :data:`MIN_ARM_UM`
+    of the tether (no head axis).
+
+    Its mean is the slow part's junction angle, which the model's ``junction_angle_rad``
+    and static moment shape; the rotation about the tether depends on it, the kymograph
+    does not.
+
+    Parameters
+    ----------
+    points_um : ndarray, shape (T, N, 2), µm
+        Resampled midline points (no NaN), head first.
+    tether_um : ndarray, shape (2,), µm
+    """
+    if points_um is None or tether_um is None:
+        return None
+    pts = np.asarray(points_um, dtype=float)
+    if pts.ndim != 3 or pts.shape[1] < 2 or not np.all(np.isfinite(pts)):
+        return None
+    psi, _, arm = tangent_angles(pts, np.asarray(tether_um, dtype=float))
+    return psi[:, 0] if arm >= MIN_ARM_UM else None
 
 
 def _windows(fg: np.ndarray, steps: int = _STEPS) -> np.ndarray:
@@ -199,10 +246,12 @@ def shapes_from_angle(psi_rad: np.ndarray, seg_um: np.ndarray, arm_um: float) ->
 
 
 @numba.njit(cache=True)
-def _omega_kernel(psi, seg, arm, fps, xi_par, xi_perp, out):  # pragma: no cover - compiled
+def _omega_kernel(psi, seg, arm, fps, xi_par, xi_perp, cw, out):  # pragma: no cover
     """Ω(t) (rad/s) of body-frame shapes from segment angles: the arithmetic of
-    torque_balance_midlines (4th-order velocity, np.gradient tangents, trapezoid weights)
-    on r_0 = (arm, 0), r_{j+1} = r_j + seg_j (cos ψ_j, sin ψ_j); out[t] for frames 2 … T−3."""
+    torque_balance_midlines(all_frames=True) (its centred velocities, weights ``cw`` of
+    :func:`~flagella.theory.balance.stencil_table` per frame, np.gradient tangents,
+    trapezoid weights) on r_0 = (arm, 0), r_{j+1} = r_j + seg_j (cos ψ_j, sin ψ_j);
+    out[t − 1] for frames 1 … T − 2."""
     n_t, k = psi.shape
     n = k + 1
     rx = np.empty((n_t, n))
@@ -222,8 +271,8 @@ def _omega_kernel(psi, seg, arm, fps, xi_par, xi_perp, out):  # pragma: no cover
     w[n - 1] = 0.5 * seg[k - 1]
     for j in range(1, n - 1):
         w[j] = 0.5 * (seg[j - 1] + seg[j])
-    c = fps / 12.0
-    for t in range(2, n_t - 2):
+    p = cw.shape[1]
+    for t in range(1, n_t - 1):
         torque = 0.0
         drag = 0.0
         for j in range(n):
@@ -234,8 +283,15 @@ def _omega_kernel(psi, seg, arm, fps, xi_par, xi_perp, out):  # pragma: no cover
             nrm = np.hypot(tx, ty)
             tx /= nrm
             ty /= nrm
-            vx = (8.0 * (rx[t + 1, j] - rx[t - 1, j]) - (rx[t + 2, j] - rx[t - 2, j])) * c
-            vy = (8.0 * (ry[t + 1, j] - ry[t - 1, j]) - (ry[t + 2, j] - ry[t - 2, j])) * c
+            vx = 0.0
+            vy = 0.0
+            for q in range(p):
+                c = cw[t, q]
+                if c != 0.0:
+                    vx += c * (rx[t + q + 1, j] - rx[t - q - 1, j])
+                    vy += c * (ry[t + q + 1, j] - ry[t - q - 1, j])
+            vx *= fps
+            vy *= fps
             px = rx[t, j]
             py = ry[t, j]
             vt = vx * tx + vy * ty
@@ -246,7 +302,7 @@ def _omega_kernel(psi, seg, arm, fps, xi_par, xi_perp, out):  # pragma: no cover
             gx = -xi_par * ut * tx - xi_perp * (-py - ut * tx)
             gy = -xi_par * ut * ty - xi_perp * (px - ut * ty)
             drag -= w[j] * (px * gy - py * gx)
-        out[t - 2] = torque / drag
+        out[t - 1] = torque / drag
 
 
 @numba.njit(cache=True)
@@ -280,8 +336,9 @@ def omega_of_angles(psi_rad: np.ndarray, seg_um: np.ndarray, arm_um: float, *, f
     """Instantaneous Ω(t) (Hz) of the shapes :func:`shapes_from_angle` builds (compiled).
 
     Equal to ``torque_balance_midlines(shapes_from_angle(psi, seg, arm), fps=fps,
-    drag=drag).omega_t_hz`` (its reference, ``tests/analysis/test_attribution.py``) for an
-    arm ≥ 1 µm, without building the shapes; frames 2 … T − 3.
+    drag=drag, all_frames=True).omega_t_hz`` (its reference,
+    ``tests/analysis/test_attribution.py``) for an arm ≥ 1 µm, without building the
+    shapes; frames 1 … T − 2.
 
     Parameters
     ----------
@@ -292,10 +349,10 @@ def omega_of_angles(psi_rad: np.ndarray, seg_um: np.ndarray, arm_um: float, *, f
     drag : Drag
     """
     psi = np.ascontiguousarray(psi_rad, dtype=np.float64)
-    out = np.empty(psi.shape[0] - 4)
+    out = np.empty(psi.shape[0] - 2)
     _omega_kernel(psi, np.ascontiguousarray(seg_um, dtype=np.float64), float(arm_um),
                   float(fps), float(drag.xi_par_nNs_per_um2), float(drag.xi_perp_nNs_per_um2),
-                  out)
+                  stencil_table(psi.shape[0], EDGE_FRAMES), out)
     return out / (2 * np.pi)
 
 
@@ -306,50 +363,57 @@ class RotationByHarmonic:
     Attributes
     ----------
     rotation_hz : dict of str -> float
-        Torque-balance rotation of each band set of :data:`BAND_SETS`, Hz, CCW positive.
+        Torque-balance rotation of each band set of :data:`BAND_SETS`, Hz, CCW positive,
+        averaged over the recording's whole beats with the weights of the measured rotation
+        (``window``, :mod:`~flagella.analysis.beat_windows`).
     ci95_hz : dict of str -> list of float
         95 % interval of each (Student-t over blocks of whole beats; it includes the slow
         modulation of the beat).
-    raw_hz : float
-        The same balance on the tracked shapes, same frames.
     variance_share : dict of str -> float
-        Curvature variance of bands "0" … "3", "4+" (4 to half the frames per beat, what
-        the frame rate resolves; white tracking noise lies mostly here) and "residual"
-        (higher bands: the linear interpolation between frames), fractions of the total
-        about the grand mean (Parseval over the one-period windows).
+        Curvature variance of bands "0" … "3", "4+" (4 to the highest band the frame rate
+        resolves, ⌊frames per beat / 2⌋; white tracking noise lies mostly here) and
+        "residual" (higher bands of the phase grid: the linear interpolation between
+        frames), fractions of the total about the grand mean (Parseval over whole beats).
     slow_share, second_share : float or None
         Ω{0,1} / (Ω{0,1} + Ω{1,2}) and Ω{1,2} / (…): what the slow asymmetry and the second
         harmonic each contribute with the first harmonic; None when the two have opposite
         signs or vanish.
     n_beats : int
     n_max : int
-        Highest band in "all".
+        Highest band in "all": the highest the frame rate resolves.
     omega_t_hz : dict of str -> ndarray
-        Instantaneous Ω(t) of "all" and "0,1,2" on ``frames``, Hz.
-    frames : ndarray of int
+        Instantaneous Ω(t) (Hz, every frame, NaN where the velocity stencil does not reach)
+        of "0,1", "1,2", "0,1,2" and "all".
+    window : BeatWindows
+        The whole beats averaged over.
     sentence : str
         Which asymmetry turns this cell, in words.
+    segments : list of dict
+        The same split over consecutive stretches of the recording (:func:`segments_of`).
     """
 
     rotation_hz: dict
     ci95_hz: dict
-    raw_hz: float
     variance_share: dict
     slow_share: float | None
     second_share: float | None
     n_beats: int
     n_max: int
     sentence: str
-    frames: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, int))
+    window: object = field(repr=False, default=None)
     omega_t_hz: dict = field(repr=False, default_factory=dict)
+    segments: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """The ``summary.json`` entry."""
         return {
             "rotation_hz": dict(self.rotation_hz), "ci95_hz": dict(self.ci95_hz),
-            "raw_shapes_hz": self.raw_hz, "variance_share": dict(self.variance_share),
+            "variance_share": dict(self.variance_share),
             "slow_share": self.slow_share, "second_harmonic_share": self.second_share,
             "n_beats": self.n_beats, "highest_band": self.n_max, "summary": self.sentence,
+            "segments": [dict(g) for g in self.segments],
+            "balance_on_tracked_shapes": "predicted_rotation_hz.balance_midlines (the same "
+                                         "frames and weights as every band set here)",
             "definition": "torque balance (RFT) on shapes rebuilt from the bands of the "
                           "tangent angle locked to the beat phase (band n at n x phase; "
                           "band 0 the slow part with the junction angle); 'all' = every "
@@ -376,12 +440,13 @@ def _per_beat(om: np.ndarray, th: np.ndarray) -> np.ndarray:
     return np.diff(ic) / np.diff(cross)
 
 
-def _mean_ci(per_beat: np.ndarray, level: float = 0.95) -> tuple[float, list | None]:
+def _mean_ci(per_beat: np.ndarray, level: float = 0.95, centre: float | None = None
+             ) -> tuple[float, list | None]:
     """Mean over beats and a Student-t interval over blocks of 4 beats (≥ 3 blocks), else
-    over single beats."""
+    over single beats; the interval about ``centre`` when given."""
     from scipy.stats import t as student_t
 
-    mean = float(np.mean(per_beat))
+    mean = float(np.mean(per_beat)) if centre is None else float(centre)
     block = 4 if len(per_beat) >= 12 else 1
     nb = len(per_beat) // block
     if nb < 3:
@@ -398,17 +463,112 @@ def _sets(n_max: int) -> dict[str, list[int]]:
     return out
 
 
-def _sentence(rot: dict, slow: float | None, second: float | None) -> str:
-    a, b, c = rot["0,1"], rot["1,2"], rot["all"]
+#: A band alone turns the cell when its balance is at least this fraction of "all".
+ALONE_FRACTION = 0.1
+#: Fewest beats of a segment of :func:`segments_of`.
+SEGMENT_BEATS = 12
+#: Difference of the slow share between two segments above which they are named as
+#: different regimes.
+REGIME_SHARE_CHANGE = 0.3
+
+
+def _shares(rot: dict) -> tuple[float | None, float | None]:
+    a, b = rot["0,1"], rot["1,2"]
+    if a is None or b is None or not np.isfinite(a * b) or a * b <= 0:
+        return None, None
+    return a / (a + b), b / (a + b)
+
+
+def _split_words(rot: dict, slow: float | None, second: float | None) -> str:
+    a, b = rot["0,1"], rot["1,2"]
     if slow is None:
-        return (f"The rotation of this cell ({c:+.3f} Hz) does not split into a slow and a "
-                f"second-harmonic part of one sign: with the first harmonic, the slow "
-                f"asymmetry gives {a:+.3f} Hz and the second harmonic {b:+.3f} Hz")
-    lead = "the slow asymmetry (mean curvature and junction angle)" if slow >= second \
-        else "the second harmonic"
-    return (f"The first harmonic turns this cell ({c:+.3f} Hz) together with {lead}: with "
-            f"the first harmonic, the slow part gives {a:+.3f} Hz ({100 * slow:.0f} %) and "
-            f"the second harmonic {b:+.3f} Hz ({100 * second:.0f} %)")
+        return (f"the second harmonic with the first gives {b:+.3f} Hz and the slow part "
+                f"(mean curvature and junction angle) with the first {a:+.3f} Hz, in "
+                "opposite directions")
+    parts = [(second, f"the second harmonic with the first gives {b:+.3f} Hz "
+                      f"({100 * second:.0f} %)"),
+             (slow, f"the slow part (mean curvature and junction angle) with the first "
+                    f"{a:+.3f} Hz ({100 * slow:.0f} %)")]
+    parts.sort(key=lambda p: -p[0])
+    return f"{parts[0][1]}, {parts[1][1]}"
+
+
+def _alone_words(rot: dict) -> str:
+    c = rot["all"]
+    alone = [n for n in ("0", "1", "2") if abs(rot[n]) >= ALONE_FRACTION * abs(c)]
+    if not alone:
+        big = max(abs(rot[n]) for n in ("0", "1", "2"))
+        return f"no band turns it alone (each at most {big:.3f} Hz)"
+    return "; ".join(f"band {n} alone gives {rot[n]:+.3f} Hz" for n in alone)
+
+
+def _sentence(rot: dict, slow: float | None, second: float | None,
+              segments: list | None = None) -> str:
+    """The summary's sentence: the split of the rotation, by regime when it changes.
+
+    It never says a band turns the cell unless that band alone does (:data:`ALONE_FRACTION`
+    of the rotation): the first harmonic alone is mirror-symmetric and turns nothing.
+    """
+    head = f"This cell turns at {rot['all']:+.3f} Hz by the balance on its beat-locked shapes"
+    regimes = _regimes(segments or [])
+    if regimes:
+        per = [f"in {g['start_s']:.1f}–{g['end_s']:.1f} s "
+               + _split_words(g["rotation_hz"], g["slow_share"], g["second_harmonic_share"])
+               for g in segments]
+        return (f"{head}; the split changes over the recording: " + "; ".join(per)
+                + f"; {_alone_words(rot)}")
+    return f"{head}: {_split_words(rot, slow, second)}; {_alone_words(rot)}"
+
+
+def _regimes(segments: list) -> bool:
+    """Whether the segments' split differs (slow shares apart by REGIME_SHARE_CHANGE, or of
+    different kinds: one of one sign, one of opposite signs)."""
+    shares = [g["slow_share"] for g in segments]
+    if len(shares) < 2:
+        return False
+    if any(v is None for v in shares):
+        return not all(v is None for v in shares)
+    return max(shares) - min(shares) > REGIME_SHARE_CHANGE
+
+
+def segments_of(n_beats: int) -> list[tuple[int, int]]:
+    """Consecutive stretches of at least SEGMENT_BEATS beats (at most 4): (first beat,
+    beats) each; empty when fewer than two fit."""
+    n_seg = min(4, n_beats // SEGMENT_BEATS)
+    if n_seg < 2:
+        return []
+    edges = np.linspace(0, n_beats - 1, n_seg + 1).round().astype(int)
+    return [(int(a), int(b - a)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+
+def _segment_entries(om_t: dict, phase_rad, window, fps: float) -> list:
+    from flagella.analysis.beat_windows import beat_windows, window_means
+
+    out = []
+    lo = int(np.floor(window.edges_frames[0]))
+    hi = int(np.ceil(window.edges_frames[-1]))
+    for first, n in segments_of(len(window.edges_frames) - 1):
+        w = beat_windows(phase_rad, fps=fps, first_beats=np.array([first]), n_beats=n,
+                         first_frame=lo, last_frame=hi)
+        rot = {k: float(window_means(w, v)[0]) for k, v in om_t.items()}
+        slow, second = _shares(rot)
+        out.append({"start_s": float(w.span_s[0, 0]), "end_s": float(w.span_s[0, 1]),
+                    "n_beats": n, "rotation_hz": rot, "slow_share": slow,
+                    "second_harmonic_share": second})
+    return out
+
+
+def _band_omega(psi_b, seg, arm, fps, drag) -> np.ndarray:
+    """Ω(t) (Hz) of the shapes of segment angles ψ on every frame (NaN at the first and
+    the last)."""
+    if arm >= MIN_ARM_UM:
+        om = omega_of_angles(psi_b, seg, arm, fps=fps, drag=drag)
+    else:  # the body axis is the first segment: the reference path
+        om = torque_balance_midlines(shapes_from_angle(psi_b, seg, arm), fps=fps,
+                                     drag=drag, all_frames=True).omega_t_hz
+    full = np.full(psi_b.shape[0], np.nan)
+    full[1:-1] = om
+    return full
 
 
 def rotation_by_harmonic(
@@ -418,9 +578,9 @@ def rotation_by_harmonic(
     *,
     fps: float,
     tether_um: np.ndarray,
+    window,
     drag: Drag = DEFAULT_DRAG,
     level: float = 0.95,
-    raw_omega_hz: np.ndarray | None = None,
 ) -> RotationByHarmonic:
     """Torque balance on shapes rebuilt from the phase-locked bands of the tangent angle.
 
@@ -435,51 +595,44 @@ def rotation_by_harmonic(
     fps : float
         Frame rate, Hz.
     tether_um : ndarray, shape (2,), µm
+    window : BeatWindows
+        The recording's whole beats, the window of the measured rotation
+        (:func:`~flagella.analysis.beat_windows.whole_recording`): every band set is
+        averaged with its weights, so that "all" is comparable number for number with the
+        balance on the tracked shapes and with the measured rotation.
     drag : Drag
     level : float
         Confidence level of the intervals.
-    raw_omega_hz : ndarray, shape (T − 4,), optional
-        Ω(t) of ``torque_balance_midlines(points_um, fps=fps, tether_um=tether_um,
-        drag=drag)`` on frames 2 … T − 3 when already computed (the same numbers).
 
     Raises
     ------
     AnalysisError
         Fewer than three whole beats, or a phase that does not increase.
     """
+    from flagella.analysis.beat_windows import window_means
+
     th = _monotone(phase_rad)
-    n_max = _GRID // 2 - 1
+    per_beat = 2 * np.pi * (len(th) - 1) / (th[-1] - th[0])  # frames per beat
+    n_max = int(np.clip(per_beat // 2, 3, _GRID // 2 - 1))
     psi, seg, arm = tangent_angles(points_um, tether_um)
     dec = band_decomposition(psi, th, n_max=n_max)
-    fr = dec.frames
-    th_in = th[fr][_PAD:-_PAD]  # the frames torque_balance_midlines averages
+    valid = slice(1, len(th) - 1)
     rot, ci, om_t = {}, {}, {}
     for key, bands in _sets(n_max).items():
         psi_b = dec.total if key == "all" else dec.bands[bands].sum(axis=0)
-        if arm >= MIN_ARM_UM:
-            om = omega_of_angles(psi_b, seg, arm, fps=fps, drag=drag)
-        else:  # the body axis is the first segment: the reference path
-            om = torque_balance_midlines(shapes_from_angle(psi_b, seg, arm), fps=fps,
-                                         drag=drag).omega_t_hz
-        rot[key], ci[key] = _mean_ci(_per_beat(om, th_in), level)
-        if key in ("all", "0,1,2"):
+        om = _band_omega(psi_b, seg, arm, fps, drag)
+        rot[key] = float(window_means(window, om)[0])
+        _, ci[key] = _mean_ci(_per_beat(om[valid], th[valid]), level, centre=rot[key])
+        if key in ("0,1", "1,2", "0,1,2", "all"):
             om_t[key] = om
-    if raw_omega_hz is None:
-        om_raw = torque_balance_midlines(np.asarray(points_um)[fr], fps=fps,
-                                         tether_um=tether_um, drag=drag).omega_t_hz
-    else:  # the same centred differences: frame f of the recording is raw_omega_hz[f - 2]
-        om_raw = np.asarray(raw_omega_hz)[fr[_PAD:-_PAD] - 2]
-    raw, _ = _mean_ci(_per_beat(om_raw, th_in), level)
-    per_beat = 2 * np.pi * (len(th) - 1) / (th[-1] - th[0])  # frames per beat
-    share = _variance_shares(curvature_per_um, th, max(4, int(per_beat // 2)))
-    a, b = rot["0,1"], rot["1,2"]
-    slow = second = None
-    if a * b > 0:
-        slow, second = a / (a + b), b / (a + b)
+    share = _variance_shares(curvature_per_um, th, n_max)
+    slow, second = _shares(rot)
+    segments = _segment_entries(om_t, th, window, fps)
     return RotationByHarmonic(
-        rotation_hz=rot, ci95_hz=ci, raw_hz=float(raw), variance_share=share,
-        slow_share=slow, second_share=second, n_beats=dec.n_beats, n_max=n_max,
-        sentence=_sentence(rot, slow, second), frames=fr[_PAD:-_PAD], omega_t_hz=om_t)
+        rotation_hz=rot, ci95_hz=ci, variance_share=share,
+        slow_share=slow, second_share=second, n_beats=len(window.edges_frames) - 1,
+        n_max=n_max, sentence=_sentence(rot, slow, second, segments), window=window,
+        omega_t_hz=om_t, segments=segments)
 
 
 def _monotone(phase_rad: np.ndarray) -> np.ndarray:
@@ -524,7 +677,8 @@ def balance_of_curvature_bands(
     first point, ``head_offset_um`` from the tether; no junction angle).
 
     The tangent angle ψ(s) = ∫ C ds from the first column (trapezoid, segment midpoints)
-    is decomposed as in :func:`rotation_by_harmonic`; the mean of Ω(t) over whole periods.
+    is decomposed as in :func:`rotation_by_harmonic`; the mean of Ω(t) over the whole
+    beats (:func:`~flagella.analysis.beat_windows.whole_recording`).
 
     Parameters
     ----------
@@ -547,11 +701,10 @@ def balance_of_curvature_bands(
     psi = psi + 0.5 * mid
     th = _monotone(phase_rad)
     dec = band_decomposition(psi, th, n_max=max(bands), keep=tuple(bands))
-    psi_b = dec.bands.sum(axis=0)
-    arm = float(head_offset_um)
-    if arm >= MIN_ARM_UM:
-        om = omega_of_angles(psi_b, ds, arm, fps=fps, drag=drag)
-    else:
-        om = torque_balance_midlines(shapes_from_angle(psi_b, ds, arm), fps=fps,
-                                     drag=drag).omega_t_hz
-    return float(np.mean(_per_beat(om, th[dec.frames][_PAD:-_PAD])))
+    from flagella.analysis.beat_windows import whole_recording, window_means
+
+    om = _band_omega(dec.bands.sum(axis=0), ds, float(head_offset_um), fps, drag)
+    win = whole_recording(th, fps=fps, first_frame=1, last_frame=len(th) - 2)
+    if win is None:
+        raise AnalysisError("fewer than two whole beats: no balance of the bands")
+    return float(window_means(win, om)[0])

@@ -18,10 +18,12 @@ import numpy as np
 from flagella.analysis.attribution import (
     RotationByHarmonic,
     balance_of_curvature_bands,
+    junction_series_rad,
     rotation_by_harmonic,
 )
 from flagella.analysis.beat import BeatPhase, beat_phase
 from flagella.analysis.beat_range import beat_range_check
+from flagella.analysis.beat_windows import linear_phase, window_means
 from flagella.analysis.caveats import rank_two_caveat
 from flagella.analysis.correlation import (
     Correlation,
@@ -66,6 +68,7 @@ from flagella.analysis.spectral import (
     window_starts,
     windows_of,
 )
+from flagella.analysis.steering import Steering, steering_over_time
 from flagella.analysis.stimulus import StimulusComparison, compare_stimulus
 from flagella.errors import AnalysisError, InputError, ParameterError
 from flagella.io.recording import Recording
@@ -118,7 +121,7 @@ class AnalysisResult:
         Beat phase θ(t), rate f(t) and mean beat rate (None: no regular beat).
     rotation_by_harmonic : RotationByHarmonic or None
         Torque balance on shapes rebuilt from phase-locked bands (positions and tether).
-    steering : SteeringStage or None
+    steering : Steering or None
         Ω(t) of the balance on the tracked shapes beside the measured Ω(t).
     predictions : Predictions or None
         Rotation predicted by resistive-force theory.
@@ -270,6 +273,8 @@ class RotationStage:
     se_hz: float | None = None
     mean_half_width_hz: float | None = None
     summary: dict | None = None
+    window: object | None = None
+    phase_rad: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -284,37 +289,20 @@ class CorrelationStage:
 
 
 @dataclass(frozen=True)
-class SteeringStage:
-    """Ω(t) of the torque balance on the tracked shapes beside the measured Ω(t).
+class ShapeBalance:
+    """The torque balance on the tracked shapes: Ω(t) and its one mean.
 
     Attributes
     ----------
-    balance_at_windows_hz : ndarray, shape (K,)
-        The balance's Ω(t), smoothed as the measured rotation (Gaussian of the rotation
-        angle, ``rotation_sigma_s``), at the window centres, Hz.
-    correlation : float or None
-        Pearson correlation with the measured Ω(t) at the windows.
-    ci95 : list of float or None
-        Moving-block bootstrap interval (blocks as R's).
-    note : str or None
-        Why there is no correlation or no interval.
+    omega_t_hz : ndarray, shape (T,)
+        Instantaneous Ω(t), Hz (NaN in the first and the last frame).
+    mean_hz : float or None
+        Its mean over the whole beats of the measured rotation, with the same weights
+        (``predicted_rotation_hz.balance_midlines``; every other block refers to it).
     """
 
-    balance_at_windows_hz: np.ndarray
-    correlation: float | None
-    ci95: list | None
-    note: str | None
-
-    def to_dict(self, measured_hz: np.ndarray) -> dict:
-        """The ``summary.json`` entry."""
-        return {"correlation": self.correlation, "correlation_ci95": self.ci95,
-                "balance_mean_hz": float(np.mean(self.balance_at_windows_hz)),
-                "measured_mean_hz": float(np.mean(measured_hz)),
-                "note": self.note,
-                "definition": "Pearson correlation over spectrogram windows of the measured "
-                              "Omega(t) with Omega(t) of the instantaneous torque balance on "
-                              "the tracked shapes, both smoothed alike; interval: "
-                              "moving-block bootstrap"}
+    omega_t_hz: np.ndarray
+    mean_hz: float | None
 
 
 def _curvature_stage(recording: Recording, p: AnalysisParams, log: _Log) -> CurvatureStage:
@@ -513,32 +501,33 @@ def _tether(recording: Recording, tether_um, log: _Log) -> tuple[np.ndarray | No
 
 
 def _rotation_stage(recording: Recording, window_time_s: np.ndarray, tether_um, fps: float,
-                    beat_hz: float, p: AnalysisParams, log: _Log) -> RotationStage:
-    """Tether, rotation angle α(t), Ω(t) and its uncertainty, and the mean rotation over
-    whole beats of ``beat_hz`` (Hz) beside the other estimates."""
+                    beat: BeatPhase | None, f0: float, p: AnalysisParams, log: _Log
+                    ) -> RotationStage:
+    """Tether, rotation angle α(t), the 1-s-smoothed Ω(t) of the paper and its uncertainty,
+    and the mean rotation over the whole beats of the beat phase (of a steady beat at
+    ``f0`` Hz without one), on the frames the torque balance reaches."""
     tether, est = _tether(recording, tether_um, log)
     if tether is None:
         return RotationStage(tether_um=None, tether_estimated=False)
     n_t = recording.midlines_um.shape[0]
+    beat_hz = beat.beat_frequency_hz if beat is not None else f0
+    phase = beat.phase_rad if beat is not None else linear_phase(n_t, fps=fps, beat_hz=f0)
     angle = rotation_angle(recording.midlines_um, tether)
     smooth = smoothed_rotation_angle(angle, fps=fps, sigma_s=p.rotation_sigma_s,
                                      end_frames=int(round(fps / beat_hz)))
     omega = np.gradient(smooth) * fps / (2 * np.pi)  # = rotation_velocity
     se, hw = rotation_uncertainty(angle, fps=fps, sigma_s=p.rotation_sigma_s,
                                   level=p.confidence_level, smoothed_rad=smooth)
-    summary = rotation_summary(
-        omega, se_per_time_hz=se, smoothed_mean_hw_hz=hw,
-        whole_beats=whole_beat_rotation(angle, fps=fps, beat_hz=beat_hz,
-                                        level=p.confidence_level),
-        line_fit_hz=line_fit_rotation(angle, fps=fps))
+    wb = whole_beat_rotation(angle, fps=fps, phase_rad=phase, level=p.confidence_level,
+                             first_frame=1, last_frame=n_t - 2)
+    window = wb.pop("window") if wb is not None else None
+    summary = rotation_summary(omega, se_per_time_hz=se, smoothed_mean_hw_hz=hw,
+                               whole_beats=wb, line_fit_hz=line_fit_rotation(angle, fps=fps))
     omega_win = np.interp(window_time_s, np.arange(n_t) / fps, omega)
-    if n_t / fps < 4 * p.rotation_sigma_s:
-        log.warnings.append(
-            f"the recording ({n_t / fps:.1f} s) is short compared with the 1-s smoothing of "
-            "the rotation angle; Ω(t) is nearly constant")
     return RotationStage(tether_um=tether, tether_estimated=est, angle_rad=angle,
                          omega_hz=omega, omega_at_windows_hz=omega_win, se_hz=se,
-                         mean_half_width_hz=hw, summary=summary)
+                         mean_half_width_hz=hw, summary=summary, window=window,
+                         phase_rad=phase)
 
 
 def _correlation_stage(rot: RotationStage, hs: HarmonicsStage, ref: float, n_t: int,
@@ -568,72 +557,65 @@ def _correlation_stage(rot: RotationStage, hs: HarmonicsStage, ref: float, n_t: 
                             c0=cosine_similarity(a, sref.c0), ci95=ci, assessment=assessment)
 
 
-def _attribution_stage(kymo: Kymograph, beat: BeatPhase | None, tether,
-                       shape_omega: np.ndarray | None, fps: float, drag: Drag,
-                       p: AnalysisParams, log: _Log) -> RotationByHarmonic | None:
-    """Rotation by phase-locked band (needs positions, a tether and a beat phase)."""
-    if beat is None or tether is None or kymo.points_um is None:
+def _attribution_stage(kymo: Kymograph, beat: BeatPhase | None, rot: RotationStage,
+                       fps: float, drag: Drag, p: AnalysisParams, log: _Log
+                       ) -> RotationByHarmonic | None:
+    """Rotation by phase-locked band (needs positions, a tether and a beat phase), over the
+    whole beats of the measured rotation."""
+    if beat is None or rot.tether_um is None or kymo.points_um is None or rot.window is None:
         return None
     try:
         return rotation_by_harmonic(kymo.points_um, kymo.curvature_per_um, beat.phase_rad,
-                                    fps=fps, tether_um=tether, drag=drag,
-                                    level=p.confidence_level, raw_omega_hz=shape_omega)
+                                    fps=fps, tether_um=rot.tether_um, window=rot.window,
+                                    drag=drag, level=p.confidence_level)
     except AnalysisError as e:
         log.warnings.append(f"no rotation by harmonic: {e}")
         log.unavailable.append("rotation_by_harmonic")
         return None
 
 
-def _shape_balance(kymo: Kymograph, tether, fps: float, drag: Drag) -> np.ndarray | None:
-    """Ω(t) (Hz, frames 2 … T − 3) of the torque balance on the tracked shapes, or None."""
-    if tether is None or kymo.points_um is None:
+def _shape_balance(kymo: Kymograph, rot: RotationStage, fps: float, drag: Drag
+                   ) -> ShapeBalance | None:
+    """The torque balance on the tracked shapes (every frame the velocity stencil reaches)
+    and its mean over the measured rotation's whole beats, or None without a tether."""
+    if rot.tether_um is None or kymo.points_um is None:
         return None
     from flagella.theory.balance import torque_balance_midlines
 
-    return torque_balance_midlines(kymo.points_um, fps=fps, tether_um=tether,
-                                   drag=drag).omega_t_hz
+    res = torque_balance_midlines(kymo.points_um, fps=fps, tether_um=rot.tether_um,
+                                  drag=drag, all_frames=True)
+    om = np.full(kymo.points_um.shape[0], np.nan)
+    om[res.frames] = res.omega_t_hz
+    mean = float(window_means(rot.window, om)[0]) if rot.window is not None else None
+    return ShapeBalance(omega_t_hz=om, mean_hz=mean)
 
 
-def _steering_stage(kymo: Kymograph, rot: RotationStage, shape_omega: np.ndarray | None,
-                    window_time_s: np.ndarray, fps: float, beat_hz: float, p: AnalysisParams
-                    ) -> SteeringStage | None:
-    """Ω(t) of the torque balance on the tracked shapes, smoothed like the measured Ω(t)
-    (the same Gaussian, ends anchored on one-beat means of ``beat_hz``, Hz), and their
-    correlation: null when the recording is shorter than four smoothing times (Ω(t) is then
-    nearly constant, and the value, even the sign, would follow the end padding)."""
-    if rot.omega_hz is None or shape_omega is None:
+def _steering_stage(cs: CurvatureStage, hs: HarmonicsStage, ops: Operators,
+                    rot: RotationStage, shape: ShapeBalance | None,
+                    attr: RotationByHarmonic | None, fps: float, beat_hz: float,
+                    p: AnalysisParams) -> Steering | None:
+    """Steering over time (:mod:`flagella.analysis.steering`): needs a measured rotation."""
+    if rot.angle_rad is None or rot.phase_rad is None:
         return None
-    om = shape_omega
-    om = np.concatenate([np.full(2, om[0]), om, np.full(2, om[-1])])
-    angle = np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]))]) * 2 * np.pi / fps
-    smooth = smoothed_rotation_angle(angle, fps=fps, sigma_s=p.rotation_sigma_s,
-                                     end_frames=int(round(fps / beat_hz)))
-    bal = np.interp(window_time_s, np.arange(len(om)) / fps,
-                    np.gradient(smooth) * fps / (2 * np.pi))
-    r = _pearson(rot.omega_at_windows_hz, bal)
-    note = None
-    ci = None
-    duration_s = kymo.curvature_per_um.shape[0] / fps
-    if r is None:
-        note = "one of the two Ω(t) is constant over the recording: no correlation"
-    elif duration_s < 4 * p.rotation_sigma_s:
-        note = (f"not determined: the recording ({duration_s:.1f} s) is shorter than four "
-                f"times the {p.rotation_sigma_s:g}-s smoothing of the rotation, so Ω(t) is "
-                f"nearly constant and a correlation of its residual wiggles (r = {r:+.2f} "
-                "here, its sign set by the ends) means nothing")
-        r = None
-    else:
-        ci = _block_ci(rot.omega_at_windows_hz, bal, fps=fps, p=p, stat=_pearson)
-        if ci is None:
-            note = (f"the recording ({duration_s:.1f} s) holds fewer than 4 independent "
-                    f"stretches of the {p.rotation_sigma_s:g}-s smoothed rotation: no "
-                    "interval")
-    return SteeringStage(balance_at_windows_hz=bal, correlation=r, ci95=ci, note=note)
+    kymo = cs.kymograph
+    balances = {}
+    if shape is not None:
+        balances["balance_shapes"] = shape.omega_t_hz
+    if attr is not None:
+        balances["balance_slow"] = attr.omega_t_hz["0,1"]
+        balances["balance_second"] = attr.omega_t_hz["1,2"]
+    return steering_over_time(
+        curvature_per_um=kymo.curvature_per_um, s_um=kymo.s_um, phase_rad=rot.phase_rad,
+        fps=fps, beat_hz=beat_hz, reference_column=cs.cols[cs.s0_list.index(cs.reference_s0_um)],
+        k_per_um=hs.wavenumber_per_um, angle_rad=rot.angle_rad,
+        harmonic_curvature_per_um=ops.c_spec,
+        junction_rad=junction_series_rad(kymo.points_um, rot.tether_um),
+        balance_omega_hz=balances, seed=p.seed)
 
 
 def _predictions_stage(cs: CurvatureStage, hs: HarmonicsStage, beat: BeatPhase | None,
                        attr: RotationByHarmonic | None, tether,
-                       shape_omega: np.ndarray | None, fps: float, drag: Drag,
+                       shape: ShapeBalance | None, fps: float, drag: Drag,
                        p: AnalysisParams, log: _Log) -> Predictions | None:
     """Rotation predicted by resistive-force theory (:mod:`flagella.analysis.predictions`)."""
     kymo = cs.kymograph
@@ -666,8 +648,8 @@ def _predictions_stage(cs: CurvatureStage, hs: HarmonicsStage, beat: BeatPhase |
             length_um=_flagellum_length(kymo), beat_hz=beat_hz, c0_per_um=float(np.mean(c)),
             drag=drag, profile=prof, k1_per_um=k, spectrogram=sref, c0_windows_per_um=c0w,
             points_um=points, tether_um=tether, fps=fps, balance_harmonics_hz=bal_h,
-            phase_rad=beat.phase_rad if beat is not None else None,
-            midlines_omega_hz=shape_omega, s0_um=float(kymo.s_um[jr]))
+            balance_midlines_hz=shape.mean_hz if shape is not None else None,
+            s0_um=float(kymo.s_um[jr]))
     except ParameterError as e:
         log.warnings.append(f"no rotation predictions: {e}")
         return None
@@ -746,8 +728,7 @@ def analyze(
     power = None
     if recording.has_positions:
         say("rotation")
-        rot = _rotation_stage(recording, sref.time_s, tether_um, fps,
-                              beat.beat_frequency_hz if beat is not None else f0, p, log)
+        rot = _rotation_stage(recording, sref.time_s, tether_um, fps, beat, f0, p, log)
         if rot.omega_hz is not None:
             say("correlation")
             corr = _correlation_stage(rot, hs, cs.reference_s0_um, c.shape[0], fps, p, log)
@@ -760,15 +741,15 @@ def analyze(
         stim = compare_stimulus(sref, rot.omega_at_windows_hz, stimulus_time_s,
                                 phi0_rad=corr.correlation.phi0_rad if corr else 0.0)
     say("rotation by harmonic")
-    shape_omega = _shape_balance(cs.kymograph, rot.tether_um, fps, drag)
-    attr = _attribution_stage(cs.kymograph, beat, rot.tether_um, shape_omega, fps, drag, p,
-                              log)
-    steer = _steering_stage(cs.kymograph, rot, shape_omega, sref.time_s, fps,
+    shape = _shape_balance(cs.kymograph, rot, fps, drag)
+    attr = _attribution_stage(cs.kymograph, beat, rot, fps, drag, p, log)
+    say("steering over time")
+    steer = _steering_stage(cs, hs, ops, rot, shape, attr, fps,
                             beat.beat_frequency_hz if beat is not None else f0, p)
     pred = None
     if predictions:
         say("theory predictions")
-        pred = _predictions_stage(cs, hs, beat, attr, rot.tether_um, shape_omega, fps, drag,
+        pred = _predictions_stage(cs, hs, beat, attr, rot.tether_um, shape, fps, drag,
                                   p, log)
     summary = build_summary(recording, p, cs, modes, lc, beat, hs, rot, corr, power, stim,
                             attr, steer, pred, log, beat_in_range=in_range)
@@ -892,7 +873,7 @@ def build_summary(recording: Recording, p: AnalysisParams, cs: CurvatureStage,
                   modes: ShapeModes, lc: LimitCycle | None, beat: BeatPhase | None,
                   hs: HarmonicsStage, rot: RotationStage, corr: CorrelationStage | None,
                   power: DissipatedPower | None, stim: StimulusComparison | None,
-                  attr: RotationByHarmonic | None, steer: SteeringStage | None,
+                  attr: RotationByHarmonic | None, steer: Steering | None,
                   pred: Predictions | None, log: _Log, *, beat_in_range: bool | None = None
                   ) -> dict:
     """The ``summary.json`` dict from the stages' results (the only place it is built);
@@ -962,7 +943,7 @@ def build_summary(recording: Recording, p: AnalysisParams, cs: CurvatureStage,
         "wavenumber_per_um": k,
         **_rotation_entries(rot, corr, sref, ref),
         "rotation_by_harmonic": attr.to_dict() if attr is not None else None,
-        "steering": (steer.to_dict(rot.omega_at_windows_hz) if steer is not None else None),
+        "steering": steer.to_dict() if steer is not None else None,
         "modes": {
             "variance_fraction": modes.variance_fraction,
             "n_significant": modes.n_significant,

@@ -156,8 +156,7 @@ def compute_predictions(
     tether_um: np.ndarray | None = None,
     fps: float,
     balance_harmonics_hz: float | None = None,
-    phase_rad: np.ndarray | None = None,
-    midlines_omega_hz: np.ndarray | None = None,
+    balance_midlines_hz: float | None = None,
     s0_um: float | None = None,
 ) -> Predictions | None:
     """Every rotation estimate of the recording, and the recommended one.
@@ -190,22 +189,15 @@ def compute_predictions(
         Frame rate, Hz.
     balance_harmonics_hz : float, optional
         The balance on the phase-locked bands 0–2 (computed by the attribution stage).
-    phase_rad : ndarray, shape (T,), optional
-        Beat phase: ``balance_midlines`` is then averaged over exact whole beats.
-    midlines_omega_hz : ndarray, shape (T − 4,), optional
-        Ω(t) of the torque balance on ``points_um`` (frames 2 … T − 3) when already
-        computed; with ``phase_rad`` it is averaged over exact whole beats here.
+    balance_midlines_hz : float, optional
+        The torque balance on the tracked shapes, averaged over the measured rotation's
+        whole beats with its weights (computed once, by the analysis' shape-balance stage).
     s0_um : float, optional
         The column's arclength of C1, C2, φ, µm: ``balance_k2`` (the measured k2, φ moved
         to s = 0 as φ(s0) − (k2 − k1) s0, C1 and C2 at s0; for comparison, not recommended:
         C1 and C2 still come from one s0).
     """
-    from flagella.theory import (
-        exact_rotation_from_midlines,
-        predict_rotation,
-        torque_balance_midlines,
-    )
-    from flagella.theory.balance import whole_beat_mean
+    from flagella.theory import exact_rotation_from_midlines, predict_rotation
 
     if not wavelength_um:
         return None
@@ -241,24 +233,13 @@ def compute_predictions(
     if points_um is not None and tether_um is not None:
         pred["exact_midlines"] = exact_rotation_from_midlines(
             points_um, fps=fps, beat_hz=beat_hz, tether_um=tether_um, drag=drag)
-        if midlines_omega_hz is not None and phase_rad is not None:
-            pred["balance_midlines"] = whole_beat_mean(midlines_omega_hz,
-                                                       _increasing(phase_rad)[2:-2])
-        else:
-            pred["balance_midlines"] = torque_balance_midlines(
-                points_um, fps=fps, tether_um=tether_um, drag=drag, beat_hz=beat_hz,
-                phase_rad=None if phase_rad is None else _increasing(phase_rad)).rotation_hz
+        pred["balance_midlines"] = balance_midlines_hz
     pred = {k: (float(v) if v is not None and np.isfinite(v) else None) for k, v in pred.items()}
     from flagella.analysis.caveats import balance_spread_warning
 
     rec, note = recommended_prediction(pred, profile)
     return Predictions(rotation_hz=pred, recommended=rec, not_applicable=not_app,
                        warnings=[n for n in (note, balance_spread_warning(pred)) if n])
-
-
-def _increasing(phase_rad: np.ndarray) -> np.ndarray:
-    th = np.maximum.accumulate(np.asarray(phase_rad, dtype=float))
-    return th + 1e-9 * np.arange(len(th))
 
 
 def recommended_prediction(pred: dict, profile=None) -> tuple[dict, str | None]:

@@ -257,84 +257,76 @@ def rotation_uncertainty(
 
 #: How the recommended mean rotation is defined (written into summary.json).
 WHOLE_BEAT_DEFINITION = (
-    "net angle turned over whole beats divided by their duration: (mean angle over the "
-    "last whole beat - mean angle over the first) / (2 pi x the time between the two beats' "
-    "centres), beats of 1/fundamental from the first frame. This is the time average of "
-    "Omega(t) over those beats, the quantity a simulation or a torque balance averages; the "
-    "beat's wobble of the head-end angle cancels in the one-beat means. A straight-line fit "
-    "of the angle weights the middle of the recording and differs from it when the rotation "
-    "is not uniform")
+    "net angle turned over the recording's whole beats (turns of the beat phase) divided by "
+    "their duration: (mean angle over the last whole beat - mean angle over the first) / "
+    "(2 pi x the time between the two beats' centres). This is the time average of Omega(t) "
+    "over those beats, the quantity a simulation or a torque balance averages; the beat's "
+    "wobble of the head-end angle cancels in the one-beat means whatever the beat's "
+    "frequency modulation. The torque balance on the tracked shapes and the balances of "
+    "the beat-locked bands are averaged with the same weights over the same frames. A "
+    "straight-line fit of the angle weights the middle of the recording and differs from it "
+    "when the rotation is not uniform")
+
+#: Start offsets (fractions of a beat) over which the whole-beat mean is recomputed for
+#: the part of its interval a wobble that is not locked to the beat leaves.
+_OFFSETS = np.arange(8) / 8
 
 
-def _beat_mean_angle(angle_rad: np.ndarray, t0_frames: float, period_frames: float) -> float:
-    """Mean of the linearly interpolated α over [t0, t0 + period] (frames), exact."""
-    a = np.asarray(angle_rad, dtype=float)
-    n = len(a)
-    t = np.linspace(t0_frames, t0_frames + period_frames, 257)
-    t = np.clip(t, 0, n - 1)
-    v = np.interp(t, np.arange(n), a)
-    w = np.full(len(t), 1.0)
-    w[[0, -1]] = 0.5  # trapezoid rule on the uniform grid
-    return float(np.sum(w * v) / np.sum(w))
-
-
-def whole_beat_rotation(angle_rad: np.ndarray, *, fps: float, beat_hz: float,
-                        level: float = 0.95) -> dict | None:
+def whole_beat_rotation(angle_rad: np.ndarray, *, fps: float, beat_hz: float | None = None,
+                        phase_rad: np.ndarray | None = None, level: float = 0.95,
+                        first_frame: int = 0, last_frame: int | None = None) -> dict | None:
     """Mean rotation over the whole beats of a recording, Hz, with its interval.
 
-    See :data:`WHOLE_BEAT_DEFINITION`. With N whole beats of period P = 1/f0 from the first
-    frame, Ω = (ᾱ_N − ᾱ_1) / (2π (N − 1) P), ᾱ_i the mean angle over beat i.
+    See :data:`WHOLE_BEAT_DEFINITION` and :mod:`~flagella.analysis.beat_windows`: the beats
+    are turns of the beat phase ``phase_rad`` (θ = 2π f t for a steady ``beat_hz`` when no
+    phase is given) within the frames ``first_frame`` … ``last_frame``.
 
     The interval adds two parts in quadrature: the jitter j of the angle (from the angle
     one beat apart, where a periodic wobble cancels: var(α(t+P) − α(t)) = 2 var(j), taken
-    white, so the one-beat mean of P·fps frames has variance var(j)/(P·fps)) and what the
-    one-beat means leave of a wobble that is not periodic (the spread of Ω over start
-    offsets within the first beat).
-
-    Parameters
-    ----------
-    angle_rad : ndarray, shape (T,)
-        Unwrapped rotation angle, rad.
-    fps, beat_hz : float
-        Frame rate and fundamental beat frequency, Hz.
-    level : float
-        Interval level (normal quantile).
+    white, through the window's weights) and what the one-beat means leave of a wobble
+    that is not locked to the beat (the spread of Ω over beats started 1/8, 2/8, … of a
+    beat later).
 
     Returns
     -------
     dict or None
         ``mean_hz``, ``ci95``, ``window_s`` [start, end] of the beats used, ``n_beats``,
-        ``definition``; None when fewer than 2 whole beats fit.
+        ``definition``, and ``window`` (the BeatWindows, not written to JSON); None when
+        fewer than 2 whole beats fit.
     """
     from scipy.stats import norm
 
+    from flagella.analysis.beat_windows import (
+        linear_phase,
+        whole_recording,
+        window_noise_gain,
+        window_rates_hz,
+    )
+    from flagella.analysis.steering import angle_jitter_rad
+
     a = np.asarray(angle_rad, dtype=float)
-    per = fps / float(beat_hz)
-    n_beats = int(np.floor((len(a) - 1) / per + 1e-9))
-    if not (np.isfinite(per) and per >= 2) or n_beats < 2:
+    if phase_rad is None:
+        if beat_hz is None or not (np.isfinite(beat_hz) and fps / beat_hz >= 2):
+            return None
+        phase_rad = linear_phase(len(a), fps=fps, beat_hz=beat_hz)
+    th = np.asarray(phase_rad, dtype=float)
+    kw = dict(fps=fps, first_frame=first_frame, last_frame=last_frame)
+    win = whole_recording(th, **kw)
+    if win is None:
         return None
-    span = (n_beats - 1) * per / fps
-
-    def omega(t0: float, n: int) -> float:
-        d = _beat_mean_angle(a, t0 + (n - 1) * per, per) - _beat_mean_angle(a, t0, per)
-        return d / (2 * np.pi * (n - 1) * per / fps)
-
-    om = omega(0.0, n_beats)
-    # the wobble left: Ω over the same number of beats minus one, started later in beat 1
-    n_alt = n_beats - 1
-    offs = np.linspace(0, per, 8, endpoint=False)
-    alt = [omega(o, n_alt) for o in offs] if n_alt >= 2 else [om]
-    # jitter alone: one beat apart the (periodic) wobble cancels, α(t+P) − α(t) − ΩP =
-    # j(t+P) − j(t), of variance 2 var(j)
-    t = np.arange(int(np.floor(len(a) - 1 - per)))
-    d = np.interp(t + per, np.arange(len(a)), a) - a[t]
-    var = float(np.var(d)) / 2 if len(d) > 1 else 0.0
-    se_jitter = np.sqrt(2 * var / per) / (2 * np.pi * span)
-    se = float(np.hypot(se_jitter, np.std(alt)))
+    om = float(window_rates_hz(win, a)[0])
+    n_beats = len(win.edges_frames) - 1
+    alt = []
+    for off in _OFFSETS[1:]:
+        w = whole_recording(th, offset_beats=float(off), **kw)
+        if w is not None:
+            alt.append(float(window_rates_hz(w, a)[0]))
+    se_jitter = float(window_noise_gain(win)[0]) * angle_jitter_rad(a, th)
+    se = float(np.hypot(se_jitter, np.std(alt + [om])))
     hw = float(norm.ppf(0.5 + level / 2) * se)
-    return {"mean_hz": float(om), "ci95": [float(om - hw), float(om + hw)],
-            "window_s": [0.0, float(n_beats * per / fps)], "n_beats": n_beats,
-            "definition": WHOLE_BEAT_DEFINITION}
+    return {"mean_hz": om, "ci95": [om - hw, om + hw],
+            "window_s": [float(x) for x in win.span_s[0]], "n_beats": n_beats,
+            "definition": WHOLE_BEAT_DEFINITION, "window": win}
 
 
 def line_fit_rotation(angle_rad: np.ndarray, *, fps: float) -> float:
@@ -351,11 +343,13 @@ def rotation_summary(omega_hz: np.ndarray, *, se_per_time_hz: float, smoothed_me
     :data:`WHOLE_BEAT_DEFINITION`) with its interval, beside the other estimates.
 
     ``mean`` and ``ci95`` are the whole-beat Ω (the mean of the smoothed Ω(t) over every
-    frame when fewer than two whole beats fit); ``std`` is the s.d. of the smoothed Ω(t).
+    frame when fewer than two whole beats fit); ``smoothed_sd_hz`` is the s.d. of the
+    1-s-smoothed Ω(t) of the paper's Methods (Fig. 1b), not of the time-resolved Ω(t) of
+    steering (``steering.rotation_sd_hz``, over windows of whole beats).
     """
     om = np.asarray(omega_hz, dtype=float)
     m_all = float(np.mean(om))
-    out = {"mean": m_all, "std": float(np.std(om)),
+    out = {"mean": m_all, "smoothed_sd_hz": float(np.std(om)),
            "ci95": [m_all - smoothed_mean_hw_hz, m_all + smoothed_mean_hw_hz],
            "se_per_time_hz": se_per_time_hz,
            "estimate": "mean of the smoothed Omega(t) over every frame",

@@ -86,8 +86,9 @@ def evaluate_model(params, spec: EvalSpec, *, with_shapes: bool = False) -> dict
         to the tether → first point axis); with ``with_shapes`` also
         ``midlines_um``. On failure ``{"error": message}``.
     """
+    from flagella.analysis.attribution import junction_series_rad
     from flagella.analysis.kymograph import kymograph_from_midlines
-    from flagella.fitting.targets import junction_series_rad, waveform_targets
+    from flagella.fitting.targets import waveform_targets
     from flagella.theory import torque_balance_midlines
 
     try:

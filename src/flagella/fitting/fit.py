@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flagella.analysis.attribution import junction_series_rad
 from flagella.analysis.pipeline import AnalysisResult
 from flagella.errors import AnalysisError, ParameterError
 from flagella.fitting import selection
@@ -62,7 +63,6 @@ from flagella.fitting.targets import (
     WaveformTargets,
     align_modes,
     bootstrap_deviations,
-    junction_series_rad,
     mode_distance_n,
     waveform_targets,
 )

@@ -41,7 +41,7 @@ from flagella.analysis.spectral import (
 from flagella.errors import AnalysisError
 
 __all__ = ["WaveformTargets", "waveform_targets", "window_amplitudes", "profile_of",
-           "align_modes", "mode_distance_n", "bootstrap_deviations", "junction_series_rad"]
+           "align_modes", "mode_distance_n", "bootstrap_deviations"]
 
 
 
@@ -295,32 +295,6 @@ def mode_distance_n(ref: np.ndarray, aligned: np.ndarray, n: int = 2) -> float:
     """Relative r.m.s. distance of the first ``n`` aligned modes (0 = identical)."""
     a = ref[:, :n]
     return float(np.linalg.norm(aligned[:, :n] - a) / np.linalg.norm(a))
-
-
-def junction_series_rad(points_um: np.ndarray | None,
-                        tether_um: np.ndarray | None) -> np.ndarray | None:
-    """Angle of the first tracked segment to the head axis (tether → first point), rad, per
-    frame; None without positions or when the first point lies within
-    :data:`~flagella.analysis.attribution.MIN_ARM_UM` of the tether (no head axis).
-
-    Its mean is the slow part's junction angle that the model's ``junction_angle_rad`` and
-    static moment shape; the rotation about the tether depends on it, the kymograph does not.
-
-    Parameters
-    ----------
-    points_um : ndarray, shape (T, N, 2), µm
-        Resampled midline points (no NaN), head first.
-    tether_um : ndarray, shape (2,), µm
-    """
-    from flagella.analysis.attribution import MIN_ARM_UM, tangent_angles
-
-    if points_um is None or tether_um is None:
-        return None
-    pts = np.asarray(points_um, dtype=float)
-    if pts.ndim != 3 or pts.shape[1] < 2 or not np.all(np.isfinite(pts)):
-        return None
-    psi, _, arm = tangent_angles(pts, np.asarray(tether_um, dtype=float))
-    return psi[:, 0] if arm >= MIN_ARM_UM else None
 
 
 def bootstrap_deviations(

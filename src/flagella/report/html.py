@@ -168,8 +168,8 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
                      f"{_fmt(rot.get('mean'))} Hz{_ci(rot.get('ci95'))} over "
                      f"{rot.get('n_beats', '—')} beats" if rot.get("n_beats") else
                      f"{_fmt(rot.get('mean'))} Hz{_ci(rot.get('ci95'))}"))
-        rows.append(("rotation: straight-line fit of the angle / s.d. of Ω(t)",
-                     f"{_fmt(rot.get('line_fit_hz'))} Hz / {_fmt(rot.get('std'))} Hz"))
+        rows.append(("rotation: straight-line fit of the angle / s.d. of the 1-s-smoothed Ω(t)",
+                     f"{_fmt(rot.get('line_fit_hz'))} Hz / {_fmt(rot.get('smoothed_sd_hz'))} Hz"))
     else:
         rows.append(("rotation Ω", "not measured"))
     if cor:

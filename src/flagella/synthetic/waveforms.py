@@ -399,7 +399,7 @@ def _band_angles(s: np.ndarray, theta: np.ndarray, t: np.ndarray, *, c0, c1, c2,
     a2 = _eval(c2, t)[:, None]
     p2 = _eval(psi2, t)[:, None]
     return {
-        "0": junction + c0 * ss + 0.0 * th,
+        "0": _eval(junction, t)[:, None] + _eval(c0, t)[:, None] * ss + 0.0 * th,
         "1": c1 * (np.sin(k1 * ss - th) + np.sin(th)) / k1,
         "2": a2 * (np.sin(k2 * ss - 2 * th + p2) - np.sin(p2 - 2 * th)) / k2,
     }
@@ -421,13 +421,13 @@ def phase_locked_cell(
     fps: float = 500.0,
     f_start_hz: float = 19.0,
     f_end_hz: float = 17.0,
-    c0_per_um: float = 0.0,
+    c0_per_um: TimeFunction = 0.0,
     c1_per_um: float = 0.08,
     c2_per_um: TimeFunction = 0.025,
     psi2_rad: TimeFunction = 1.0,
     wavelength1_um: float = 44.0,
     wavelength2_um: float = 22.0,
-    junction_rad: float = 0.15,
+    junction_rad: TimeFunction = 0.15,
     head_offset_um: float = 8.0,
     length_um: float = 36.0,
     point_spacing_um: float = 0.9,
@@ -450,14 +450,17 @@ def phase_locked_cell(
         Length (s) and frame rate (Hz).
     f_start_hz, f_end_hz : float
         Beat rate at the start and the end, Hz.
-    c0_per_um, c1_per_um : float
-        Mean curvature and first-harmonic amplitude, 1/µm.
+    c0_per_um : float or callable of t (s)
+        Mean curvature, 1/µm, may drift.
+    c1_per_um : float
+        First-harmonic amplitude, 1/µm.
     c2_per_um, psi2_rad : float or callable of t (s)
         Second-harmonic amplitude (1/µm) and phase at s = 0 (rad), may drift.
     wavelength1_um, wavelength2_um : float
         Each harmonic's wavelength, µm.
-    junction_rad : float
-        Angle between the body axis and the first tangent, rad (part of the slow band).
+    junction_rad : float or callable of t (s)
+        Angle between the body axis and the first tangent, rad (part of the slow band),
+        may drift.
     head_offset_um : float
         Tether → first point, µm.
     length_um : float
@@ -468,6 +471,7 @@ def phase_locked_cell(
         Gaussian noise on each output coordinate, µm.
     seed : int or None
     """
+    from flagella.theory.balance import EDGE_FRAMES as E
     from flagella.theory.balance import torque_balance_midlines
 
     n_t = int(round(duration_s * fps))
@@ -481,13 +485,13 @@ def phase_locked_cell(
     comp = _band_angles(s_fine, theta, t, c0=c0_per_um, c1=c1_per_um, c2=c2_per_um,
                         psi2=psi2_rad, k1=2 * np.pi / wavelength1_um,
                         k2=2 * np.pi / wavelength2_um, junction=junction_rad)
-    # the truth: ∫Ω dt over whole beats (θ − θ(2) a multiple of 2π), trapezoid cut at the
-    # fractional frames of the crossings
-    th_in = theta[2:-2]
+    # the truth: ∫Ω dt over whole beats (θ − θ(E) a multiple of 2π), trapezoid cut at the
+    # fractional frames of the crossings; Ω(t) on frames E … T − 1 − E
+    th_in = theta[E:-E]
     n_beats = int(np.floor((th_in[-1] - th_in[0]) / (2 * np.pi)))
     idx = np.arange(len(th_in), dtype=float)
     t_end = float(np.interp(th_in[0] + 2 * np.pi * n_beats, th_in, idx))
-    frames = slice(2, 2 + int(np.floor(t_end)) + 1)
+    frames = slice(E, E + int(np.floor(t_end)) + 1)
     rot, om_t = {}, {}
     for key in ("0", "1", "2", "0,1", "0,2", "1,2", "0,1,2"):
         psi = sum(comp[b] for b in key.split(","))
@@ -495,12 +499,12 @@ def phase_locked_cell(
                                      fps=fps).omega_t_hz
         cum = np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]))])
         rot[key] = float(np.interp(t_end, idx, cum) / t_end)
-        om_t[key] = np.concatenate([np.full(2, om[0]), om, np.full(2, om[-1])])
+        om_t[key] = np.concatenate([np.full(E, om[0]), om, np.full(E, om[-1])])
     rot["0,1,2,3"] = rot["all"] = rot["0,1,2"]
     om_t["0,1,2,3"] = om_t["all"] = om_t["0,1,2"]
     body_pts = _body_shapes(comp["0"] + comp["1"] + comp["2"], s_fine, head_offset_um, every)
     om = torque_balance_midlines(body_pts, fps=fps).omega_t_hz
-    omega = np.concatenate([np.full(2, om[0]), om, np.full(2, om[-1])])
+    omega = np.concatenate([np.full(E, om[0]), om, np.full(E, om[-1])])
     beta = 2 * np.pi * np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) / fps)])
     cb, sb = np.cos(beta)[:, None], np.sin(beta)[:, None]
     lab = np.stack([cb * body_pts[..., 0] - sb * body_pts[..., 1],

@@ -28,9 +28,70 @@ from flagella.theory._spectral import cheb_grid, periodic_derivative, periodic_g
 from flagella.theory.drag import DEFAULT_DRAG, Drag
 from flagella.theory.rft import small_curvature_tangent_angle
 
-__all__ = ["BalanceResult", "torque_balance_small_curvature", "torque_balance_midlines",
+__all__ = ["BalanceResult", "EDGE_FRAMES", "central_difference_weights", "stencil_table",
+           "time_derivative",
+           "torque_balance_small_curvature", "torque_balance_midlines",
            "torque_balance_body_frame", "torque_balance_harmonic_series",
            "body_frame_kinematics", "whole_beat_mean"]
+
+#: Half-width (frames) of the centred difference of the velocities in time; its order is
+#: twice this. The mean rotation of the balance is a residual ~100 times smaller than the
+#: wobble of Ω(t) at the beat frequency, so the velocity error of the beat's higher
+#: harmonics shows in it: on the simulator's default cell (a 30-Hz beat sampled at
+#: 500 frames/s, 16.7 frames per beat) the balance on its midlines was +8.5 % off the
+#: filament's own rotation with the 4th-order stencil, +4.2 % with the 6th, +1.8 % with the
+#: 8th and −0.2 % with the 12th (which the same run at 2,000 frames/s reproduces at every
+#: order): ``tests/theory/test_theory_balance.py``.
+EDGE_FRAMES = 6
+
+
+def central_difference_weights(half_width: int) -> np.ndarray:
+    """Weights c_k (k = 1 … p) of the centred first derivative of order 2p,
+    f'(t) ≈ Σ_k c_k (f(t + k) − f(t − k)) per frame (exact for polynomials of degree 2p)."""
+    k = np.arange(1, half_width + 1, dtype=float)
+    m = 2.0 * k[None, :] ** (2 * np.arange(1, half_width + 1)[:, None] - 1)
+    rhs = np.zeros(half_width)
+    rhs[0] = 1.0
+    return np.linalg.solve(m, rhs)
+
+
+def stencil_table(n_frames: int, half_width: int = EDGE_FRAMES) -> np.ndarray:
+    """Per frame, the weights of the centred first derivative used there: half-width
+    min(f, n − 1 − f, ``half_width``) (the order falls near the ends), zero-padded to
+    ``half_width`` columns; rows 0 and n − 1 are zero (no centred difference). Shape
+    (n_frames, half_width)."""
+    p = int(half_width)
+    table = np.zeros((n_frames, p))
+    for f in range(n_frames):
+        h = min(f, n_frames - 1 - f, p)
+        if h > 0:
+            table[f, :h] = central_difference_weights(h)
+    return table
+
+
+def time_derivative(x: np.ndarray, *, fps: float, half_width: int = EDGE_FRAMES,
+                    fill: float = 0.0) -> np.ndarray:
+    """Centred derivative along axis 0 (per second), of order 2·``half_width`` wherever the
+    stencil fits and of the highest order that fits in the frames nearer the ends
+    (:func:`stencil_table`); the first and last frame are ``fill``."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[0]
+    p = int(half_width)
+    v = np.full_like(x, fill)
+    if n < 3:
+        return v
+    table = stencil_table(n, p)
+    acc = np.zeros_like(x[1:n - 1])
+    frames = np.arange(1, n - 1)
+    for k in range(1, p + 1):
+        c = table[1:n - 1, k - 1]
+        ok = c != 0
+        if not ok.any():
+            continue
+        f = frames[ok]
+        acc[ok] += c[ok].reshape((-1,) + (1,) * (x.ndim - 1)) * (x[f + k] - x[f - k])
+    v[1:n - 1] = acc * fps
+    return v
 
 
 @dataclass(frozen=True)
@@ -44,11 +105,13 @@ class BalanceResult:
     rotation_rod_hz : float
         The eq. S7 estimate from the same kinematics, ⟨T⟩ / (ξ⊥ L³/3) / 2π, Hz.
     omega_t_hz : ndarray, shape (T,)
-        Instantaneous Ω(t) / 2π, Hz (the wobble at the beat frequency).
+        Instantaneous Ω(t) / 2π, Hz (the wobble at the beat frequency), on ``frames``.
     torque_nN_um : ndarray, shape (T,)
         T[v_body](t), nN·µm.
     rot_drag_nN_um_s : ndarray, shape (T,)
         D(t), nN·µm·s.
+    frames : ndarray of int or None
+        The frames of the midlines that ``omega_t_hz`` is on.
     """
 
     rotation_hz: float
@@ -56,6 +119,7 @@ class BalanceResult:
     omega_t_hz: np.ndarray
     torque_nN_um: np.ndarray
     rot_drag_nN_um_s: np.ndarray
+    frames: np.ndarray | None = None
 
 
 def _torque(r: np.ndarray, tan: np.ndarray, vel: np.ndarray, w: np.ndarray,
@@ -243,6 +307,7 @@ def torque_balance_midlines(
     quadrature: str = "trapezoid",
     beat_hz: float | None = None,
     phase_rad: np.ndarray | None = None,
+    all_frames: bool = False,
 ) -> BalanceResult:
     """Instantaneous torque balance on sampled midlines (lab frame, tether given).
 
@@ -251,9 +316,10 @@ def torque_balance_midlines(
     simulated filament starts at it) the first segment's direction is used. Positions
     are rotated into that frame, velocities are central differences in time, tangents
     central differences along the points, weights the trapezoid rule on the segment
-    lengths. Velocities are fourth-order centred differences in time. The mean of Ω(t),
-    whose wobble at the beat frequency is ~100 times its mean, is taken over all frames but
-    two at each end, or over the most whole beats when ``beat_hz`` is given.
+    lengths. Velocities are centred differences in time of order 2·EDGE_FRAMES (see
+    there). The mean of Ω(t), whose wobble at the beat frequency is ~100 times its mean, is
+    taken over all frames but EDGE_FRAMES at each end, or over the most whole beats when
+    ``beat_hz`` is given.
 
     Parameters
     ----------
@@ -267,7 +333,13 @@ def torque_balance_midlines(
         then ∫Ω dt over the whole beats of θ, the trapezoid rule cut at the fractional frames
         where they begin and end (exact whole beats of a frequency-modulated beat, where a
         constant ``beat_hz`` leaves part of the ~100× larger wobble in the mean).
-        ``rotation_hz`` only; ``omega_t_hz`` stays on frames 2 … T − 3.
+        ``rotation_hz`` only; ``omega_t_hz`` stays on the frames of the full stencil
+        (``frames``: EDGE_FRAMES … T − 1 − EDGE_FRAMES).
+    all_frames : bool
+        Ω(t) on frames 1 … T − 2 (``frames``), the stencil's order falling in the
+        EDGE_FRAMES frames nearest each end (:func:`stencil_table`), so that a mean over
+        whole beats that start near the first frame can use it; ``rotation_hz`` is then
+        the mean over those frames (or their whole beats of ``beat_hz``).
     quadrature : {"trapezoid", "lumped"}
         Weights along the flagellum: the trapezoid rule on the segment lengths (a
         continuous flagellum), or the mean segment length at every point (beads that each
@@ -276,16 +348,20 @@ def torque_balance_midlines(
     rb, v, tan, w, length, sl = body_frame_kinematics(
         midlines_um, fps=fps, tether_um=tether_um, min_arm_um=min_arm_um,
         quadrature=quadrature, beat_hz=beat_hz)
-    if phase_rad is None:
-        return torque_balance_body_frame(rb[sl], v[sl], tan[sl], w[sl], length_um=length,
-                                         drag=drag)
     from dataclasses import replace
 
-    sl = slice(2, rb.shape[0] - 2)
+    if all_frames:
+        sl = slice(1, rb.shape[0] - 1) if beat_hz is None else slice(1, sl.stop)
+    if phase_rad is None:
+        res = torque_balance_body_frame(rb[sl], v[sl], tan[sl], w[sl], length_um=length,
+                                        drag=drag)
+        return replace(res, frames=np.arange(rb.shape[0])[sl])
+    sl = slice(EDGE_FRAMES, rb.shape[0] - EDGE_FRAMES)
     res = torque_balance_body_frame(rb[sl], v[sl], tan[sl], w[sl], length_um=length,
                                     drag=drag)
     return replace(res, rotation_hz=whole_beat_mean(res.omega_t_hz,
-                                                    np.asarray(phase_rad, float)[sl]))
+                                                    np.asarray(phase_rad, float)[sl]),
+                   frames=np.arange(rb.shape[0])[sl])
 
 
 def body_frame_kinematics(midlines_um, *, fps, tether_um=(0.0, 0.0), min_arm_um=1.0,
@@ -296,7 +372,8 @@ def body_frame_kinematics(midlines_um, *, fps, tether_um=(0.0, 0.0), min_arm_um=
     -------
     rb, v, tan : ndarray, shape (T, N, 2)
         Positions about the tether in the frame of the body axis (µm), their velocities
-        (µm/s, zero in the two frames at each end) and unit tangents.
+        (µm/s, zero in the first and last frame, of a lower order in the EDGE_FRAMES frames
+        nearest each end) and unit tangents.
     w : ndarray, shape (T, N), µm
         Quadrature weights.
     length : float, µm
@@ -318,15 +395,11 @@ def body_frame_kinematics(midlines_um, *, fps, tether_um=(0.0, 0.0), min_arm_um=
     ang = np.unwrap(np.arctan2(arm[:, 1], arm[:, 0]))
     c, s = np.cos(-ang)[:, None], np.sin(-ang)[:, None]
     rb = np.stack([c * r[..., 0] - s * r[..., 1], s * r[..., 0] + c * r[..., 1]], axis=-1)
-    # fourth-order centred difference in time: the second-order one underestimates the
-    # velocity of harmonic n by sin(x)/x, x = 2πn f0/fps (4 % for the second harmonic at
-    # 500 frames/s), and the mean rotation, a small residual of an O(10 Hz) wobble, was
-    # over-estimated by 17 % on a cell whose rotation is its balance
-    # (tests/theory/test_theory_balance.py)
-    if m.shape[0] < 9:
-        raise InputError(f"midlines for the torque balance need >= 9 frames, got {m.shape[0]}")
-    v = np.zeros_like(rb)
-    v[2:-2] = (8.0 * (rb[3:-1] - rb[1:-3]) - (rb[4:] - rb[:-4])) * (fps / 12.0)
+    # velocities: the centred difference of order 2·EDGE_FRAMES (why: EDGE_FRAMES)
+    if m.shape[0] < 2 * EDGE_FRAMES + 5:
+        raise InputError(f"midlines for the torque balance need >= {2 * EDGE_FRAMES + 5} "
+                         f"frames, got {m.shape[0]}")
+    v = time_derivative(rb, fps=fps)
     tan = np.gradient(rb, axis=1)
     tan /= np.linalg.norm(tan, axis=2, keepdims=True)
     seg = np.linalg.norm(np.diff(rb, axis=1), axis=2)
@@ -337,13 +410,14 @@ def body_frame_kinematics(midlines_um, *, fps, tether_um=(0.0, 0.0), min_arm_um=
         w[:, :-1] += seg / 2
         w[:, 1:] += seg / 2
     length = float(np.median(seg.sum(axis=1)))
-    sl = slice(2, m.shape[0] - 2)
+    e = EDGE_FRAMES
+    sl = slice(e, m.shape[0] - e)
     if beat_hz is not None:
         if not (np.isfinite(beat_hz) and beat_hz > 0):
             raise ParameterError(f"beat_hz must be a positive number, got {beat_hz}")
-        n_beats = int(np.floor((m.shape[0] - 4) * beat_hz / fps))
+        n_beats = int(np.floor((m.shape[0] - 2 * e) * beat_hz / fps))
         if n_beats >= 1:
-            sl = slice(2, 2 + int(round(n_beats * fps / beat_hz)))
+            sl = slice(e, e + int(round(n_beats * fps / beat_hz)))
     return rb, v, tan, w, length, sl
 
 

@@ -29,12 +29,12 @@ Method (documented in ``docs/theory.md``):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
 from flagella.errors import InputError, ParameterError
 from flagella.theory._spectral import periodic_derivative
+from flagella.theory.balance import EDGE_FRAMES, time_derivative
 from flagella.theory.drag import DEFAULT_DRAG, Drag
 from flagella.theory.rft import RFTResult, _aggregate, _drag, _finite, _positive
 
@@ -89,16 +89,6 @@ def _fill_interior_gaps(m: np.ndarray) -> np.ndarray:
         for c in range(2):
             out[t, fill, c] = np.interp(idx[fill], idx[good], m[t, good, c])
     return out
-
-
-def _time_derivative(r: np.ndarray, fps: float, order: int) -> np.ndarray:
-    """Central differences along axis 0 (2nd or 4th order; edge frames left as NaN)."""
-    v = np.full_like(r, np.nan)
-    if order == 2:
-        v[1:-1] = (r[2:] - r[:-2]) * (0.5 * fps)
-    else:
-        v[2:-2] = (r[:-4] - 8.0 * r[1:-3] + 8.0 * r[3:-1] - r[4:]) * (fps / 12.0)
-    return v
 
 
 def _estimate_beat_hz(r: np.ndarray, fps: float) -> float | None:
@@ -241,7 +231,7 @@ def rft_midlines(
     drag: Drag = DEFAULT_DRAG,
     periodic: bool = False,
     subtract_rotation: bool = True,
-    time_order: Literal[2, 4] = 4,
+    time_order: int = 2 * EDGE_FRAMES,
 ) -> MidlineRFTResult:
     """RFT torque about the tether and rotation velocity of a sampled midline sequence.
 
@@ -263,9 +253,10 @@ def rft_midlines(
         derivatives by FFT, spectrally accurate; no rigid rotation is looked for.
     subtract_rotation : bool
         Remove the cell's rigid rotation from the velocities (see module notes).
-    time_order : {2, 4}
-        Order of the central differences in time when not ``periodic`` (the first and
-        last ``time_order // 2`` frames are not averaged).
+    time_order : int
+        Order of the central differences in time when not ``periodic`` (even; the first
+        and last ``time_order // 2`` frames are not averaged). Default that of the torque
+        balance (:data:`~flagella.theory.balance.EDGE_FRAMES`).
 
     Returns
     -------
@@ -310,12 +301,13 @@ def rft_midlines(
         tw = np.full(n_t, 1.0 / n_t)  # trapezoid rule over one period
         beat_hz = 1.0 / period
     else:
-        if time_order not in (2, 4):
-            raise ParameterError(f"time_order must be 2 or 4, got {time_order!r}")
+        if not (isinstance(time_order, int | np.integer) and time_order >= 2
+                and time_order % 2 == 0):
+            raise ParameterError(f"time_order must be an even integer >= 2, got {time_order!r}")
         edge = time_order // 2
         if n_t < 2 * edge + 3:
             raise InputError(f"midlines_um has {n_t} frames; need at least {2 * edge + 3}")
-        v = _time_derivative(r, fps, time_order)
+        v = time_derivative(r, fps=fps, half_width=edge, fill=np.nan)
         interior = np.arange(edge, n_t - edge)
         if beat_hz is None:
             beat_hz = _estimate_beat_hz(r[interior], fps)

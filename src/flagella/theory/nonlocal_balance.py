@@ -25,6 +25,7 @@ import numpy as np
 
 from flagella.errors import ParameterError
 from flagella.theory.balance import (
+    EDGE_FRAMES,
     BalanceResult,
     body_frame_kinematics,
     torque_balance_body_frame,
@@ -129,9 +130,10 @@ def torque_balance_midlines_nonlocal(
     rb, v, tan, w, length, sl = body_frame_kinematics(
         midlines_um, fps=fps, tether_um=tether_um, min_arm_um=min_arm_um, beat_hz=beat_hz)
     if phase_rad is not None:
-        sl = slice(2, rb.shape[0] - 2)
+        sl = slice(EDGE_FRAMES, rb.shape[0] - EDGE_FRAMES)
     res = torque_balance_nonlocal(rb[sl], v[sl], mode=mode, hydro=hydro, head=head,
                                   drag=drag, tan=tan[sl], weights_um=w[sl], length_um=length)
+    res = replace(res, frames=np.arange(rb.shape[0])[sl])
     if phase_rad is None:
         return res
     th = np.maximum.accumulate(np.asarray(phase_rad, dtype=float)[sl])
