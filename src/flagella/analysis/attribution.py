@@ -126,15 +126,20 @@ def band_decomposition(field_ts: np.ndarray, phase_rad: np.ndarray, *, n_max: in
 
 
 def _phase_grid(f: np.ndarray, th: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-    """f (T, M) linearly interpolated onto _GRID points per whole beat of θ."""
+    """f (T, M) on _GRID points per whole beat of θ: a cubic spline in time through the
+    frames, at the fractional frames where θ takes the grid's values. (Linear
+    interpolation put a comb of bands above what the frame rate resolves, so that the
+    bands it resolves did not add up to the tracked shapes: 10 % short in the rotation of
+    a 30-Hz beat at 500 frames/s.)"""
+    from scipy.interpolate import CubicSpline
+
     m0, m1 = int(np.ceil(th[0] / (2 * np.pi))), int(np.floor(th[-1] / (2 * np.pi)))
     n_beats = m1 - m0
     if n_beats < 3:
         raise AnalysisError(f"only {n_beats} whole beats: the band decomposition needs >= 3")
     grid = 2 * np.pi * (m0 + np.arange(n_beats * _GRID + 1) / _GRID)
-    i = np.clip(np.searchsorted(th, grid) - 1, 0, len(th) - 2)
-    u = ((grid - th[i]) / (th[i + 1] - th[i]))[:, None]
-    return f[i] * (1 - u) + f[i + 1] * u, grid, n_beats
+    frames = np.interp(grid, th, np.arange(len(th), dtype=float))
+    return CubicSpline(np.arange(len(th)), f, axis=0)(frames), grid, n_beats
 
 
 def per_beat_bands(field_ts: np.ndarray, phase_rad: np.ndarray, *, n_max: int = 2

@@ -9,7 +9,7 @@ import numpy as np
 
 from flagella.errors import ParameterError
 
-__all__ = ["resample_midlines", "tracked_lengths"]
+__all__ = ["resample_at_arclengths", "resample_midlines", "tracked_lengths"]
 
 
 @numba.njit(cache=True)
@@ -64,8 +64,30 @@ def _natural_spline_m(u, v, m, work):  # pragma: no cover - compiled
         M[i] = d[i] - c[i] * M[i + 1]
 
 
+#: Sub-points per interval for the arclength of the spline: its length is the length of
+#: the polygon through them, whose deficit (h²C²/24 per unit length for points h apart) is
+#: _SUB² times smaller than that of the chords through the tracked points.
+_SUB = 8
+
+
 @numba.njit(cache=True)
-def _resample_kernel(mid, ds, out, cubic):  # pragma: no cover - compiled
+def _spline_point(j, w, h, xs, ys, wx, wy):  # pragma: no cover - compiled
+    """Point of the natural spline on interval j at fraction w (chord parameter)."""
+    x = xs[j] + w * (xs[j + 1] - xs[j])
+    y = ys[j] + w * (ys[j + 1] - ys[j])
+    # cubic correction of the natural spline: -(h^2/6) w (1-w) [(2-w) M_j + (1+w) M_j+1]
+    f = -h * h / 6.0 * w * (1.0 - w)
+    x += f * ((2.0 - w) * wx[2, j] + (1.0 + w) * wx[2, j + 1])
+    y += f * ((2.0 - w) * wy[2, j] + (1.0 + w) * wy[2, j + 1])
+    return x, y
+
+
+@numba.njit(cache=True)
+def _resample_kernel(mid, s_out, out, cubic, lengths_out):  # pragma: no cover - compiled
+    """Points at arclengths ``s_out`` of each frame; ``lengths_out`` the frame's length.
+
+    Cubic: a natural spline in the chord parameter, the arclength that of the spline
+    (the polygon through _SUB sub-points per interval); linear: the chords themselves."""
     n_t, n_p = mid.shape[0], mid.shape[1]
     n_out = out.shape[1]
     xs = np.empty(n_p)
@@ -73,6 +95,7 @@ def _resample_kernel(mid, ds, out, cubic):  # pragma: no cover - compiled
     cum = np.empty(n_p)
     wx = np.zeros((3, n_p))
     wy = np.zeros((3, n_p))
+    arc = np.empty(max(n_p - 1, 1) * _SUB + 1)
     for t in range(n_t):
         m = 0
         for i in range(n_p):
@@ -84,37 +107,59 @@ def _resample_kernel(mid, ds, out, cubic):  # pragma: no cover - compiled
                 xs[m] = x
                 ys[m] = y
                 m += 1
+        lengths_out[t] = np.nan
         if m == 0:
             continue
         if m == 1:
             out[t, 0, 0] = xs[0]
             out[t, 0, 1] = ys[0]
+            lengths_out[t] = 0.0
             continue
         cum[0] = 0.0
         for i in range(1, m):
             cum[i] = cum[i - 1] + np.hypot(xs[i] - xs[i - 1], ys[i] - ys[i - 1])
-        use_cubic = cubic and m >= 3
-        if use_cubic:
-            _natural_spline_m(cum, xs, m, wx)
-            _natural_spline_m(cum, ys, m, wy)
-        j = 0
-        for q in range(n_out):
-            s = q * ds
-            if s > cum[m - 1] + 1e-9:
-                break
-            while j < m - 2 and cum[j + 1] < s:
-                j += 1
+        if not (cubic and m >= 3):
+            lengths_out[t] = cum[m - 1]
+            j = 0
+            for q in range(n_out):
+                s = s_out[q]
+                if s > cum[m - 1] + 1e-9:
+                    break
+                while j < m - 2 and cum[j + 1] < s:
+                    j += 1
+                h = cum[j + 1] - cum[j]
+                w = min((s - cum[j]) / h, 1.0) if h > 0 else 0.0
+                out[t, q, 0] = xs[j] + w * (xs[j + 1] - xs[j])
+                out[t, q, 1] = ys[j] + w * (ys[j + 1] - ys[j])
+            continue
+        _natural_spline_m(cum, xs, m, wx)
+        _natural_spline_m(cum, ys, m, wy)
+        arc[0] = 0.0
+        px = xs[0]
+        py = ys[0]
+        k = 1
+        for j in range(m - 1):
             h = cum[j + 1] - cum[j]
-            w = (s - cum[j]) / h if h > 0 else 0.0
-            if w > 1.0:
-                w = 1.0
-            x = xs[j] + w * (xs[j + 1] - xs[j])
-            y = ys[j] + w * (ys[j + 1] - ys[j])
-            if use_cubic:
-                # cubic correction of the natural spline: -(h^2/6) w (1-w) [(2-w) M_j + (1+w) M_j+1]
-                f = -h * h / 6.0 * w * (1.0 - w)
-                x += f * ((2.0 - w) * wx[2, j] + (1.0 + w) * wx[2, j + 1])
-                y += f * ((2.0 - w) * wy[2, j] + (1.0 + w) * wy[2, j + 1])
+            for q in range(1, _SUB + 1):
+                x, y = _spline_point(j, q / _SUB, h, xs, ys, wx, wy)
+                arc[k] = arc[k - 1] + np.hypot(x - px, y - py)
+                px = x
+                py = y
+                k += 1
+        n_sub = k
+        lengths_out[t] = arc[n_sub - 1]
+        i = 0
+        for q in range(n_out):
+            s = s_out[q]
+            if s > arc[n_sub - 1] + 1e-9:
+                break
+            while i < n_sub - 2 and arc[i + 1] < s:
+                i += 1
+            da = arc[i + 1] - arc[i]
+            frac = min((s - arc[i]) / da, 1.0) if da > 0 else 0.0
+            g = (i + frac) / _SUB
+            j = min(int(g), m - 2)
+            x, y = _spline_point(j, g - j, cum[j + 1] - cum[j], xs, ys, wx, wy)
             out[t, q, 0] = x
             out[t, q, 1] = y
 
@@ -144,11 +189,15 @@ def resample_midlines(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Resample each midline every ``ds_um`` along its arclength.
 
-    Arclength is measured from the first tracked point of each frame along the chords
+    Arclength is measured from the first tracked point of each frame along the curve
     through the tracked points (untracked points in between are skipped), as in Suppl.
-    Fig. 1. Beyond a frame's tracked length the output is NaN. The chord length
-    underestimates the arclength by about L·h²C²/24 (h the point spacing), i.e. < 0.01 µm
-    for tracked points 0.5 µm apart.
+    Fig. 1: the natural cubic spline's own arclength (the polygon through 8 sub-points per
+    interval) for ``"cubic"``, the chords for ``"linear"``. Beyond a frame's tracked length
+    the output is NaN. The chords through the tracked points would underestimate the
+    arclength by about L·h²C²/24 (h the point spacing): 0.07 µm at the tip of the
+    simulator's default beat tracked every 0.9 µm, growing along s, and varying with the
+    beat, so that resampled points slid along the flagellum and put a tangential velocity
+    into the torque balance (−7 % in its rotation).
 
     Parameters
     ----------
@@ -167,7 +216,8 @@ def resample_midlines(
     s_um : ndarray, shape (M,), µm
         Arclength of each output point, ``s_um[j] = j * ds_um``.
     lengths_um : ndarray, shape (T,), µm
-        Tracked length of each frame (NaN when no point is tracked).
+        Tracked length of each frame along the interpolating curve (NaN when no point is
+        tracked).
 
     Examples
     --------
@@ -181,10 +231,33 @@ def resample_midlines(
         raise ParameterError(f"ds_um must be > 0, got {ds_um}")
     if method not in ("cubic", "linear"):
         raise ParameterError(f"method must be 'cubic' or 'linear', got {method!r}")
-    lengths = tracked_lengths(midlines_um)
-    mid = np.ascontiguousarray(midlines_um, dtype=np.float64)
+    poly = tracked_lengths(midlines_um)
+    longest = np.nanmax(poly, initial=0.0) if np.isfinite(poly).any() else 0.0
+    # the spline is longer than the polygon by its chord deficit (< 1 %): room for it
+    m = int(np.floor(1.01 * longest / ds_um + 1e-9)) + 2
+    s_out = np.arange(m) * float(ds_um)
+    pts, lengths = _resample(midlines_um, s_out, method)
     longest = np.nanmax(lengths, initial=0.0) if np.isfinite(lengths).any() else 0.0
     m = int(np.floor(longest / ds_um + 1e-9)) + 1
-    out = np.full((mid.shape[0], m, 2), np.nan)
-    _resample_kernel(mid, float(ds_um), out, method == "cubic")
-    return out, np.arange(m) * float(ds_um), lengths
+    return pts[:, :m], s_out[:m], lengths
+
+
+def _resample(midlines_um, s_out, method):
+    mid = np.ascontiguousarray(midlines_um, dtype=np.float64)
+    s_out = np.ascontiguousarray(s_out, dtype=np.float64)
+    out = np.full((mid.shape[0], len(s_out), 2), np.nan)
+    lengths = np.empty(mid.shape[0])
+    _resample_kernel(mid, s_out, out, method == "cubic", lengths)
+    return out, lengths
+
+
+def resample_at_arclengths(midlines_um: np.ndarray, s_um: np.ndarray, *,
+                           method: Literal["cubic", "linear"] = "cubic") -> np.ndarray:
+    """Points of each midline at the arclengths ``s_um`` (increasing, µm, from the first
+    tracked point), as :func:`resample_midlines`; NaN beyond a frame's tracked length.
+
+    Returns
+    -------
+    ndarray, shape (T, len(s_um), 2), µm
+    """
+    return _resample(midlines_um, s_um, method)[0]

@@ -10,7 +10,9 @@ Files
     The project's midline format (:func:`flagella.io.midlines.write_midline_csv`) at the run's
     frame rate: the bead chain resampled by a cubic spline (in the beads' rest arclength) to
     points ``spacing_um`` apart, starting ``spacing_um`` from the head (so that the
-    tether → first-point vector the rotation analysis uses is never degenerate), with
+    tether → first-point vector the rotation analysis uses is never degenerate) and ending
+    at the tip (a shorter last segment: the distal end carries most of the rotation's
+    torque, and leaving out its last 0.5 µm cost 6 % of the balance's rotation), with
     ``head_x_um, head_y_um`` the tether point (tethered) or bead 0 (free). ``flagella analyze``
     reads it like a tracked recording.
 ``beads.npz``
@@ -55,7 +57,8 @@ def analysis_midlines(
     spacing_um : float, µm
         Output spacing (0.9 µm, the paper's Δs).
     start_um : float, µm, optional
-        Arclength of the first output point (default ``spacing_um``).
+        Arclength of the first output point (default ``spacing_um``). The last point is
+        the tip, however far it is beyond the last multiple of the spacing.
 
     Returns
     -------
@@ -67,6 +70,8 @@ def analysis_midlines(
     s = np.arange(n) * b0
     start = spacing_um if start_um is None else start_um
     s_out = np.arange(start, s[-1] + 1e-9, spacing_um)
+    if s[-1] - s_out[-1] > 0.05 * spacing_um:
+        s_out = np.append(s_out, s[-1])
     out = np.full((beads_um.shape[0], len(s_out), 2), np.nan)
     ok = np.isfinite(beads_um).all(axis=(1, 2))
     if ok.any():
