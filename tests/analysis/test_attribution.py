@@ -56,7 +56,8 @@ def test_compiled_balance_equals_the_reference():
     psi = (0.1 + 0.6 * np.sin(0.14 * s[None, :] - 2 * np.pi * 18 * t[:, None])
            + 0.01 * rng.normal(size=(200, 30)))
     seg = 0.9 + 0.01 * rng.random(30)
-    ref = torque_balance_midlines(shapes_from_angle(psi, seg, 7.0), fps=500.0).omega_t_hz
+    ref = torque_balance_midlines(shapes_from_angle(psi, seg, 7.0), fps=500.0,
+                                  all_frames=True).omega_t_hz
     np.testing.assert_allclose(omega_of_angles(psi, seg, 7.0, fps=500.0), ref, rtol=1e-10,
                                atol=1e-12)
 
@@ -72,7 +73,10 @@ def test_attribution_recovers_the_bands_of_a_modulated_cell(modulated_cell):
     assert a.rotation_hz["all"] == pytest.approx(balance, rel=0.02)
     # both asymmetries turn it the same way; the slow part more (truth 0.137 vs 0.106 Hz)
     assert 0.5 < a.slow_share < 0.7
-    assert "slow asymmetry" in res.summary["summary_sentence"]
+    # the sentence names the larger part first and says no band turns it alone
+    words = res.summary["summary_sentence"]
+    assert words.index("the slow part") < words.index("the second harmonic")
+    assert "no band turns it alone" in words and "first harmonic turns" not in words
     vs = a.variance_share
     assert vs["1"] > 0.5 and vs["2"] > vs["3"] and vs["residual"] < 0.1
 

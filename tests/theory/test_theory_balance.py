@@ -27,17 +27,33 @@ def test_balance_on_simulated_shapes_predicts_the_simulated_rotation(T2, psi):
 
 
 @pytest.mark.parametrize("psi", [2.26, 5.4])
-def test_balance_at_the_users_frame_rate_predicts_the_simulated_rotation(psi):
-    """At 500 frames/s, the default of ``flagella simulate``, a 30-Hz beat has 16.7 frames
-    per beat: the 4th-order centred velocity left +8.5 % in the mean rotation of the
-    balance on the default cell (measured), the 12th-order one (EDGE_FRAMES = 6) −0.2 %."""
+def test_balance_at_the_users_frame_rate_predicts_the_simulated_rotation(psi, tmp_path):
+    """``flagella simulate`` writes midlines at 500 frames/s: a 30-Hz beat has 16.7 frames
+    per beat. On them, after the start from a straight filament, the balance averaged with
+    the weights of the measured rotation over the same whole beats is the filament's own
+    rotation within 2 %: the 4th-order centred velocity left +8.5 % (measured), the
+    12th-order one (EDGE_FRAMES = 6) −1 %."""
+    from flagella.analysis.beat_windows import (
+        linear_phase,
+        whole_recording,
+        window_means,
+        window_rates_hz,
+    )
+    from flagella.io.midlines import read_midline_csv
+    from flagella.workflow.simulation import Simulation
+
     fps = 500
-    sim = simulate(FilamentParams(psi=psi), duration_s=1.2, fps=fps)
-    mids = sim.beads_um[int(0.2 * fps):]  # after the start from a straight filament
-    bal = torque_balance_midlines(mids, fps=fps, quadrature="lumped",
-                                  beat_hz=sim.params.beat_hz)
-    om = sim.observables.rotation_hz
-    assert bal.rotation_hz == pytest.approx(om, rel=0.02)
+    Simulation(simulate(FilamentParams(psi=psi), duration_s=1.0, fps=fps)).save(
+        tmp_path, figures=False)
+    mids = read_midline_csv(tmp_path / "midlines.csv").midlines_um[int(0.2 * fps):]
+    win = whole_recording(linear_phase(len(mids), fps=fps, beat_hz=30.0), fps=fps,
+                          first_frame=1, last_frame=len(mids) - 2)
+    bal = torque_balance_midlines(mids, fps=fps, all_frames=True)
+    om = np.full(len(mids), np.nan)
+    om[bal.frames] = bal.omega_t_hz
+    first = mids[:, 1] - mids[:, 0]  # the body axis of a filament that starts at its pivot
+    measured = window_rates_hz(win, np.unwrap(np.arctan2(first[:, 1], first[:, 0])))[0]
+    assert window_means(win, om)[0] == pytest.approx(measured, rel=0.02)
 
 
 def test_single_harmonic_does_not_turn_and_mirror_flips_the_sign():

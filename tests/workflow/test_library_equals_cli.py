@@ -84,11 +84,15 @@ def test_analyze_library_saves_what_the_cli_writes(cell_csv, tmp_path):
     assert ds["curvature"].attrs["units"] in ("1/um", "1/µm")
     df = a.to_dataframe()
     assert list(df.columns[:2]) == ["time_s", "fundamental_hz"] and len(df) > 3
-    # predict_rotation(a) takes the analysis' harmonics as its own predictions do
+    # predict_rotation(a) is the analysis' own recommendation, the others beside it
     p = flagella.predict_rotation(a)
     pred = s["predicted_rotation_hz"]
-    assert p.rotation_hz == pytest.approx(pred["balance_median"], rel=1e-9)
-    assert p.table["rotation_hz_exact"] == pytest.approx(pred["exact"], rel=1e-9)
+    rec = s["predicted_rotation_recommended"]
+    assert p.rotation_hz == rec["rotation_hz"] == pred[rec["estimate"]]
+    assert p.table["rotation_hz_exact"] == pred["exact"]
+    # with a keyword it is the analysis' two-harmonic beat, the keyword overriding it
+    q = flagella.predict_rotation(a, beat_hz=s["beat_frequency_hz"])
+    assert q.rotation_hz == pytest.approx(pred["balance_median"], rel=1e-9)
 
 
 def test_analyze_a_path_directly_is_the_same_as_read_then_analyze(cell_csv, tmp_path):

@@ -105,6 +105,19 @@ class Steering:
     notes: list = field(default_factory=list)
     placements: list = field(default_factory=list)
 
+    @property
+    def sentence(self) -> str:
+        """The verdict in words, with its reason."""
+        w = self.windows
+        n = int(w.last_beat[0] - w.first_beat[0])
+        head = {"mean_curvature": "Over time, the mean curvature (the slow part) steers it",
+                "junction_angle": "Over time, the junction angle steers it",
+                "second_harmonic": "Over time, the second harmonic steers it",
+                "none": "Nothing steers it over time",
+                "undetermined": "What steers it over time is not determined"}[self.driver]
+        return (f"{head} ({w.n_windows} windows of {n} beats, "
+                f"{float(np.median(w.duration_s)):.2f} s each): {self.reason}")
+
     def fitted_hz(self, name: str) -> np.ndarray:
         """The driver's least-squares fit to the response, as Ω (Hz) per window."""
         return self.stats[name].fitted * self.windows.beat_hz
@@ -113,7 +126,7 @@ class Steering:
         """The ``summary.json`` ``steering`` block."""
         w = self.windows
         return {
-            "driver": self.driver, "reason": self.reason,
+            "driver": self.driver, "reason": self.reason, "summary": self.sentence,
             "n_windows": w.n_windows,
             "beats_per_window": int(w.last_beat[0] - w.first_beat[0]),
             "window_s": float(np.median(w.duration_s)),

@@ -277,7 +277,10 @@ def verdict(stats: dict, *, n_windows: int, response_varies: bool | None,
        2 × MIN_WINDOWS windows, too short to have seen one).
     3. The classes of the :data:`PRIMARY` drivers that explain it (significant against the
        surrogates and predictive out of sample): one class is the verdict; several, the one
-       that stays significant given the others (partial correlation), else undetermined.
+       that stays significant given the others (partial correlation); else the one whose
+       band balance alone follows the response (the torque balance of the bands {1, 2} for
+       the second harmonic, of {0, 1} for the one slow class among them); else
+       undetermined.
     4. No primary driver explains it, but one band balance of :data:`BALANCE_CLASS` does and
        the other does not: the second harmonic when it is the {1, 2} balance; undetermined
        when it is the slow part's (its curvature and the junction angle together).
@@ -325,6 +328,13 @@ def verdict(stats: dict, *, n_windows: int, response_varies: bool | None,
             return SteeringVerdict(keep[0], _why(keep[0], explaining, labels)
                                    + "; it stays significant given the others, they do not "
                                      "given it")
+        by_balance = _balance_arbiter(stats, classes)
+        if by_balance is not None:
+            return SteeringVerdict(by_balance, _why(by_balance, explaining, labels)
+                                   + "; " + " and ".join(c.replace("_", " ") for c in classes)
+                                   + " move together, and of the torque balances only that of "
+                                   + ("the second harmonic" if by_balance == "second_harmonic"
+                                      else "the slow part") + " follows it")
         names = " and ".join(c.replace("_", " ") for c in classes)
         return SteeringVerdict("undetermined", f"{names} both follow {response_word} and "
                                                "neither adds to the other (partial "
@@ -348,6 +358,22 @@ def verdict(stats: dict, *, n_windows: int, response_varies: bool | None,
     return SteeringVerdict("undetermined", "no driver is significant against the "
                                            "surrogates and predicts out of sample: the "
                                            "recording is too short or noisy to tell")
+
+
+def _balance_arbiter(stats: dict, classes: list) -> str | None:
+    """When measured drivers of several classes move together: the class whose band
+    balance explains the response while the other balance does not (the physics decides
+    what the correlations cannot), or None."""
+    bal = {k: s for k, s in stats.items() if k in BALANCE_CLASS and s.r is not None}
+    if len(bal) != 2:
+        return None
+    ex = [BALANCE_CLASS[k] for k, s in bal.items() if s.explains]
+    if len(ex) != 1:
+        return None
+    if ex[0] == "second_harmonic":
+        return "second_harmonic" if "second_harmonic" in classes else None
+    slow = [c for c in classes if c in ("mean_curvature", "junction_angle")]
+    return slow[0] if len(slow) == 1 else None
 
 
 def _why(name: str, explaining: dict, labels: dict, classes_of: dict | None = None) -> str:

@@ -25,11 +25,11 @@ import numpy as np
 from flagella.io.atomic import STAGE_TAG, owner_tag, sweep_stale
 
 __all__ = ["staged_output_dir", "sweep_stale", "remove_previous", "timeseries_table",
-           "ANALYSIS_FILES"]
+           "ANALYSIS_FILES", "steering_table"]
 
 #: What one ``analyze`` run owns in its output folder (patterns relative to it).
-ANALYSIS_FILES = ("summary.json", "timeseries.csv", "results.nc", "report.html", "figures/*",
-                  "tracking/*")
+ANALYSIS_FILES = ("summary.json", "timeseries.csv", "steering.csv", "results.nc",
+                  "report.html", "figures/*", "tracking/*")
 
 
 def remove_previous(out_dir: str | os.PathLike, patterns: Iterable[str], *,
@@ -120,6 +120,33 @@ def _signals_deferred() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+def steering_table(result):  # -> pandas.DataFrame or None
+    """Per window of whole beats of steering over time (``result.steering``): its span and
+    beat rate, the measured Ω (Hz) with its standard error, Ω per beat, each driver (a
+    complex driver as its real and imaginary part, a slow driver as its level and rate) and
+    each driver's least-squares fit as Ω (Hz); None without steering."""
+    import pandas as pd
+
+    st = getattr(result, "steering", None)
+    if st is None:
+        return None
+    w = st.windows
+    span = w.span_s
+    cols: dict = {"time_s": w.time_s, "start_s": span[:, 0], "end_s": span[:, 1],
+                  "beat_hz": w.beat_hz, "rotation_hz": st.rotation_hz,
+                  "rotation_se_hz": st.rotation_se_hz, "rotation_per_beat": st.response}
+    for name, x in st.drivers.items():
+        x = np.asarray(x)
+        if np.iscomplexobj(x):
+            cols[f"{name}_re"], cols[f"{name}_im"] = x.real, x.imag
+        elif x.ndim == 2:
+            cols[name], cols[f"{name}_rate_per_s"] = x[:, 0], x[:, 1]
+        else:
+            cols[name] = x
+        cols[f"{name}_fit_hz"] = st.fitted_hz(name)
+    return pd.DataFrame(cols)
+
+
 def timeseries_table(result):  # -> pandas.DataFrame
     """Per-window quantities: time_s, fundamental, rotation and harmonics at every s0."""
     import pandas as pd
@@ -133,9 +160,6 @@ def timeseries_table(result):  # -> pandas.DataFrame
     if result.rotation_at_windows_hz is not None:
         cols["rotation_hz"] = result.rotation_at_windows_hz
         cols["rotation_over_beat"] = result.rotation_at_windows_hz / ref.fundamental_hz
-    steer = getattr(result, "steering", None)
-    if steer is not None:
-        cols["rotation_balance_hz"] = steer.balance_at_windows_hz
     phi0 = result.correlation.phi0_rad if result.correlation is not None else np.nan
     for s0, sp in specs.items():
         tag = f"s{s0:g}um"

@@ -565,13 +565,14 @@ def fig_estimator_stability(res):
 
 def fig_rotation_by_harmonic(res):
     """Which part of the beat turns the cell: the torque balance on shapes rebuilt from
-    beat-phase-locked bands (with intervals), the curvature variance of each band, and
-    Ω(t) of the balance on the tracked shapes beside the measured Ω(t)."""
+    beat-phase-locked bands (with intervals) beside the balance on the tracked shapes, the
+    curvature variance of each band, and the split of the rotation per stretch of the
+    recording (slow part and second harmonic, each with the first harmonic)."""
     a = getattr(res, "rotation_by_harmonic", None)
     if a is None:
         return None
-    steer = getattr(res, "steering", None)
-    n = 3 if steer is not None else 2
+    segs = a.segments
+    n = 3 if segs else 2
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), constrained_layout=True)
     keys = list(a.rotation_hz)
     vals = np.array([a.rotation_hz[k] for k in keys])
@@ -581,11 +582,15 @@ def fig_rotation_by_harmonic(res):
     y = np.arange(len(keys))[::-1]
     ax.barh(y, vals, xerr=err, color=[_RED if v < 0 else _BLUE for v in vals], alpha=0.8,
             error_kw={"lw": 0.8})
-    ax.axvline(a.raw_hz, color="k", ls="--", lw=0.8, label=f"raw shapes {a.raw_hz:+.3f} Hz")
+    bal = (res.predictions.rotation_hz.get("balance_midlines")
+           if getattr(res, "predictions", None) is not None else None)
+    if bal is not None:
+        ax.axvline(bal, color="k", ls="--", lw=0.8,
+                   label=f"balance on the tracked shapes {bal:+.3f} Hz")
+        ax.legend(fontsize=7, loc="best")
     ax.axvline(0, color="k", lw=0.5)
     ax.set_yticks(y, [f"bands {k}" for k in keys], fontsize=8)
     ax.set_xlabel("Ω of the rebuilt shapes (Hz, CCW +)")
-    ax.legend(fontsize=7, loc="best")
     ax.set_title("rotation by harmonic", fontsize=9)
     ax = axes[1]
     vs = a.variance_share
@@ -593,16 +598,56 @@ def fig_rotation_by_harmonic(res):
     ax.set_ylabel("curvature variance (%)")
     ax.set_xlabel("band (n × beat phase)")
     ax.set_title("variance of each band", fontsize=9)
-    if steer is not None:
+    if segs:
         ax = axes[2]
-        t = res.spectrograms[res.reference_s0_um].time_s
-        ax.plot(t, res.rotation_at_windows_hz, color=_BLUE, label="measured")
-        ax.plot(t, steer.balance_at_windows_hz, color=_GREEN, label="torque balance on shapes")
-        r = "—" if steer.correlation is None else f"{steer.correlation:.2f}"
-        ax.set_title(f"Ω(t), r = {r}", fontsize=9)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("Ω (Hz)")
+        x = np.arange(len(segs))
+        slow = [g["rotation_hz"]["0,1"] for g in segs]
+        second = [g["rotation_hz"]["1,2"] for g in segs]
+        ax.bar(x - 0.2, slow, width=0.4, color=_GREEN, label="slow part with the first")
+        ax.bar(x + 0.2, second, width=0.4, color=_RED,
+               label="second harmonic with the first")
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xticks(x, [f"{g['start_s']:.1f}–{g['end_s']:.1f} s" for g in segs], fontsize=8)
+        ax.set_ylabel("Ω of the rebuilt shapes (Hz)")
+        ax.set_title("the split over the recording", fontsize=9)
         ax.legend(fontsize=7)
+    return fig
+
+
+def fig_steering(res):
+    """Steering over time: the measured Ω per window of whole beats (with its standard
+    error) and each driver scaled by its least-squares fit, the verdict in the title."""
+    st = getattr(res, "steering", None)
+    if st is None:
+        return None
+    from flagella.analysis.steering import DRIVER_LABELS
+
+    t = st.windows.time_s
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.6), sharex=True, constrained_layout=True)
+    a1.errorbar(t, st.rotation_hz, yerr=1.96 * st.rotation_se_hz, color="k", marker="o",
+                ms=3, lw=1, capsize=2, label="measured Ω (95 % band)")
+    colours = {"mean_curvature": _GREEN, "junction_angle": "#9467bd",
+               "second_harmonic_amplitude": _RED, "second_harmonic_intensity": "#ff7f0e"}
+    for name, col in colours.items():
+        s = st.stats.get(name)
+        if s is None or s.r is None:
+            continue
+        a1.plot(t, st.fitted_hz(name), color=col, lw=1.2,
+                label=f"{DRIVER_LABELS[name]} (r = {s.r:+.2f}, p = {s.p_value:.2f})")
+    a1.set_ylabel("Ω (Hz, CCW +)")
+    a1.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    a1.set_title(f"steering over time: {st.driver.replace('_', ' ')}", fontsize=10)
+    for name, col in (("balance_shapes", "k"), ("balance_slow", _GREEN),
+                      ("balance_second", _RED)):
+        x = st.drivers.get(name)
+        if x is None:
+            continue
+        a2.plot(t, x * st.windows.beat_hz, color=col, lw=1.2, ls="--" if col != "k" else "-",
+                label=DRIVER_LABELS[name])
+    a2.plot(t, st.rotation_hz, color="k", marker="o", ms=3, lw=0, label="measured Ω")
+    a2.set_xlabel("time (s)")
+    a2.set_ylabel("Ω (Hz, CCW +)")
+    a2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 
 
@@ -640,9 +685,13 @@ FIGURES: list[tuple[str, str, Callable]] = [
                "resistive-force predictions; green: the recommended prediction.", fig_theory),
     ("rotation_by_harmonic", "Which part of the beat turns the cell: the torque balance on "
                              "shapes rebuilt from bands locked to the beat phase (band n at n "
-                             "times the phase; band 0 the slow part with the junction angle), "
-                             "the curvature variance of each band, and Ω(t) of the balance on "
-                             "the tracked shapes beside the measured Ω(t).",
+                             "times the phase; band 0 the slow part with the junction angle) "
+                             "beside the balance on the tracked shapes, the curvature variance "
+                             "of each band, and the split of the rotation over the recording.",
      fig_rotation_by_harmonic),
+    ("steering", "Steering over time: the measured rotation per window of whole beats and "
+                 "each candidate driver scaled by its fit (top); the torque balances of the "
+                 "tracked shapes, of the slow part and of the second harmonic (bottom).",
+     fig_steering),
     ("stimulus", "Before and after the stimulus (Fig. 3c–g).", fig_stimulus),
 ]

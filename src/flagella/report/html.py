@@ -193,9 +193,7 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
         rows.append(("which asymmetry turns the cell", s["summary_sentence"]))
     st = s.get("steering") or {}
     if st:
-        rows.append(("Ω(t): measured vs torque balance on the shapes",
-                     f"r = {_fmt(st.get('correlation'))}{_ci(st.get('correlation_ci95'))}"
-                     + (f" ({st['note']})" if st.get("note") else "")))
+        rows.append(("what steers the cell over time", st["summary"]))
     if s.get("intervals"):
         rows.append(("[low, high]", s["intervals"]))
     pred = s.get("predicted_rotation_hz")

@@ -10,7 +10,12 @@ import os
 from pathlib import Path
 
 from flagella.io.atomic import write_json
-from flagella.io.outputs import ANALYSIS_FILES, staged_output_dir, timeseries_table
+from flagella.io.outputs import (
+    ANALYSIS_FILES,
+    staged_output_dir,
+    steering_table,
+    timeseries_table,
+)
 from flagella.io.results import write_results
 from flagella.report.html import write_report
 from flagella.tracking.outputs import write_tracking_outputs
@@ -20,7 +25,8 @@ __all__ = ["write_analysis_outputs"]
 
 def write_analysis_outputs(result, out_dir: str | os.PathLike, *, report: bool = True,
                            tracking=None, figure_format: str = "png") -> dict:
-    """Write summary.json, timeseries.csv, results.nc and (optionally) report.html.
+    """Write summary.json, timeseries.csv, steering.csv (when there is steering over time),
+    results.nc and (optionally) report.html.
 
     The files of an earlier analysis in ``out_dir`` that this one does not rewrite (a
     report.html after ``--no-report``, the tracking/ folder of a video) are removed.
@@ -38,11 +44,16 @@ def write_analysis_outputs(result, out_dir: str | os.PathLike, *, report: bool =
         write_json(stage / "summary.json", result.summary)
         timeseries_table(result).to_csv(stage / "timeseries.csv", index=False,
                                         float_format="%.6g")
+        steer = steering_table(result)
+        if steer is not None:
+            steer.to_csv(stage / "steering.csv", index=False, float_format="%.6g")
         write_results(stage / "results.nc", result)
         if report:
             write_report(result, stage, figure_format=figure_format)
     paths = {"summary": out / "summary.json", "timeseries": out / "timeseries.csv",
              "results": out / "results.nc"}
+    if steer is not None:
+        paths["steering"] = out / "steering.csv"
     if report:
         paths["report"] = out / "report.html"
     return paths

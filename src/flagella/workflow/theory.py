@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 __all__ = ["RotationPrediction", "predict_rotation", "RECOMMENDED"]
@@ -14,26 +14,43 @@ RECOMMENDED = {"rotation": "rotation_hz_balance", "torque": "torque_exact_nN_um"
 
 @dataclass(frozen=True)
 class RotationPrediction:
-    """Torques and rotation velocities of one head-clamped beat (``flagella theory``).
+    """Torques and rotation velocities of one head-clamped beat (``flagella theory``), or
+    the rotation predictions of an analysis.
 
     Attributes
     ----------
     table : dict
         Every estimate (torques nN·µm, rotation velocities Hz, counter-clockwise positive)
-        and the inputs, keys as ``flagella theory --json`` prints them (with ``recommended``).
+        and the inputs, keys as ``flagella theory --json`` prints them (with ``recommended``);
+        from an analysis, ``rotation_hz_<estimate>`` for each of its
+        ``predicted_rotation_hz`` (null where it does not apply).
+    not_applicable : dict
+        Estimates that do not apply to the analysed beat, with the reason (from an
+        analysis; empty for a prescribed beat).
     """
 
     table: dict
+    not_applicable: dict = field(default_factory=dict)
+
+    @property
+    def recommended(self) -> dict:
+        """{quantity: table key} of the recommended estimates (``why`` when known)."""
+        return dict(self.table.get("recommended", RECOMMENDED))
 
     @property
     def rotation_hz(self) -> float:
-        """The recommended Ω: the instantaneous torque balance on the shape, Hz."""
-        return float(self.table[RECOMMENDED["rotation"]])
+        """The recommended Ω, Hz: for a prescribed beat the instantaneous torque balance on
+        its shape; for an analysis, the analysis' own recommendation
+        (``predicted_rotation_recommended``: the balance on the tracked shapes when it has
+        positions)."""
+        return float(self.table[self.recommended["rotation"]])
 
     @property
-    def torque_nN_um(self) -> float:  # noqa: N802 - unit in the name
-        """The recommended torque: the exact resistive-force torque, nN·µm (period mean)."""
-        return float(self.table[RECOMMENDED["torque"]])
+    def torque_nN_um(self) -> float | None:  # noqa: N802 - unit in the name
+        """The recommended torque: the exact resistive-force torque, nN·µm (period mean);
+        None for the predictions of an analysis (no torque is predicted there)."""
+        key = self.recommended.get("torque")
+        return None if key is None else float(self.table[key])
 
     def to_dict(self) -> dict:
         """The JSON object ``flagella theory --json`` prints."""
@@ -43,8 +60,9 @@ class RotationPrediction:
         """One row per estimate: ``key``, ``value``, ``unit``, ``recommended`` (bool)."""
         import pandas as pd
 
-        rec = set(RECOMMENDED.values())
-        return pd.DataFrame([{"key": k, "value": v, "unit": unit_of(k), "recommended": k in rec}
+        rec = set(self.recommended.values())
+        return pd.DataFrame([{"key": k, "value": v, "unit": unit_of(k), "recommended": k in rec,
+                              "not_applicable": self.not_applicable.get(k)}
                              for k, v in self.table.items() if k != "recommended"])
 
     def to_dataset(self):
@@ -87,10 +105,13 @@ def predict_rotation(analysis=None, *, c1_per_um: float | None = None,
     Parameters
     ----------
     analysis : Analysis, optional
-        Take C1, C2, φ (reference arclength), λ, the median tracked length L, the beat
-        rate (``beat_frequency_hz``), C0 (mean over the analysed flagellum) and the drag
-        from an analysis, as its ``predicted_rotation_hz`` does; explicit keywords override
-        them.
+        Alone: the analysis' own rotation predictions (``predicted_rotation_hz``), its
+        recommended estimate as ``rotation_hz`` (the balance on the tracked shapes when it
+        has positions), and why the others do not apply (``not_applicable``): one answer
+        whichever way it is asked. With keywords: the two-harmonic beat of the analysis —
+        C1, C2, φ (reference arclength), λ, the median tracked length L, the beat rate
+        (``beat_frequency_hz``), C0 (mean over the analysed flagellum) and the drag — the
+        keywords overriding them (what if C2 were twice as large?).
     c1_per_um, c2_per_um : float
         Harmonic amplitudes, 1/µm.
     phi_rad : float
@@ -113,6 +134,11 @@ def predict_rotation(analysis=None, *, c1_per_um: float | None = None,
         and every closed form as printed and corrected in ``table``.
     """
     from flagella.errors import ParameterError
+
+    overrides = (c1_per_um, c2_per_um, phi_rad, wavelength_um, length_um, beat_hz,
+                 drag_ratio, xi_par_fNs_per_um2)
+    if analysis is not None and all(v is None for v in overrides) and c0_per_um == 0.0:
+        return _of_analysis(analysis)
     from flagella.theory.drag import Drag
     from flagella.theory.predict import theory_table
 
@@ -147,3 +173,23 @@ def predict_rotation(analysis=None, *, c1_per_um: float | None = None,
         table[key] = value
     table["recommended"] = dict(RECOMMENDED)
     return RotationPrediction(table)
+
+
+def _of_analysis(analysis) -> RotationPrediction:
+    """The rotation predictions of an analysis, its recommendation first."""
+    from flagella.errors import ParameterError
+
+    s = analysis.summary
+    pred = s.get("predicted_rotation_hz")
+    rec = s.get("predicted_rotation_recommended") or {}
+    if not pred or rec.get("estimate") is None:
+        raise ParameterError(
+            f"{s.get('source', 'the analysis')}: no rotation predictions (the analysis ran "
+            "without its theory stage, or the beat has no wavelength); give the beat "
+            "(c1_per_um, c2_per_um, phi_rad, wavelength_um, length_um, beat_hz) instead")
+    table = {f"rotation_hz_{k}": v for k, v in pred.items()}
+    table["recommended"] = {"rotation": f"rotation_hz_{rec['estimate']}",
+                            "why": rec.get("why", "")}
+    reasons = {f"rotation_hz_{k}": v
+               for k, v in (s.get("predicted_rotation_not_applicable") or {}).items()}
+    return RotationPrediction(table, not_applicable=reasons)
