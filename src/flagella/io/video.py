@@ -18,6 +18,9 @@ Folders of numbered images (PNG, TIFF, JPEG, BMP)
     TIFF's tags when present; no frame rate.
 ND2 (Nikon)
     The optional ``nd2`` package (``pip install nd2``), imported only when needed.
+Photron MRAW (.cih/.cihx + .mraw), Phantom CINE, Zeiss CZI, Leica LIF
+    :mod:`flagella.io.formats`, each through an optional package (``flagella[mraw]``,
+    ``[cine]``, ``[czi]``, ``[lif]``), seen here as a :class:`FormatSource`.
 
 Frames are 2-D arrays (H, W) of the file's integer (or float) type; colour frames are
 converted to grey by averaging the channels. Every failure to read is an
@@ -37,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from flagella.errors import InputError
+from flagella.io import formats as _formats
 
 __all__ = [
     "VIDEO_SUFFIXES",
@@ -47,6 +51,7 @@ __all__ = [
     "FFmpegSource",
     "ImageFolderSource",
     "ND2Source",
+    "FormatSource",
     "open_video",
     "is_video_path",
     "natural_sort_key",
@@ -56,7 +61,7 @@ __all__ = [
 TIFF_SUFFIXES = (".tif", ".tiff", ".btf", ".tf8")
 FFMPEG_SUFFIXES = (".avi", ".mp4", ".mov", ".mkv", ".m4v", ".wmv", ".mpg", ".mpeg", ".webm",
                    ".ogv", ".flv", ".mj2", ".mts", ".gif")
-VIDEO_SUFFIXES = TIFF_SUFFIXES + FFMPEG_SUFFIXES + (".nd2",)
+VIDEO_SUFFIXES = TIFF_SUFFIXES + FFMPEG_SUFFIXES + (".nd2",) + _formats.SUFFIXES
 #: Suffixes of single images in a folder recording.
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp")
 
@@ -667,6 +672,33 @@ class ND2Source(VideoSource):
             self._f.close()
 
 
+# --------------------------------------------------------------------------- camera files
+class FormatSource(VideoSource):
+    """A recording read by :mod:`flagella.io.formats` (MRAW, CINE, CZI, LIF), in grey.
+
+    Besides the :class:`VideoSource` attributes: ``bit_depth`` (significant bits per pixel,
+    int or None) and ``metadata`` (dict: what else the file says).
+    """
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self._reader = _formats.open_reader(path)
+        r = self._reader
+        self.path, self.n_frames, self.shape, self.dtype = r.path, r.n_frames, r.shape, r.dtype
+        self.fps, self.pixel_size_um = r.fps, r.pixel_size_um
+        self.bit_depth, self.metadata = r.bit_depth, dict(r.metadata)
+
+    def read(self, i: int) -> np.ndarray:
+        i = self._check_index(i)
+        return self.read_range(i, i + 1)[0]
+
+    def read_range(self, start: int, stop: int) -> np.ndarray:
+        start, stop = self._check_range(start, stop)
+        return _to_gray(self._reader.read_range(start, stop))
+
+    def close(self) -> None:
+        self._reader.close()
+
+
 # --------------------------------------------------------------------------- entry points
 def _lower_suffix(path: Path) -> str:
     return path.suffix.lower()
@@ -684,7 +716,9 @@ def is_video_path(path: str | os.PathLike) -> bool:
             return any(f.suffix.lower() in IMAGE_SUFFIXES for f in p.iterdir() if f.is_file())
         except OSError:
             return False
-    return _lower_suffix(p) in VIDEO_SUFFIXES
+    suffix = _lower_suffix(p)
+    return suffix in VIDEO_SUFFIXES and (suffix not in _formats.SUFFIXES
+                                         or _formats.is_recording(p))
 
 
 def open_video(path: str | os.PathLike) -> VideoSource:
@@ -693,7 +727,8 @@ def open_video(path: str | os.PathLike) -> VideoSource:
     Parameters
     ----------
     path : path-like
-        A TIFF/OME-TIFF, an FFmpeg-readable video, an ND2 file or a folder of images.
+        A TIFF/OME-TIFF, an FFmpeg-readable video, an ND2 file, a camera or microscope
+        file of :mod:`flagella.io.formats` (MRAW, CINE, CZI, LIF) or a folder of images.
 
     Returns
     -------
@@ -718,7 +753,10 @@ def open_video(path: str | os.PathLike) -> VideoSource:
         return FFmpegSource(p)
     if suffix == ".nd2":
         return ND2Source(p)
+    if suffix in _formats.SUFFIXES:
+        return FormatSource(p)
     raise InputError(
         f"{p}: unknown recording type {suffix!r}; expected TIFF, an FFmpeg video "
-        f"({', '.join(FFMPEG_SUFFIXES)}), ND2 or a folder of images"
+        f"({', '.join(FFMPEG_SUFFIXES)}), ND2, Photron MRAW (.cih/.cihx), Phantom CINE, "
+        "Zeiss CZI, Leica LIF or a folder of images"
     )
