@@ -34,19 +34,26 @@ class LeicaReader(FrameReader):
         self.path = Path(path)
         reader = import_optional("readlif.reader", package="readlif", extra="lif",
                                  path=self.path, what=self.format_name)
+        # readlif reads frames through the handle it was given (given a name, it opens the
+        # file for every frame and never closes it)
+        self._fh = open(self.path, "rb")  # closed by close()
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("error")  # readlif warns on a truncated file
-                lif = reader.LifFile(str(self.path))
-                images = list(lif.get_iter_image())
+                images = list(reader.LifFile(self._fh).get_iter_image())
+            self._img = self._choose(images)
+            self._set_geometry(self._img)
         except UserWarning as exc:
+            self.close()
             raise InputError(f"{self.path}: truncated file ({exc}); re-export or copy the "
                              "recording again") from None
+        except InputError:
+            self.close()
+            raise
         except Exception as exc:  # noqa: BLE001 - readlif raises ValueError, KeyError, ...
+            self.close()
             raise InputError(f"{self.path}: not a readable LIF file "
                              f"({type(exc).__name__}: {exc})") from None
-        self._img = self._choose(images)
-        self._set_geometry(self._img)
 
     def _choose(self, images):
         if not images:
@@ -95,3 +102,8 @@ class LeicaReader(FrameReader):
                 raise InputError(f"{self.path}: frame {t} cannot be read "
                                  f"({type(exc).__name__}: {exc})") from None
         return out
+
+    def close(self) -> None:
+        if getattr(self, "_fh", None) is not None:
+            self._fh.close()
+            self._fh = None

@@ -61,7 +61,11 @@ class PhantomReader(FrameReader):
                          "first_image_number": int(cfh.FirstImageNo),
                          "sensor_pixel_pitch_um": 1e6 / ppm if ppm > 0 else None}
         self._fd = os.open(self.path, os.O_RDONLY)
-        self._check_last_frame()
+        try:
+            self._check_last_frame()
+        except BaseException:
+            self.close()
+            raise
 
     def _set_pixels(self, bih, setup) -> None:
         if int(bih.biCompression) != 0:

@@ -75,45 +75,60 @@ class ZeissReader(FrameReader):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
+                self._czi = None
                 self._czi = czifile.CziFile(str(self.path))
+                self._check_positions()
                 entries = list(self._czi.filtered_subblock_directory)
                 axes, start, shape = self._czi.axes, self._czi.start, self._czi.shape
                 xml = self._czi.metadata()
+        except InputError:
+            self.close()
+            raise
         except Exception as exc:  # noqa: BLE001 - czifile raises many types on bad input
+            self.close()
             raise InputError(f"{self.path}: not a readable CZI file, or truncated "
                              f"({type(exc).__name__}: {exc})") from None
-        self._check_complete(entries, xml)
-        self._index_frames(entries, axes, start, shape)
-        announced = _size_t(xml)
-        if announced is not None and announced > self.n_frames:
-            raise InputError(
-                f"{self.path}: truncated or incomplete file: its metadata announces "
-                f"{announced} frames (SizeT), only {self.n_frames} are stored; re-export or "
-                "copy the recording again")
-        self.pixel_size_um = czi_pixel_size_um(xml)
-        self.fps = self._frame_rate()
+        try:
+            self._check_complete(entries)
+            self._index_frames(entries, axes, start, shape)
+            announced = _size_t(xml)
+            if announced is not None and announced > self.n_frames:
+                raise InputError(
+                    f"{self.path}: truncated or incomplete file: its metadata announces "
+                    f"{announced} frames (SizeT), only {self.n_frames} are stored; re-export "
+                    "or copy the recording again")
+            self.pixel_size_um = czi_pixel_size_um(xml)
+            self.fps = self._frame_rate()
+        except BaseException:
+            self.close()
+            raise
         self.metadata = {"format": self.format_name, "axes": axes, "shape": list(shape)}
 
-    def _check_complete(self, entries, xml) -> None:
-        """ZEN writes the subblock directory (and the metadata) after the pixels: a file cut
-        short loses them, and every subblock must end inside the file."""
-        size = os.path.getsize(self.path)
+    def _check_positions(self) -> None:
+        """ZEN writes the subblock directory and the metadata after the pixels: a file cut
+        short loses them (their positions are in the file header)."""
         hdr = self._czi.header
-        ends = [("the subblock directory", hdr.directory_position, 32),
-                ("the metadata", hdr.metadata_position, 32)]
+        self._check_segments([("the subblock directory", hdr.directory_position),
+                              ("the metadata", hdr.metadata_position)])
+
+    def _check_complete(self, entries) -> None:
+        """The last subblock (and so every one) must end inside the file."""
+        last = max(entries, key=lambda e: e.file_position, default=None)
+        if last is not None:
+            self._check_segments([("the last frame", last.file_position)])
+
+    def _check_segments(self, segments: list[tuple[str, int]]) -> None:
+        """Each (what, position) segment's header and allocated bytes lie in the file."""
+        size = os.path.getsize(self.path)
         with open(self.path, "rb") as fh:
-            last = max(entries, key=lambda e: e.file_position, default=None)
-            if last is not None:
-                fh.seek(last.file_position)
-                seg = fh.read(32)
-                if len(seg) == 32:
-                    ends.append(("the last frame", last.file_position,
-                                 32 + struct.unpack("<16sqq", seg)[1]))
-        for what, pos, length in ends:
-            if not pos or pos + length > size:
-                raise InputError(
-                    f"{self.path}: truncated file: {what} is missing or cut short ({size} "
-                    "bytes on disk); re-export or copy the recording again")
+            for what, pos in segments:
+                fh.seek(pos or 0)
+                head = fh.read(32) if pos else b""
+                end = pos + 32 + struct.unpack("<16sqq", head)[1] if len(head) == 32 else None
+                if end is None or end > size:
+                    raise InputError(
+                        f"{self.path}: truncated file: {what} is missing or cut short "
+                        f"({size} bytes on disk); re-export or copy the recording again")
 
     def _index_frames(self, entries, axes: str, start, shape) -> None:
         sizes = dict(zip(axes, shape, strict=True))
