@@ -696,7 +696,14 @@ class FormatSource(VideoSource):
         return _to_gray(self._reader.read_range(start, stop))
 
     def close(self) -> None:
-        self._reader.close()
+        if getattr(self, "_reader", None) is not None:
+            self._reader.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - never raise from a destructor
+            pass
 
 
 # --------------------------------------------------------------------------- entry points

@@ -143,12 +143,12 @@ class TrackingEdit:
         if qpath.is_file():
             q = pd.read_csv(qpath, keep_default_na=False, na_values=[""])
             q["tracked"] = q["tracked"].astype(str).str.lower().isin(("true", "1"))
-            q["reason"] = q["reason"].fillna("").astype(str)
+            q["reason"] = q["reason"].astype(object).fillna("").astype(str)
         else:
             q = pd.DataFrame({"frame": np.arange(n_t), "tracked": ds["tracked"].values > 0,
                               "reason": ds["reason"].values.astype(str)})
-        q["correction"] = (q["correction"].fillna("").astype(str) if "correction" in q
-                           else "")
+        q["correction"] = (q["correction"].astype(object).fillna("").astype(str)
+                           if "correction" in q else "")
         a = ds.attrs
         source = str(summary.get("source", a.get("source", "")))
         edit = cls(midlines_um=ds["midline_um"].values.astype(float),

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flagella.errors import FlagellaError
+from flagella.errors import FlagellaError, InputError
 from flagella.io.video import is_video_path
 
 __all__ = ["get_reader", "read_tracking", "read_video"]
@@ -15,9 +15,10 @@ __all__ = ["get_reader", "read_tracking", "read_video"]
 def get_reader(path):
     """napari's reader hook: a function reading ``path``, or None when it is not ours.
 
-    Ours: a recording ``flagella track`` reads (TIFF, FFmpeg formats, ND2, a folder of
-    images), a tracking folder (holding ``tracking.nc``) or its ``tracking.nc``, a midline
-    CSV, and an analysis ``results.nc``.
+    Ours: a recording ``flagella track`` reads (TIFF, FFmpeg formats, ND2, Photron MRAW,
+    Phantom CINE, Zeiss CZI, Leica LIF, a folder of images), a tracking folder (holding
+    ``tracking.nc``) or its ``tracking.nc``, a midline CSV or XYZ file, and an analysis
+    ``results.nc``.
     """
     if isinstance(path, list | tuple):
         if len(path) != 1:
@@ -34,6 +35,10 @@ def get_reader(path):
             else _read_results
     if suffix == ".csv":
         return read_tracking if (p.parent / "tracking.nc").is_file() else _read_midlines
+    if suffix == ".xyz":
+        return _read_midlines
+    if suffix == ".mraw":  # a Photron pair, dropped by its data file (its header is listed)
+        return read_video
     if is_video_path(p):
         return read_video
     return None
@@ -47,6 +52,27 @@ def _is_tracking_nc(p: Path) -> bool:
             return "midline_um" in f and "tether_um" in f
     except (OSError, ValueError):
         return False
+
+
+def _check_tracking_nc(path: Path) -> None:
+    """An InputError naming the file when a tracking's ``tracking.nc`` cannot be read
+    (truncated, not HDF5, lacking the midlines), instead of the HDF5 library's message."""
+    import h5py
+
+    nc = path / "tracking.nc" if path.is_dir() else path.parent / "tracking.nc"
+    if not nc.is_file():
+        return  # TrackingEdit says it is not a tracking folder
+    try:
+        with h5py.File(nc, "r") as f:
+            missing = [k for k in ("midline_um", "head_um", "tether_um") if k not in f]
+    except (OSError, ValueError) as exc:
+        reason = "truncated (copy or write cut short)" if "truncated" in str(exc) \
+            else "not a readable HDF5/netCDF file"
+        raise InputError(f"{nc}: the tracking cannot be read: the file is {reason} "
+                         f"({exc}); track the recording again (flagella track)") from None
+    if missing:
+        raise InputError(f"{nc}: not a flagella tracking (it lacks {', '.join(missing)}); "
+                         "open the folder flagella track wrote")
 
 
 def _contrast(frame: np.ndarray) -> list[float]:
@@ -84,9 +110,14 @@ def read_tracking(path) -> list[tuple]:
 
     path = Path(path[0] if isinstance(path, list | tuple) else path)
     try:
+        _check_tracking_nc(path)
         edit = TrackingEdit.from_folder(path)
     except FlagellaError as exc:
         raise OSError(str(exc)) from None
+    except (OSError, ValueError, KeyError) as exc:  # a damaged summary or quality table
+        raise OSError(str(InputError(
+            f"{path}: the tracking cannot be read ({type(exc).__name__}: {exc}); track the "
+            "recording again (flagella track)"))) from None
     folder = path if path.is_dir() else path.parent
     out = []
     if edit.video is not None:

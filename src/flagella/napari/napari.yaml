@@ -20,8 +20,9 @@ contributions:
       accepts_directories: true
       filename_patterns: ["*.tif", "*.tiff", "*.btf", "*.tf8", "*.avi", "*.mp4", "*.mov",
                           "*.mkv", "*.m4v", "*.wmv", "*.mpg", "*.mpeg", "*.webm", "*.ogv",
-                          "*.flv", "*.mj2", "*.mts", "*.gif", "*.nd2", "*.png", "*.jpg",
-                          "*.jpeg", "*.bmp", "*.nc", "*.h5", "*.csv"]
+                          "*.flv", "*.mj2", "*.mts", "*.gif", "*.nd2", "*.cih", "*.cihx",
+                          "*.mraw", "*.cine", "*.czi", "*.lif", "*.png", "*.jpg", "*.jpeg",
+                          "*.bmp", "*.nc", "*.h5", "*.csv", "*.xyz"]
   widgets:
     - command: flagella.track_widget
       display_name: Track
