@@ -15,6 +15,8 @@ nav:
       - Workflow steps: api/workflow.md
       - Lower layers: api/lower.md
   - Notebooks: notebooks.md
+  - Input formats: formats.md
+  - Running on a cluster: cluster.md
   - Equations and methods:
       - Architecture and conventions: architecture.md
       - Analysis: analysis.md

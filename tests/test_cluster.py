@@ -169,13 +169,13 @@ def _summaries(out: Path) -> dict[str, dict]:
 
 
 @pytest.mark.slow
-def test_a_batch_on_the_cluster_equals_a_local_run(cluster, tmp_path):
-    cells = _cells(tmp_path)
+def test_a_batch_on_the_cluster_equals_a_local_run(cluster, tmp_path, monkeypatch):
+    """Relative paths, as a user types them: the workers run in folders of their own."""
+    cells = [p.name for p in _cells(tmp_path)]
+    monkeypatch.chdir(tmp_path)
     opts = ["--quiet", "--no-report", "--no-theory"]
-    assert main(["analyze", *map(str, cells), "--out", str(tmp_path / "c"),
-                 "--scheduler", cluster.address, *opts]) == 0
-    assert main(["analyze", *map(str, cells), "--out", str(tmp_path / "l"), "--workers", "1",
-                 *opts]) == 0
+    assert main(["analyze", *cells, "--out", "c", "--scheduler", cluster.address, *opts]) == 0
+    assert main(["analyze", *cells, "--out", "l", "--workers", "1", *opts]) == 0
     on_cluster, local = _summaries(tmp_path / "c"), _summaries(tmp_path / "l")
     assert len(on_cluster) == 2 and on_cluster == local
     # the work ran on the cluster's workers (their logs name no error)

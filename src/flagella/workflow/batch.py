@@ -109,7 +109,9 @@ def _run_all(todo, results, worker, options, *, workers, scheduler, quiet) -> No
     from flagella.distributed import dask_client
 
     with dask_client(scheduler=scheduler, n_workers=workers, max_workers=len(todo)) as client:
-        futs = {client.submit(_run_one, worker, p, o, options, key, pure=False): name
+        # absolute paths: a cluster's workers run in folders of their own (docs/cluster.md)
+        futs = {client.submit(_run_one, worker, str(Path(p).absolute()),
+                              str(Path(o).absolute()), options, key, pure=False): name
                 for p, o, name, key in todo}
         for k, fut in enumerate(as_completed(futs), 1):
             try:
