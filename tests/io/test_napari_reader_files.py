@@ -112,3 +112,19 @@ def test_every_camera_format_opens_as_a_lazy_recording(tmp_path, kind):
     assert layer == "image" and data.shape == frames.shape
     assert kw["metadata"]["fps"] == pytest.approx(2000.0)
     np.testing.assert_array_equal(np.asarray(data[4]), frames[4])
+
+
+def test_the_manifest_offers_every_suffix_the_reader_opens():
+    """napari offers the plugin only for the manifest's patterns (npe2 reads them)."""
+    from pathlib import Path
+
+    import yaml
+
+    import flagella.napari
+    from flagella.io.video import IMAGE_SUFFIXES, VIDEO_SUFFIXES
+
+    manifest = yaml.safe_load((Path(flagella.napari.__file__).parent / "napari.yaml")
+                              .read_text(encoding="utf-8"))
+    patterns = set(manifest["contributions"]["readers"][0]["filename_patterns"])
+    wanted = {f"*{s}" for s in (*VIDEO_SUFFIXES, *IMAGE_SUFFIXES, ".nc", ".h5", ".csv", ".xyz")}
+    assert wanted <= patterns, sorted(wanted - patterns)
