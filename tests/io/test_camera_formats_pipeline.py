@@ -74,6 +74,16 @@ def test_flagella_read_tracks_each_format_as_the_pixels(cell, kind):
     np.testing.assert_array_equal(rec.midlines_um, truth)
 
 
+def test_a_photron_pair_is_read_by_either_file(cell):
+    import flagella
+
+    frames, truth, folder = cell
+    _write("cih", frames, folder)
+    rec = flagella.read(folder / "cell.mraw", pixel_size_um=PIXEL_UM)
+    assert rec.fps == FPS
+    np.testing.assert_array_equal(rec.midlines_um, truth)
+
+
 @pytest.mark.parametrize("kind", list(FORMATS))
 def test_flagella_track_uses_the_files_metadata(cell, kind, tmp_path, capsys):
     import xarray as xr

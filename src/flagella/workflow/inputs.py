@@ -24,6 +24,14 @@ def is_video(path: str | os.PathLike) -> bool:
     return is_video_path(path)
 
 
+def _camera_file(p: Path) -> bool:
+    """A camera file given by name that folder listings skip (a Photron ``.mraw``, listed by
+    its ``.cih`` header): still a recording to track."""
+    from flagella.io.formats import SUFFIXES
+
+    return p.is_file() and p.suffix.lower() in SUFFIXES
+
+
 def _recognised(p: Path) -> bool:
     return p.is_file() and (p.suffix.lower() in RECOGNISED_SUFFIXES or is_video(p))
 
@@ -125,7 +133,7 @@ def load(path: str | os.PathLike, *, fps: float | None = None,
     if not path.exists():
         raise InputError(f"{path}: no such file or folder")
     tracking = None
-    if is_video(path):
+    if is_video(path) or _camera_file(path):
         from flagella.tracking import track_video
 
         say(f"tracking {path}")
