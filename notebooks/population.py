@@ -50,7 +50,7 @@ rows = []
 for path in CELLS:
     a = flagella.analyze(path, fps=500, flip_sign=True, frames=(0, 2500))
     s = a.summary
-    rows.append({"cell": path.parent.name, "beat_hz": a.fundamental_hz,
+    rows.append({"cell": path.parent.name, "beat_hz": a.beat_frequency_hz,
                  "c1_per_um": a.first_harmonic_amplitude_per_um,
                  "c2_per_um": a.second_harmonic_amplitude_per_um,
                  "phi_rad": a.second_harmonic_phase_rad,

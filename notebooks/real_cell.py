@@ -52,7 +52,7 @@ if HAVE_DATA:
     rec = flagella.read(CELL, fps=500)
     print(f"{rec.n_frames} frames, {rec.n_frames / rec.fps:.2f} s")
     a = flagella.analyze(rec)
-    print(f"beat {a.fundamental_hz:.2f} Hz, C1 {a.first_harmonic_amplitude_per_um:.3f} 1/µm, "
+    print(f"beat {a.beat_frequency_hz:.2f} Hz, C1 {a.first_harmonic_amplitude_per_um:.3f} 1/µm, "
           f"C2 {a.second_harmonic_amplitude_per_um:.4f} 1/µm, "
           f"φ {a.second_harmonic_phase_rad:.2f} rad")
     print(f"rotation Ω {a.rotation_hz:.3f} Hz (clockwise: negative), "
@@ -84,6 +84,6 @@ if HAVE_DATA:
     ds = a.to_dataset()
     print(ds["curvature"].dims, ds["curvature"].attrs.get("units"))
     windows = a.to_dataframe()
-    print(windows[["time_s", "fundamental_hz", "rotation_hz"]].describe().loc[["mean", "std"]])
+    print(windows[["time_s", "beat_frequency_hz", "rotation_hz"]].describe().loc[["mean", "std"]])
     a.save("real-cell-analysis", report=False)  # the files `flagella analyze` writes
     print(sorted(p.name for p in Path("real-cell-analysis").iterdir()))

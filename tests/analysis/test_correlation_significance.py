@@ -1,5 +1,6 @@
-"""Issue 18 item 1: R beside the centred correlation, and its significance against
-surrogates (Ω circularly shifted by more than the smoothing time, φ0 re-maximised)."""
+"""Issue 18 item 1 and issue 25: R beside the centred correlation, and its significance
+against the surrogates of steering over time (the second-harmonic series with random Fourier
+phases, its autocorrelation and mean kept, φ0 re-maximised)."""
 
 from functools import lru_cache
 
@@ -81,12 +82,16 @@ def test_rotation_unrelated_to_the_second_harmonic_is_not_significant():
     assert any("is not significant" in w for w in res.summary["warnings"])
 
 
-def test_surrogates_need_shifts_beyond_the_smoothing():
-    a = np.arange(30.0)
-    out = surrogate_significance(a, np.ones(30), np.zeros(30), r_observed=0.5,
-                                 min_shift_windows=10)
-    assert out["n_surrogates"] == 11 and out["p_value"] is None  # shifts 10..20
-    assert "19 are needed" in out["reason"]
+def test_a_constant_rotation_is_not_significant_however_large_R():
+    """Ω constant, C2 sin(φ) of one sign: R ≈ 1 from the means alone; the surrogates keep
+    the means, reach the same R, and p is large."""
+    rng = np.random.default_rng(5)
+    c2 = 0.03 + 0.005 * np.cumsum(rng.normal(size=60)) / 8
+    phi = 1.2 + 0.1 * rng.normal(size=60)
+    a = np.full(60, 0.012)
+    r, _ = max_correlation(a, c2, phi)
+    out = surrogate_significance(a, c2, phi, r_observed=r)
+    assert r > 0.95 and out["p_value"] > 0.2
 
 
 def test_real_cell_R_is_not_presented_as_a_correlation(real_cell_result):
@@ -98,9 +103,10 @@ def test_real_cell_R_is_not_presented_as_a_correlation(real_cell_result):
     # the centred correlation is far below R (−0.45 with the former end handling of Ω(t),
     # +0.16 now: on 1.8 s with a 1-s smoothing the variation of Ω(t) is not resolved)
     assert cor["R"] - cor["R_centred"] > 0.5
-    assert cor["p_value"] is None and cor["significant"] is None  # 1.8 s: not testable
+    # tested now on any length: not significant, the surrogates keep the means
+    assert cor["p_value"] > 0.05 and cor["significant"] is False
     assert any("do not read R as a correlation" in w for w in s["warnings"])
-    assert any("cannot be tested" in w for w in s["warnings"])
+    assert any("is not significant" in w for w in s["warnings"])
 
 
 @pytest.fixture(scope="module")

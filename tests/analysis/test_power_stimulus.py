@@ -29,7 +29,7 @@ def test_stimulus_comparison_sees_a_step_in_the_second_harmonic():
     # windows are 0.5 s long; those centred 0.25–0.5 s from the step see only one side
     assert st.after["second_harmonic_intensity_per_um"]["mean"] != pytest.approx(
         st.before["second_harmonic_intensity_per_um"]["mean"], rel=0.3)
-    assert res.summary["stimulus"]["before"]["fundamental_hz"]["mean"] == pytest.approx(
+    assert res.summary["stimulus"]["before"]["beat_frequency_hz"]["mean"] == pytest.approx(
         19.7, rel=0.01)
 
 

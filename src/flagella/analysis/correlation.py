@@ -155,43 +155,45 @@ def constant_rotation_R(c2: np.ndarray, phi_rad: np.ndarray) -> float:
     return float(max_correlation(np.ones(len(np.asarray(c2))), c2, phi_rad)[0])
 
 
-#: Fewest admissible shifts for a surrogate p-value (resolution 1/20 = 0.05).
-MIN_SURROGATES = 19
+#: Surrogates for the p-value of R.
+N_SURROGATES = 499
 
 
 def surrogate_significance(a: np.ndarray, c2: np.ndarray, phi_rad: np.ndarray, *,
-                           r_observed: float, min_shift_windows: int,
-                           centred: bool = False) -> dict:
-    """How often chance alone reaches the observed R: circularly shifted Ω, φ0 re-maximised.
+                           r_observed: float, n_surrogates: int = N_SURROGATES,
+                           seed: int = 0, centred: bool = False) -> dict:
+    """How often chance alone reaches the observed R: the surrogates of the steering
+    statistics (:func:`~flagella.analysis.steering_stats.phase_surrogates`), φ0 re-maximised.
 
-    Every circular shift d of the window series Ω/ω0 with min(d, K − d) ≥
-    ``min_shift_windows`` breaks any relation of Ω with C2 at lags below that, and keeps
-    the distribution and the slow autocorrelation of both series. For each, φ0 is
-    maximised again (as for the data), so the surrogates see the same freedom. One-sided
-    p = (1 + #{R_shift ≥ R}) / (1 + n_shifts).
+    The second harmonic per window, (C2 sin φ, C2 cos φ), is given random Fourier phases
+    (the same for both: each keeps its spectrum, so its autocorrelation, the two their
+    cross-spectrum, and both their means); the rotation series is kept. For each surrogate
+    φ0 is maximised again, as for the data, so the surrogates have the same freedom.
+    One-sided p = (1 + #{R_surrogate ≥ R}) / (1 + n). Because the means are kept, a
+    cosine similarity set by the mean rotation and the mean intensity is reached by the
+    surrogates too and is not significant.
 
     Returns
     -------
     dict
         ``p_value`` and ``R_surrogate_95`` (95th percentile of the surrogate R), None when
-        fewer than ``MIN_SURROGATES`` shifts are admissible (``reason`` says why),
-        ``n_surrogates``, ``min_shift_windows``.
+        R is not defined (``reason`` says why); ``n_surrogates``.
     """
+    from flagella.analysis.steering_stats import phase_surrogates
+
     a = np.asarray(a, dtype=float)
-    k = len(a)
-    shifts = [d for d in range(1, k) if min(d, k - d) >= min_shift_windows]
-    out = {"n_surrogates": len(shifts), "min_shift_windows": int(min_shift_windows),
-           "p_value": None, "R_surrogate_95": None, "reason": None}
-    if len(shifts) < MIN_SURROGATES:
-        out["reason"] = (f"{len(shifts)} circular shifts of at least {min_shift_windows} "
-                         f"windows fit in {k} windows; {MIN_SURROGATES} are needed")
-        return out
-    sur = np.stack([np.roll(a, d) for d in shifts])
-    r, _ = max_correlation(sur, c2, phi_rad, centred=centred)
-    r = r[np.isfinite(r)]
-    if len(r) < MIN_SURROGATES or not np.isfinite(r_observed):
+    out = {"n_surrogates": int(n_surrogates), "p_value": None, "R_surrogate_95": None,
+           "reason": None}
+    c2 = np.asarray(c2, dtype=float)
+    phi = np.asarray(phi_rad, dtype=float)
+    if len(a) < 4 or not np.isfinite(r_observed):
         out["reason"] = "R is not defined for the rotation series (constant zero rotation?)"
         return out
+    x = np.column_stack([c2 * np.cos(phi), c2 * np.sin(phi)])
+    sur = phase_surrogates(x, n_surrogates, np.random.default_rng(seed))
+    r = np.array([max_correlation(a, np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0]),
+                                  centred=centred)[0] for q in sur])
+    r = r[np.isfinite(r)]
     out["p_value"] = float((1 + np.sum(r >= r_observed - 1e-12)) / (1 + len(r)))
     out["R_surrogate_95"] = float(np.percentile(r, 95))
     return out
@@ -250,7 +252,7 @@ def correlation_assessment(a: np.ndarray, c2: np.ndarray, phi_rad: np.ndarray, *
     hop_s, window_s : float
         Step and length of the spectrogram windows, s.
     sigma_s : float
-        Smoothing of the rotation angle, s. Surrogate shifts exceed twice it plus one
+        Smoothing of the rotation angle, s: the bootstrap's blocks span 2√π σ plus one
         window (the smoothed Ω decorrelates over ~2σ; a window spans ``window_s``).
 
     Returns
@@ -266,8 +268,7 @@ def correlation_assessment(a: np.ndarray, c2: np.ndarray, phi_rad: np.ndarray, *
     ci = bootstrap_correlation_ci(a, b, block=block, n_boot=n_boot, seed=seed, level=level)
     flat = any(np.std(x) <= 1e-4 * (np.sqrt(np.mean(x**2)) + 1e-300) for x in (a, b))
     rc = float("nan") if flat else cosine_similarity(a - a.mean(), b - b.mean())
-    min_shift = int(np.ceil((2 * sigma_s + window_s) / hop_s))
-    sig = surrogate_significance(a, c2, phi_rad, r_observed=r, min_shift_windows=min_shift)
+    sig = surrogate_significance(a, c2, phi_rad, r_observed=r, seed=seed)
     r_const = constant_rotation_R(c2, phi_rad)
     out = {
         "R_ci95": ci["R"],
@@ -277,28 +278,26 @@ def correlation_assessment(a: np.ndarray, c2: np.ndarray, phi_rad: np.ndarray, *
         "p_value": sig["p_value"],
         "R_surrogate_95": sig["R_surrogate_95"],
         "n_surrogates": sig["n_surrogates"],
-        "surrogate_min_shift_s": min_shift * hop_s,
         "significance": (
-            f"circular shifts of Omega(t) by >= {min_shift * hop_s:.3g} s (2 x the "
-            f"{sigma_s:g}-s smoothing + one window), phi0 re-maximised for each"),
+            "second-harmonic series with random Fourier phases (spectra, cross-spectrum and "
+            "means kept, as the surrogates of steering over time), phi0 re-maximised for "
+            "each; one-sided"),
     }
     out["significant"] = (None if sig["p_value"] is None
                           else bool(sig["p_value"] < 1 - level))
     warnings = []
-    dur = (len(a) - 1) * hop_s + window_s
-    if sig["p_value"] is None and sig["n_surrogates"] >= MIN_SURROGATES:
+    if sig["p_value"] is None:
         warnings.append(f"the significance of R cannot be tested: {sig['reason']}")
-    elif sig["p_value"] is None:
-        k_need = MIN_SURROGATES - 1 + 2 * min_shift  # admissible shifts: K + 1 - 2 min_shift
-        need = (k_need - 1) * hop_s + window_s
-        warnings.append(
-            f"the significance of R cannot be tested on this recording ({dur:.1f} s): "
-            f"{sig['reason']} (about {need:.0f} s of recording are needed)")
     elif not out["significant"]:
         warnings.append(
-            f"R = {r:.2f} is not significant: circularly shifted rotation series, which "
-            f"keep no relation to the second harmonic, reach R >= {r:.2f} with p = "
+            f"R = {r:.2f} is not significant: second-harmonic series with random Fourier "
+            f"phases, which keep no relation to the rotation, reach R >= {r:.2f} with p = "
             f"{sig['p_value']:.2f} (their 95th percentile is {sig['R_surrogate_95']:.2f})")
+    if np.isfinite(r) and np.isfinite(r_const) and r <= r_const + 0.01:
+        warnings.append(
+            f"R = {r:.3f} is no higher than the R a constant rotation reaches against the same "
+            f"second harmonic ({r_const:.3f}): it does not show that the rotation follows the "
+            "second-harmonic intensity")
     if np.isfinite(rc) and np.isfinite(r) and (rc < 0 or r - rc > 0.5):
         warnings.append(
             f"R = {r:.2f} (cosine similarity, eq. 6) and the centred correlation "

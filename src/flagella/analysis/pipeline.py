@@ -23,7 +23,7 @@ from flagella.analysis.attribution import (
 )
 from flagella.analysis.beat import BeatPhase, beat_phase
 from flagella.analysis.beat_range import beat_range_check
-from flagella.analysis.beat_windows import linear_phase, window_means
+from flagella.analysis.beat_windows import linear_phase
 from flagella.analysis.caveats import rank_two_caveat
 from flagella.analysis.correlation import (
     Correlation,
@@ -58,6 +58,7 @@ from flagella.analysis.rotation import (
     tether_fit_problem,
     whole_beat_rotation,
 )
+from flagella.analysis.shape_balance import ShapeBalance, shape_balance
 from flagella.analysis.spectral import (
     Spectrogram,
     fundamental_frequency,
@@ -288,23 +289,6 @@ class CorrelationStage:
     assessment: dict | None = None
 
 
-@dataclass(frozen=True)
-class ShapeBalance:
-    """The torque balance on the tracked shapes: Ω(t) and its one mean.
-
-    Attributes
-    ----------
-    omega_t_hz : ndarray, shape (T,)
-        Instantaneous Ω(t), Hz (NaN in the first and the last frame).
-    mean_hz : float or None
-        Its mean over the whole beats of the measured rotation, with the same weights
-        (``predicted_rotation_hz.balance_midlines``; every other block refers to it).
-    """
-
-    omega_t_hz: np.ndarray
-    mean_hz: float | None
-
-
 def _curvature_stage(recording: Recording, p: AnalysisParams, log: _Log) -> CurvatureStage:
     """Curvature kymograph, spectrogram windows and the s0 columns."""
     src = recording.source
@@ -530,9 +514,21 @@ def _rotation_stage(recording: Recording, window_time_s: np.ndarray, tether_um, 
                          phase_rad=phase)
 
 
-def _correlation_stage(rot: RotationStage, hs: HarmonicsStage, ref: float, n_t: int,
+def _window_flagellum_mean(c: np.ndarray, time_s: np.ndarray, fps: float,
+                           window_frames: int) -> np.ndarray:
+    """The flagellum-mean curvature (1/µm) over each spectrogram window (centres
+    ``time_s``, s; ``window_frames`` long)."""
+    half = 0.5 * window_frames / fps
+    t = np.arange(c.shape[0]) / fps
+    cmean = c.mean(axis=1)
+    return np.array([cmean[(t >= tc - half) & (t < tc + half)].mean() for tc in time_s])
+
+
+def _correlation_stage(rot: RotationStage, hs: HarmonicsStage, ref: float, c: np.ndarray,
                        fps: float, p: AnalysisParams, log: _Log) -> CorrelationStage:
-    """R (eq. 6) at the reference s0, R at the other s0 with the same φ0, R of C0."""
+    """R (eq. 6) at the reference s0, R at the other s0 with the same φ0, and the centred
+    correlation of Ω/ω0 with the flagellum-mean curvature C0 (``R_mean_curvature``)."""
+    n_t = c.shape[0]
     sref = hs.spectrograms[ref]
     a = rot.omega_at_windows_hz / sref.fundamental_hz
     corr = second_harmonic_correlation(a, sref.c2, sref.phase_rad)
@@ -553,8 +549,11 @@ def _correlation_stage(rot: RotationStage, hs: HarmonicsStage, ref: float, n_t: 
             f"no interval for R: the recording ({n_t / fps:.1f} s) holds fewer than 4 "
             f"independent stretches of the {p.rotation_sigma_s:g}-s smoothed rotation "
             f"(needs >= {need:.0f} s)")
+    c0w = _window_flagellum_mean(c, sref.time_s, fps, p.window_frames)
+    r_c0 = _pearson(a, c0w)
     return CorrelationStage(correlation=corr, other=other,
-                            c0=cosine_similarity(a, sref.c0), ci95=ci, assessment=assessment)
+                            c0=float("nan") if r_c0 is None else r_c0, ci95=ci,
+                            assessment=assessment)
 
 
 def _attribution_stage(kymo: Kymograph, beat: BeatPhase | None, rot: RotationStage,
@@ -574,20 +573,15 @@ def _attribution_stage(kymo: Kymograph, beat: BeatPhase | None, rot: RotationSta
         return None
 
 
-def _shape_balance(kymo: Kymograph, rot: RotationStage, fps: float, drag: Drag
-                   ) -> ShapeBalance | None:
-    """The torque balance on the tracked shapes (every frame the velocity stencil reaches)
-    and its mean over the measured rotation's whole beats, or None without a tether."""
+def _shape_balance(recording: Recording, kymo: Kymograph, rot: RotationStage, fps: float,
+                   drag: Drag, p: AnalysisParams) -> ShapeBalance | None:
+    """The torque balance on the tracked shapes (:mod:`flagella.analysis.shape_balance`),
+    or None without a tether."""
     if rot.tether_um is None or kymo.points_um is None:
         return None
-    from flagella.theory.balance import torque_balance_midlines
-
-    res = torque_balance_midlines(kymo.points_um, fps=fps, tether_um=rot.tether_um,
-                                  drag=drag, all_frames=True)
-    om = np.full(kymo.points_um.shape[0], np.nan)
-    om[res.frames] = res.omega_t_hz
-    mean = float(window_means(rot.window, om)[0]) if rot.window is not None else None
-    return ShapeBalance(omega_t_hz=om, mean_hz=mean)
+    return shape_balance(kymo.points_um, tether_um=rot.tether_um, fps=fps, drag=drag,
+                         window=rot.window, midlines_um=recording.midlines_um,
+                         ds_um=p.ds_um, analysed_length_um=kymo.tracked_length_um)
 
 
 def _steering_stage(cs: CurvatureStage, hs: HarmonicsStage, ops: Operators,
@@ -625,10 +619,7 @@ def _predictions_stage(cs: CurvatureStage, hs: HarmonicsStage, beat: BeatPhase |
     c = kymo.curvature_per_um
     beat_hz = beat.beat_frequency_hz if beat is not None else hs.fundamental_hz
     sref = hs.spectrograms[cs.reference_s0_um]
-    half = 0.5 * p.window_frames / fps
-    t = np.arange(c.shape[0]) / fps
-    cmean = c.mean(axis=1)
-    c0w = np.array([cmean[(t >= tc - half) & (t < tc + half)].mean() for tc in sref.time_s])
+    c0w = _window_flagellum_mean(c, sref.time_s, fps, p.window_frames)
     points = kymo.points_um if tether is not None else None
     if attr is not None:
         bal_h = attr.rotation_hz["0,1,2"]
@@ -731,7 +722,7 @@ def analyze(
         rot = _rotation_stage(recording, sref.time_s, tether_um, fps, beat, f0, p, log)
         if rot.omega_hz is not None:
             say("correlation")
-            corr = _correlation_stage(rot, hs, cs.reference_s0_um, c.shape[0], fps, p, log)
+            corr = _correlation_stage(rot, hs, cs.reference_s0_um, c, fps, p, log)
         say("power")
         kymo = cs.kymograph
         power = dissipated_power(kymo.points_um, kymo.points_s_um, fps=fps,
@@ -741,7 +732,7 @@ def analyze(
         stim = compare_stimulus(sref, rot.omega_at_windows_hz, stimulus_time_s,
                                 phi0_rad=corr.correlation.phi0_rad if corr else 0.0)
     say("rotation by harmonic")
-    shape = _shape_balance(cs.kymograph, rot, fps, drag)
+    shape = _shape_balance(recording, cs.kymograph, rot, fps, drag, p)
     attr = _attribution_stage(cs.kymograph, beat, rot, fps, drag, p, log)
     say("steering over time")
     steer = _steering_stage(cs, hs, ops, rot, shape, attr, fps,
@@ -752,7 +743,7 @@ def analyze(
         pred = _predictions_stage(cs, hs, beat, attr, rot.tether_um, shape, fps, drag,
                                   p, log)
     summary = build_summary(recording, p, cs, modes, lc, beat, hs, rot, corr, power, stim,
-                            attr, steer, pred, log, beat_in_range=in_range)
+                            attr, steer, pred, log, beat_in_range=in_range, shape=shape)
     return AnalysisResult(
         recording=recording, params=p, kymograph=cs.kymograph, fundamental_hz=hs.fundamental_hz,
         spectra={"freq_hz": hs.freq_hz, "psd": hs.psd,
@@ -874,8 +865,8 @@ def build_summary(recording: Recording, p: AnalysisParams, cs: CurvatureStage,
                   hs: HarmonicsStage, rot: RotationStage, corr: CorrelationStage | None,
                   power: DissipatedPower | None, stim: StimulusComparison | None,
                   attr: RotationByHarmonic | None, steer: Steering | None,
-                  pred: Predictions | None, log: _Log, *, beat_in_range: bool | None = None
-                  ) -> dict:
+                  pred: Predictions | None, log: _Log, *, beat_in_range: bool | None = None,
+                  shape: ShapeBalance | None = None) -> dict:
     """The ``summary.json`` dict from the stages' results (the only place it is built);
     ``beat_in_range``: whether the spectral peak lies in ``p.beat_range_hz``."""
     kymo, ref, prof = cs.kymograph, cs.reference_s0_um, hs.profile
@@ -943,6 +934,8 @@ def build_summary(recording: Recording, p: AnalysisParams, cs: CurvatureStage,
         "wavenumber_per_um": k,
         **_rotation_entries(rot, corr, sref, ref),
         "rotation_by_harmonic": attr.to_dict() if attr is not None else None,
+        "balance_on_tracked_shapes": (shape.to_dict((rot.summary or {}).get("mean"))
+                                      if shape is not None else None),
         "steering": steer.to_dict() if steer is not None else None,
         "modes": {
             "variance_fraction": modes.variance_fraction,

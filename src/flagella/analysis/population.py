@@ -10,10 +10,25 @@ import numpy as np
 
 from flagella.io.atomic import atomic_path
 
-__all__ = ["population_table", "population_summary", "population_caveats",
-           "circular_statistics"]
+__all__ = ["LABELS", "population_table", "population_summary", "population_caveats",
+           "circular_statistics", "label_of"]
+
+
+def _r_is_correlation(s: dict) -> bool | None:
+    """Whether a recording's R measures a co-variation (its own report does not say
+    otherwise): the centred correlation agrees with it and it exceeds the R a constant
+    rotation reaches."""
+    c = s.get("correlation") or {}
+    r, rc, r0 = c.get("R"), c.get("R_centred"), c.get("R_constant_rotation")
+    if r is None:
+        return None
+    if rc is None or rc < 0 or r - rc > 0.5:
+        return False
+    return not (r0 is not None and r <= r0 + 0.01)
+
 
 _SCALARS = {
+    "beat_frequency_hz": lambda s: s["beat_frequency_hz"],
     "fundamental_hz": lambda s: s["fundamental_hz"],
     "wavelength_um": lambda s: s["wavelength_um"],
     "tracked_length_um": lambda s: s["tracked_length_um"],
@@ -24,6 +39,7 @@ _SCALARS = {
     "c0_over_c2": lambda s: s["c0_over_c2"],
     "rotation_hz": lambda s: (s["rotation_hz"] or {}).get("mean"),
     "R": lambda s: (s["correlation"] or {}).get("R"),
+    "R_is_correlation": _r_is_correlation,
     "R_mean_curvature": lambda s: (s["correlation"] or {}).get("R_mean_curvature"),
     "c2_ci95_low_per_um": lambda s: s["second_harmonic"]["ci95_per_um"][0],
     "c2_ci95_high_per_um": lambda s: s["second_harmonic"]["ci95_per_um"][1],
@@ -41,7 +57,42 @@ _SCALARS = {
     "R_ci95_high": lambda s: ((s["correlation"] or {}).get("R_ci95") or [None, None])[1],
     "n_significant_modes": lambda s: s["modes"]["n_significant"],
     "variance_modes_1_2": lambda s: float(np.sum(s["modes"]["variance_fraction"][:2])),
+    "steering_driver": lambda s: (s.get("steering") or {}).get("driver"),
 }
+
+#: Words for the columns (report rows, figure labels).
+LABELS = {
+    "beat_frequency_hz": "beat rate (Hz)",
+    "fundamental_hz": "spectral peak of the curvature (Hz)",
+    "wavelength_um": "wavelength (µm)",
+    "tracked_length_um": "tracked length (µm)",
+    "c1_per_um": "first-harmonic amplitude C1 (1/µm)",
+    "c2_per_um": "second-harmonic amplitude C2 (1/µm)",
+    "phi_rad": "second-harmonic phase φ (rad)",
+    "c0_per_um": "mean curvature C0 (1/µm)",
+    "c0_over_c2": "|C0|/|C2|",
+    "rotation_hz": "rotation Ω over whole beats (Hz)",
+    "R": "R of eq. 6 (cells where it is a correlation)",
+    "R_mean_curvature": "correlation of Ω/ω0 with the mean curvature",
+    "c2_noise_floor_per_um": "noise floor of C2 (1/µm)",
+    "c2_resolved": "second harmonic resolved (fraction)",
+    "c1_wavelength_um": "first-harmonic wavelength (µm)",
+    "c2_wavelength_um": "second-harmonic wavelength (µm)",
+    "n_significant_modes": "significant shape modes",
+    "variance_modes_1_2": "variance in modes 1 and 2",
+    "R_is_correlation": "R is a correlation (fraction)",
+    "steering_driver": "what steers it over time",
+}
+
+
+def label_of(col: str) -> str:
+    """The words for a column of the population table (its name when it has none)."""
+    if col in LABELS:
+        return LABELS[col]
+    for side in ("before", "after"):
+        if col.endswith(f"_{side}") and col[: -len(side) - 1] in LABELS:
+            return f"{LABELS[col[: -len(side) - 1]]}, {side} the stimulus"
+    return col.replace("_", " ")
 
 
 def population_table(summaries: Sequence[dict], names: Sequence[str]):  # -> DataFrame
@@ -72,7 +123,7 @@ def population_table(summaries: Sequence[dict], names: Sequence[str]):  # -> Dat
 #: Columns that are angles (rad): circular statistics.
 _ANGLES = ("phi_rad",)
 #: Text columns of the table, not statistics.
-_TEXT = ("recording", "status", "error", "warnings")
+_TEXT = ("recording", "status", "error", "warnings", "steering_driver")
 
 
 def _is_bound(col: str) -> bool:
@@ -96,26 +147,37 @@ def circular_statistics(angles_rad: np.ndarray) -> dict:
 def population_summary(table) -> dict:
     """Statistics of every quantity over the recordings that succeeded: mean, s.d. and n
     (circular mean, mean resultant length and circular s.d. for angles; the fraction for
-    yes/no columns). Interval bounds are left out: the mean of lower bounds is not an
-    interval of anything (the table keeps them per recording). ``caveats`` lists what the
-    inputs cannot show (e.g. exactly rank-2 kymographs)."""
+    yes/no columns); one recording has no s.d. (None). R is pooled only over the recordings
+    where it is a correlation (``R_is_correlation``; ``R`` says how many were left out).
+    Interval bounds are left out: the mean of lower bounds is not an interval of anything
+    (the table keeps them per recording). ``steering`` counts the verdicts of steering over
+    time; ``caveats`` lists what the inputs cannot show (e.g. exactly rank-2 kymographs)."""
     ok = table[table["status"] == "ok"]
     out = {"n_recordings": int(len(table)), "n_ok": int(len(ok))}
     for col in ok.columns:
         if col in _TEXT or _is_bound(col):
             continue
         raw = ok[col]
+        if col == "R" and "R_is_correlation" in ok:
+            keep = ok["R_is_correlation"].astype(object) == True  # noqa: E712 - None is not
+            raw = ok.loc[keep, col]
         v = np.asarray(raw.to_numpy(dtype=float, na_value=np.nan))
         v = v[np.isfinite(v)]
         if not len(v):
             continue
         if col in _ANGLES:
             out[col] = circular_statistics(v)
-        elif raw.dtype == bool or set(np.unique(v)) <= {0.0, 1.0} and col.endswith("resolved"):
+        elif raw.dtype == bool or set(np.unique(v)) <= {0.0, 1.0} and (
+                col.endswith("resolved") or col == "R_is_correlation"):
             out[col] = {"fraction": float(v.mean()), "n": int(len(v))}
         else:
             out[col] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1
-                        else 0.0, "n": int(len(v))}
+                        else None, "n": int(len(v))}
+        if col == "R" and "R_is_correlation" in ok:
+            out[col]["n_left_out"] = int(ok[col].notna().sum() - len(v))
+    if "steering_driver" in ok:
+        drv = [d for d in ok["steering_driver"] if isinstance(d, str)]
+        out["steering"] = {d: drv.count(d) for d in sorted(set(drv))}
     out["caveats"] = population_caveats(table)
     return out
 
@@ -174,19 +236,22 @@ def population_figure(table):  # -> matplotlib.figure.Figure
     import matplotlib.pyplot as plt
 
     ok = table[table["status"] == "ok"]
-    panels = [("R", "R (cosine similarity, eq. 6; Fig. 3b)"),
-              ("c0_over_c2", "|C0|/|C2| (Suppl. 5)"),
-              ("fundamental_hz", "fundamental (Hz)"), ("rotation_hz", "rotation Ω (Hz)")]
-    xlabels = {"R": "R", "c0_over_c2": "|C0|/|C2|", "fundamental_hz": "ω0 (Hz)",
+    panels = [("R", "R of eq. 6 where it is a correlation (Fig. 3b)"),
+              ("c0_over_c2", "|C0|/|C2| (Suppl. Fig. 5)"),
+              ("beat_frequency_hz", "beat rate"), ("rotation_hz", "rotation Ω")]
+    xlabels = {"R": "R", "c0_over_c2": "|C0|/|C2|", "beat_frequency_hz": "beat rate (Hz)",
                "rotation_hz": "Ω (Hz)"}
-    stim = "fundamental_hz_before" in ok.columns
+    stim = "beat_frequency_hz_before" in ok.columns
     n_extra = 1 + (3 if stim else 0)
     fig, axes = plt.subplots(1, len(panels) + n_extra,
                              figsize=(3.2 * (len(panels) + n_extra), 3),
                              constrained_layout=True)
     _interval_panel(axes[len(panels)], ok)
     for ax, (col, title) in zip(axes, panels, strict=False):
-        v = ok[col].to_numpy(dtype=float, na_value=np.nan) if col in ok else np.array([])
+        rows = ok
+        if col == "R" and "R_is_correlation" in ok:
+            rows = ok[ok["R_is_correlation"].astype(object) == True]  # noqa: E712
+        v = rows[col].to_numpy(dtype=float, na_value=np.nan) if col in rows else np.array([])
         v = v[np.isfinite(v)]
         if len(v):
             lo, hi = float(v.min()), float(v.max())
@@ -204,7 +269,7 @@ def population_figure(table):  # -> matplotlib.figure.Figure
             ax.set_yticks([])
         ax.set_title(title, fontsize=9)
     if stim:
-        for ax, q in zip(axes[len(panels) + 1:], ("fundamental_hz", "rotation_hz",
+        for ax, q in zip(axes[len(panels) + 1:], ("beat_frequency_hz", "rotation_hz",
                                               "second_harmonic_intensity_per_um"),
                          strict=False):
             if f"{q}_before" in ok:
@@ -214,7 +279,7 @@ def population_figure(table):  # -> matplotlib.figure.Figure
                 ax.plot(lim, lim, "k:")
                 ax.set_xlabel("before")
                 ax.set_ylabel("after")
-                ax.set_title(f"{q} (Fig. 3e–g)", fontsize=9)
+                ax.set_title(f"{label_of(q)} (Fig. 3e–g)", fontsize=8)
     return fig
 
 

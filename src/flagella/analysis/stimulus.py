@@ -35,8 +35,9 @@ def compare_stimulus(
     window_s: float = 0.5,
     phi0_rad: float = 0.0,
 ) -> StimulusComparison:
-    """Average fundamental (Hz), rotation (Hz), C2 sin(φ+φ0) (1/µm) and C0 (1/µm) over the
-    spectrogram windows centred within ``window_s`` before and after the stimulus.
+    """Average beat rate (Hz; each window's refined fundamental, which demodulates the
+    beat), rotation (Hz), C2 sin(φ+φ0) (1/µm) and C0 (1/µm) over the spectrogram windows
+    centred within ``window_s`` before and after the stimulus.
 
     Raises
     ------
@@ -52,7 +53,7 @@ def compare_stimulus(
             f"on both sides (window centres span {t[0]:.2f}–{t[-1]:.2f} s)"
         )
     q = {
-        "fundamental_hz": spec.fundamental_hz,
+        "beat_frequency_hz": spec.fundamental_hz,
         "second_harmonic_intensity_per_um": spec.c2 * np.sin(spec.phase_rad + phi0_rad),
         "mean_curvature_per_um": spec.c0,
     }

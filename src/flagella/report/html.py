@@ -113,12 +113,19 @@ def _r_value(cor: dict) -> str:
     return txt + f" (a constant rotation gives {_fmt(cor.get('R_constant_rotation'))})"
 
 
+def _cell(v) -> str:
+    """A table cell: numbers formatted, words (a verdict) in words."""
+    if isinstance(v, str):
+        return html.escape(v.replace("_", " "))
+    return _fmt(v)
+
+
 def _significance(cor: dict) -> str:
     if cor.get("p_value") is None:
-        return (f"not testable: the recording is too short for rotation series shifted by "
-                f"≥ {_fmt(cor.get('surrogate_min_shift_s'))} s")
-    return (f"p = {cor['p_value']:.3g} ({cor.get('n_surrogates')} shifted rotation series; "
-            f"95 % of them reach R ≤ {_fmt(cor.get('R_surrogate_95'))})")
+        return "not testable: R is not defined for this rotation"
+    return (f"p = {cor['p_value']:.3g} ({cor.get('n_surrogates')} surrogate second-harmonic "
+            f"series that keep its autocorrelation and mean; 95 % of them reach R ≤ "
+            f"{_fmt(cor.get('R_surrogate_95'))})")
 
 
 def _rows(summary: dict) -> list[tuple[str, str]]:
@@ -249,12 +256,12 @@ def _methods(s: dict) -> list[str]:
             txt += (f"The centred (Pearson) correlation of the same series is {rc:.2f}"
                     f"{_ci(cor.get('R_centred_ci95'))}, against R = {r:.2f}. ")
         if cor.get("p_value") is None:
-            txt += ("Whether R exceeds chance cannot be tested on this recording: it is too "
-                    "short for rotation series shifted by more than the smoothing time. ")
+            txt += "Whether R exceeds chance cannot be tested: R is not defined here. "
         else:
-            txt += (f"Rotation series circularly shifted by ≥ {cor['surrogate_min_shift_s']:.3g}"
-                    f" s, φ0 maximised again for each, reach R ≤ {cor['R_surrogate_95']:.2f} in "
-                    f"95 % of cases; the observed R has p = {cor['p_value']:.3g}"
+            txt += (f"Second-harmonic series with random Fourier phases (their "
+                    f"autocorrelation and mean kept), φ0 maximised again for each, reach "
+                    f"R ≤ {cor['R_surrogate_95']:.2f} in 95 % of cases; the observed R has "
+                    f"p = {cor['p_value']:.3g}"
                     + (" (significant)." if cor.get("significant") else " (not significant). "))
         if rc is not None and (rc < 0 or r - rc > 0.5):
             txt += " On this recording R does not measure a co-variation and should not be "
@@ -357,32 +364,50 @@ def write_population_report(table, summary: dict, out_dir: str | os.PathLike) ->
         Mean ± s.d. per column (``population.json``).
     out_dir : path
     """
+    from flagella.analysis.population import label_of
+
     out = Path(out_dir)
-    cols = [c for c in ("fundamental_hz", "wavelength_um", "c1_per_um", "c2_per_um",
+    cols = [c for c in ("beat_frequency_hz", "wavelength_um", "c1_per_um", "c2_per_um",
                         "c2_ci95_low_per_um", "c2_ci95_high_per_um", "c2_wavelength_um",
                         "phi_rad", "c0_over_c2", "rotation_hz", "R", "R_ci95_low",
-                        "R_ci95_high") if c in table.columns]
+                        "R_ci95_high", "steering_driver") if c in table.columns]
+    col_words = {"c2_ci95_low_per_um": "C2, 95 % interval low (1/µm)",
+                 "c2_ci95_high_per_um": "C2, 95 % interval high (1/µm)",
+                 "R_ci95_low": "R, 95 % interval low", "R_ci95_high": "R, 95 % interval high"}
+
     def stat(c: str) -> str:
         v = summary[c]
         if v.get("circular"):
+            if v["n"] < 2:
+                return f"{_fmt(v['mean'])} rad (one recording: no spread)"
             return (f"circular mean {_fmt(v['mean'])} rad, circular s.d. {_fmt(v['std'])} rad, "
                     f"mean resultant length {_fmt(v.get('resultant_length'))} "
                     f"(n = {v['n']})")
-        return f"{_fmt(v['mean'])} ± {_fmt(v['std'])} (n = {v['n']})"
+        left = (f"; {v['n_left_out']} recordings whose R is not a correlation left out"
+                if v.get("n_left_out") else "")
+        if v.get("std") is None:
+            return f"{_fmt(v['mean'])} (one recording: no spread{left})"
+        return f"{_fmt(v['mean'])} ± {_fmt(v['std'])} (n = {v['n']}{left})"
 
-    stats = "".join(f"<tr><th>{html.escape(c)}</th><td>{stat(c)}</td></tr>"
+    stats = "".join(f"<tr><th>{html.escape(label_of(c))}</th><td>{stat(c)}</td></tr>"
                     for c in cols if c in summary and "ci95" not in c
                     and "mean" in summary[c])
+    if summary.get("steering"):
+        stats += ("<tr><th>what steers it over time</th><td>"
+                  + html.escape(", ".join(f"{d.replace('_', ' ')}: {n}"
+                                          for d, n in summary["steering"].items()))
+                  + "</td></tr>")
     cav = "".join(f"<li class='warn'>{html.escape(c)}</li>"
                   for c in summary.get("caveats", []))
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in ["recording", "status", *cols])
+    head = "".join(f"<th>{html.escape(col_words.get(c) or label_of(c))}</th>"
+                   for c in ["recording", "status", *cols])
     rows = []
     for _, r in table.iterrows():
         name = str(r["recording"])
         link = (f"<a href='{html.escape(name)}/report.html'>{html.escape(name)}</a>"
                 if (out / name / "report.html").exists() else html.escape(name))
         status = "ok" if r["status"] == "ok" else f"failed: {html.escape(str(r['error']))}"
-        cells = "".join(f"<td>{_fmt(r[c]) if r['status'] == 'ok' else ''}</td>" for c in cols)
+        cells = "".join(f"<td>{_cell(r[c]) if r['status'] == 'ok' else ''}</td>" for c in cols)
         rows.append(f"<tr><td>{link}</td><td>{status}</td>{cells}</tr>")
     figs = "".join(
         f"<figure><img src='{f}' alt='{f}'><figcaption>{cap}</figcaption></figure>"
@@ -396,8 +421,9 @@ def write_population_report(table, summary: dict, out_dir: str | os.PathLike) ->
             f"<h1>flagella population — {summary['n_ok']} of {summary['n_recordings']} "
             "recordings analysed</h1>"
             "<p>Units: µm, s; curvature 1/µm; frequencies Hz. Mean ± s.d. over the "
-            "recordings that succeeded (circular statistics for the phase φ); the interval "
-            "bounds of each recording are in its row, not averaged.</p>"
+            "recordings that succeeded (circular statistics for the phase φ; no spread "
+            "from one recording); R only over the recordings where it is a correlation; "
+            "the interval bounds of each recording are in its row, not averaged.</p>"
             + (f"<h2>Caveats</h2><ul>{cav}</ul>" if cav else "")
             + f"<h2>Population</h2><table>{stats}</table>"
             f"<h2>Recordings</h2><table><tr>{head}</tr>{''.join(rows)}</table>"

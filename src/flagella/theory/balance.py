@@ -29,7 +29,7 @@ from flagella.theory.drag import DEFAULT_DRAG, Drag
 from flagella.theory.rft import small_curvature_tangent_angle
 
 __all__ = ["BalanceResult", "EDGE_FRAMES", "central_difference_weights", "stencil_table",
-           "time_derivative",
+           "time_derivative", "torque_parts",
            "torque_balance_small_curvature", "torque_balance_midlines",
            "torque_balance_body_frame", "torque_balance_harmonic_series",
            "body_frame_kinematics", "whole_beat_mean"]
@@ -128,6 +128,16 @@ def _torque(r: np.ndarray, tan: np.ndarray, vel: np.ndarray, w: np.ndarray,
     vt = (vel * tan).sum(axis=-1, keepdims=True)
     f = -drag.xi_par_nNs_per_um2 * vt * tan - drag.xi_perp_nNs_per_um2 * (vel - vt * tan)
     return ((r[..., 0] * f[..., 1] - r[..., 1] * f[..., 0]) * w).sum(axis=-1)
+
+
+def torque_parts(r: np.ndarray, tan: np.ndarray, vel: np.ndarray, w: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """The RFT torque ∫ r × f(vel) ds split by drag coefficient: (T⊥, T∥) per frame with
+    T = ξ⊥ T⊥ + ξ∥ T∥ (so that any drag ratio costs two sums). Shapes (T, M, 2) → (T,)."""
+    vt = (vel * tan).sum(axis=-1)
+    rxt = r[..., 0] * tan[..., 1] - r[..., 1] * tan[..., 0]
+    rxv = r[..., 0] * vel[..., 1] - r[..., 1] * vel[..., 0]
+    return -((rxv - vt * rxt) * w).sum(axis=-1), -((vt * rxt) * w).sum(axis=-1)
 
 
 def torque_balance_body_frame(

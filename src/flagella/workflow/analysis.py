@@ -61,9 +61,25 @@ class Analysis:
 
     # -- headline numbers --------------------------------------------------------------------
     @property
+    def beat_frequency_hz(self) -> float | None:
+        """The beat rate, Hz: the mean rate of the beat phase (beats per second), the
+        number to use wherever a beat rate is meant; None when no regular beat was found."""
+        v = self.summary.get("beat_frequency_hz")
+        return None if v is None else float(v)
+
+    @property
     def fundamental_hz(self) -> float:
-        """Beat (fundamental) frequency ω0/2π, Hz."""
+        """The highest peak of the curvature's spectrum, Hz: the beat rate only when the beat
+        is not frequency-modulated (a side band otherwise); see :attr:`beat_frequency_hz`."""
         return float(self.summary["fundamental_hz"])
+
+    @property
+    def steering_driver(self) -> str | None:
+        """What steers the cell over time (``summary["steering"]["driver"]``): one of
+        mean_curvature, junction_angle, second_harmonic, none, undetermined; None without a
+        measured rotation."""
+        st = self.summary.get("steering")
+        return None if not st else st["driver"]
 
     @property
     def first_harmonic_amplitude_per_um(self) -> float:
