@@ -81,3 +81,14 @@ def test_real_cell_against_upcrossings(real_cell_kymograph):
     rate = _upcrossing_rate(c[:, j], FPS, (9.0, 27.0))
     assert b.beat_frequency_hz == pytest.approx(rate, abs=0.3)
     assert b.ci95_hz[0] <= b.beat_frequency_hz <= b.ci95_hz[1]
+
+
+def test_the_range_of_a_steady_beat_leaves_out_the_ends():
+    """Issue 25: the demo's beat is a steady 19.7 Hz; the range of f(t) reached 21.05 Hz in
+    the last frames (the phase's blending and one-sided smoothing there)."""
+    from flagella.analysis.pipeline import analyze
+    from flagella.synthetic.demo import demo_recording
+
+    lo, hi = analyze(demo_recording(duration_s=4.0).recording).summary[
+        "beat_frequency_range_hz"]
+    assert 19.5 < lo <= hi < 19.9

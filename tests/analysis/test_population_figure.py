@@ -12,10 +12,10 @@ def test_population_figure_with_values_one_ulp_apart(tmp_path):
     f_hz = [20.0, np.nextafter(20.0, 30.0), 20.0]
     t = pd.DataFrame({"status": ["ok"] * 3 + ["failed"], "R": [0.5] * 3 + [np.nan],
                       "c0_over_c2": [1.0] * 3 + [np.nan],
-                      "fundamental_hz": f_hz + [np.nan], "rotation_hz": [0.1] * 3 + [np.nan]})
+                      "beat_frequency_hz": f_hz + [np.nan], "rotation_hz": [0.1] * 3 + [np.nan]})
     fig = population_figure(t)
     by_label = {ax.get_xlabel(): ax for ax in fig.axes}
-    for label, values in (("R", [0.5] * 3), ("|C0|/|C2|", [1.0] * 3), ("ω0 (Hz)", f_hz),
+    for label, values in (("R", [0.5] * 3), ("|C0|/|C2|", [1.0] * 3), ("beat rate (Hz)", f_hz),
                           ("Ω (Hz)", [0.1] * 3)):
         ax = by_label[label]
         bars = ax.patches

@@ -53,7 +53,7 @@ def test_stimulus_figure_is_drawn_only_with_a_stimulus():
     # the bars are the before/after means, each pair scaled by its larger value
     st = res.stimulus
     qs = [t.get_text() for t in means.get_xticklabels()]
-    assert qs[:2] == ["fundamental (Hz)", "rotation (Hz)"]
+    assert qs[:2] == ["beat rate (Hz)", "rotation (Hz)"]
     b = np.array([p.get_height() for p in means.containers[0]])
     a = np.array([p.get_height() for p in means.containers[1]])
     c2b = st.before["second_harmonic_intensity_per_um"]["mean"]

@@ -100,17 +100,31 @@ def test_surrogate_p_values_of_unrelated_autocorrelated_series_are_calibrated():
 
 
 def test_a_free_phase_that_moves_between_halves_predicts_nothing():
-    """y follows C2 sin(φ + φ0) with φ0 = 0 in the first half and π/2 in the second: within
-    each half the fitted φ0 makes r large, across halves it predicts nothing."""
+    """y follows C2 sin(φ + φ0) with φ0 = 0 in the first half and π in the second: within
+    each half the fitted φ0 makes r large, across halves (and across blocks) it predicts
+    nothing, and the two halves' φ0 differ."""
     rng = np.random.default_rng(2)
     phi = rng.uniform(0, 2 * np.pi, 20)
     z = 0.03 * np.exp(1j * phi)
-    phi0 = np.where(np.arange(20) < 10, 0.0, np.pi / 2)
+    phi0 = np.where(np.arange(20) < 10, 0.0, np.pi)
     y = 0.03 * np.sin(phi + phi0) + 0.002 * rng.normal(size=20)
+    for half in (slice(0, 10), slice(10, 20)):  # within a half: a near-perfect fit
+        assert driver_stats(y[half], z[half], seed=0).r > 0.9
     s = driver_stats(y, z, seed=0)
-    assert s.r2_out_of_sample < 0
+    assert s.r2_out_of_sample < 0 and s.q2_blocked < 0
     assert not s.explains
-    assert abs(np.angle(np.exp(1j * (s.phi0_halves_rad[0] - s.phi0_halves_rad[1])))) > 1.0
+    assert abs(np.angle(np.exp(1j * (s.phi0_halves_rad[0] - s.phi0_halves_rad[1])))) > 2.5
+
+
+def test_a_drifting_phase_predicts_across_blocks_where_halves_must_extrapolate():
+    """y = sin(φ + 1) with φ drifting 1.5 rad over the windows: each half spans a range
+    of φ the other never reaches, so the half-fit extrapolates; blocks do not."""
+    rng = np.random.default_rng(3)
+    phi = np.linspace(0.1, 1.6, 14)
+    z = 0.045 * np.exp(1j * phi)
+    y = 0.03 * np.sin(phi + 1.0) + 0.0005 * rng.normal(size=14)
+    s = driver_stats(y, z, seed=0)
+    assert s.q2_blocked > 0.5 and s.explains
 
 
 def test_surrogates_keep_the_spectrum_and_the_mean():

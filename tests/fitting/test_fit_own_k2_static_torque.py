@@ -10,8 +10,11 @@ One fit (k2 free, extensions by AIC, time-resolved) must
   base and 50 for a junction angle, the C0(s) target tells them apart), and T0/κ = 0.01 /µm
   lies in its interval (measured 0.0104 [0.0079, 0.0130]);
 * follow ψ(t): the fitted ψ(t) drifts at the true rate, and the model's Ω(t) correlates with
-  the measured Ω(t) (measured r = 0.93 [0.65, 0.99]); with T2, ψ frozen it does not
-  (measured r = 0.37).
+  the measured Ω(t) over the analysis' windows of whole beats (measured r = 0.89 [0.67,
+  0.96] over 14 windows of 5 beats; 0.93 [0.65, 0.99] on the overlapping 0.5-s spectrogram
+  windows the fit used before issue 25), whose measured Ω(t) is the filament's own within
+  0.002 Hz (r = 0.9998); with T2, ψ frozen it does not (measured r = 0.37);
+* and the analysis' steering over time names the second harmonic (its phase drifts).
 """
 
 import numpy as np
@@ -29,11 +32,16 @@ TRUTH = FilamentParams(kappa=2.0, T1=0.5, T2=0.1, psi=1.0, psi_rate=0.5, beat_hz
 
 
 @pytest.fixture(scope="module")
-def fitted():
+def analysed():
     sim = simulate(TRUTH, duration_s=3.1, fps=500)
     mid = crop_from_arclength(sim.beads_um[50:], 6.0, ds_um=0.9)
     mid = mid + np.random.default_rng(1).normal(0, 0.02, mid.shape)
-    exp = analyze(Recording(fps=500, midlines_um=mid, tether_um=np.zeros(2)))
+    return sim, analyze(Recording(fps=500, midlines_um=mid, tether_um=np.zeros(2)))
+
+
+@pytest.fixture(scope="module")
+def fitted(analysed):
+    sim, exp = analysed
     return sim.observables.rotation_hz, fit_model(exp, max_evaluations=60, n_boot=100)
 
 
@@ -78,5 +86,18 @@ def test_the_time_resolved_fit_follows_the_drifting_phase_and_the_rotation(fitte
     assert np.polyfit(t, psi, 1)[0] == pytest.approx(TRUTH.psi_rate, rel=0.15)
     np.testing.assert_allclose(tr["T2_over_T1"], 0.2, rtol=0.1)
     c = tr["correlation_model_vs_measured"]
-    assert c["r"] > 0.9 and c["ci95"][0] > 0
+    assert c["r"] > 0.85 and c["ci95"][0] > 0
     assert tr["rms_model_minus_measured_hz"] < tr["rms_unmodulated_minus_measured_hz"]
+
+
+@pytest.mark.slow
+def test_steering_over_time_names_the_drifting_second_harmonic(analysed, fitted):
+    """ψ drifts by 1.5 rad over the recording and nothing else changes: the filament's own
+    rotation, simulated, follows its second-harmonic intensity."""
+    _, exp = analysed
+    st = exp.steering
+    assert st.driver == "second_harmonic", st.reason
+    assert "intensity" in st.reason
+    # one measured Ω(t): the time-resolved fit compares with exactly the analysis' series
+    _, fit = fitted
+    np.testing.assert_array_equal(fit.time_resolved["rotation_measured_hz"], st.rotation_hz)

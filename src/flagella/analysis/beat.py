@@ -82,12 +82,18 @@ class BeatPhase:
     ci95_hz : tuple of float
         95 % interval of ``beat_frequency_hz`` from the variation of the phase rate over
         blocks (see the module docstring: it includes the beat's modulation).
+    range_hz : tuple of float
+        Lowest and highest f(t) away from the ends: the three periods at each end where the
+        phase is blended from its projection, and two smoothing times, are left out (there
+        f(t) carries the blending and the one-sided smoothing, not the beat: 21.1 Hz at the
+        end of a steady 19.7-Hz beat).
     """
 
     phase_rad: np.ndarray
     frequency_hz: np.ndarray
     beat_frequency_hz: float
     ci95_hz: tuple[float, float]
+    range_hz: tuple[float, float] = (float("nan"), float("nan"))
 
 
 def _band_filter(n: int, fps: float, f_pk: float) -> np.ndarray:
@@ -336,5 +342,11 @@ def beat_phase(
     trim = int(round(period))
     block = int(np.ceil(max(min_block_beats * period, 2 * smoothing_s * fps)))
     mean, ci, _ = beat_rate_blocks(theta, fps=fps, block_frames=block, trim_frames=trim)
+    edge = int(round(max(3 * period, 2 * smoothing_s * fps)))
+    inner = f_smooth[edge:len(f_smooth) - edge]
+    if len(inner) < 3:  # a short recording: its middle third
+        n = len(f_smooth)
+        inner = f_smooth[n // 3: max(n // 3 + 1, 2 * n // 3)]
     return BeatPhase(phase_rad=theta, frequency_hz=f_smooth, beat_frequency_hz=mean,
-                     ci95_hz=(float(ci[0]), float(ci[1])))
+                     ci95_hz=(float(ci[0]), float(ci[1])),
+                     range_hz=(float(np.min(inner)), float(np.max(inner))))

@@ -821,8 +821,7 @@ def _beat_entries(beat: BeatPhase | None, hs: HarmonicsStage, p: AnalysisParams)
     return {
         "beat_frequency_hz": beat.beat_frequency_hz if beat else None,
         "beat_frequency_ci95_hz": list(beat.ci95_hz) if beat else None,
-        "beat_frequency_range_hz": ([float(np.min(beat.frequency_hz)),
-                                     float(np.max(beat.frequency_hz))] if beat else None),
+        "beat_frequency_range_hz": list(beat.range_hz) if beat else None,
         "beat_frequency_definition": (
             "mean rate of the beat phase (beats per second): Hilbert phase of the curvature "
             "band-passed around the spectral peak, combined coherently along s; interval "

@@ -17,7 +17,13 @@ whose fit a + b Re z + c Im z is A C2 sin(φ + φ0) with φ0 fitted). For each d
   other primary drivers (:data:`PRIMARY`), with its own surrogate p-value (``partial_p``);
 - ``r2_out_of_sample``: fitted on one half of the windows, R² on the other half (about
   that half's own mean, so a level that moves between the halves is not credited), both
-  ways and averaged: a φ0 that moves between the halves predicts nothing.
+  ways and averaged: a φ0 that moves between the halves predicts nothing;
+- ``q2_blocked``: the cross-validated R² of four contiguous blocks of windows, each
+  predicted by the fit to the other three (the prediction errors pooled over the total
+  variance): out of sample like the halves, but without asking a fit to extrapolate to a
+  range of the driver that half of the recording never reached (a phase that drifts by
+  1.5 rad over the recording). A driver *explains* the response when it is significant
+  against the surrogates and ``q2_blocked`` > 0.
 
 The verdict (:func:`verdict`) names which of the primary drivers steers, ``none`` or
 ``undetermined``, with the reason.
@@ -68,12 +74,14 @@ class DriverStats:
     phi0_rad: float | None = None
     phi0_halves_rad: list | None = None
     level_slope: float | None = None
+    q2_blocked: float | None = None
 
     @property
     def explains(self) -> bool:
-        """Significant against the surrogates and predictive out of sample."""
+        """Significant against the surrogates and predictive out of sample (blocked
+        cross-validation)."""
         return (self.p_value is not None and self.p_value < ALPHA
-                and self.r2_out_of_sample is not None and self.r2_out_of_sample > 0)
+                and self.q2_blocked is not None and self.q2_blocked > 0)
 
     def to_dict(self) -> dict:
         return {"r": self.r, "r_ci95": self.ci95, "p_value": self.p_value,
@@ -81,6 +89,7 @@ class DriverStats:
                 "partial_given": list(self.partial_given),
                 "r2_out_of_sample": self.r2_out_of_sample,
                 "r2_out_of_sample_halves": list(self.r2_halves),
+                "q2_blocked": self.q2_blocked,
                 "n_windows": self.n_windows, "n_independent": self.n_independent,
                 "phi0_rad": self.phi0_rad, "phi0_halves_rad": self.phi0_halves_rad,
                 "level_slope": self.level_slope,
@@ -188,6 +197,22 @@ def _halves(y: np.ndarray, cols: np.ndarray, is_phase: bool) -> tuple[list, list
     return r2, phis
 
 
+def _blocked_q2(y: np.ndarray, cols: np.ndarray, folds: int = 4) -> float | None:
+    """Cross-validated R² over ``folds`` contiguous blocks (module docstring)."""
+    k = len(y)
+    edges = np.linspace(0, k, folds + 1).round().astype(int)
+    press = 0.0
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        train = np.r_[0:a, b:k]
+        if len(train) < cols.shape[1] + 2 or b <= a:
+            return None
+        beta, _ = _fit(y[train], cols[train])
+        pred = np.column_stack([np.ones(b - a), cols[a:b]]) @ beta
+        press += float(np.sum((y[a:b] - pred) ** 2))
+    ss = float(np.sum((y - y.mean()) ** 2))
+    return 1.0 - press / ss if ss > 0 else None
+
+
 def _phi0(beta: np.ndarray) -> float:
     """φ0 of a + b C2 cos φ + c C2 sin φ = a + A C2 sin(φ + φ0), A ≥ 0: b = A sin φ0,
     c = A cos φ0."""
@@ -254,6 +279,7 @@ def driver_stats(y: np.ndarray, x: np.ndarray, *, others: dict | None = None,
         r2_halves=[None if v is None else float(v) for v in r2h], n_windows=k,
         n_independent=n_eff, fitted=full,
         phi0_rad=_phi0(beta) if is_phase else None, level_slope=float(beta[1]),
+        q2_blocked=_blocked_q2(yk, cols) if k >= 8 else None,
         phi0_halves_rad=phis or None)
 
 
@@ -379,7 +405,9 @@ def _balance_arbiter(stats: dict, classes: list) -> str | None:
 def _why(name: str, explaining: dict, labels: dict, classes_of: dict | None = None) -> str:
     cls = classes_of or PRIMARY
     k, s = max(((k, s) for k, s in explaining.items() if cls[k] == name),
-               key=lambda ks: ks[1].r2_out_of_sample)
+               key=lambda ks: ks[1].q2_blocked)
     word = labels.get(k, k.replace("_", " "))
+    halves = ("" if s.r2_out_of_sample is None
+              else f", fitted on one half R² = {s.r2_out_of_sample:.2f} on the other")
     return (f"the {word} follows it: r = {s.r:+.2f}, p = {s.p_value:.3f} against "
-            f"surrogates, out-of-sample R² = {s.r2_out_of_sample:.2f}")
+            f"surrogates, cross-validated R² = {s.q2_blocked:.2f}{halves}")

@@ -428,6 +428,7 @@ def _stage1(su: _Setup, values: dict, *, client, bar_for, say, max_evaluations):
         run.bar.close()
     info = {"parameters": [p.name for p in p1], "start": start_info, "chi2": res1.cost,
             "evaluations": res1.evaluations, "start_evaluations": len(start_info),
+            "stopped": res1.stopped, "max_evaluations": max_evaluations,
             "iterations": res1.iterations, "chi2_history": res1.history,
             "wall_time_s": time.perf_counter() - t0}
     return values, p1, obj1, info
@@ -457,6 +458,7 @@ def _stage2(su: _Setup, values: dict, p1: list, *, client, bar_for, say, max_eva
         run.bar.close()
     info = {"parameters": [p.name for p in p_all], "psi_scan": scan, "chi2": res2.cost,
             "evaluations": res2.evaluations + 4, "iterations": res2.iterations,
+            "stopped": res2.stopped, "max_evaluations": max_evaluations,
             "chi2_history": res2.history, "wall_time_s": time.perf_counter() - t0}
     return values, p_all, obj2, info
 
@@ -562,7 +564,7 @@ def _targets_and_achieved(su: _Setup, final, chi2, dof) -> tuple[dict, dict]:
                                                  if k != "frequency_hz"},
         "fundamental_hz": m.beat_hz, "wavelength_um": m.wavelength_um,
         "second_harmonic_wavelength_um": float(2 * np.pi / k2) if k2 > 1e-3 else None,
-        "phi0_rad": phi0, "phase_measured": su.phase_measured,
+        "phi_at_first_point_rad": phi0, "phase_measured": su.phase_measured,
         "flagellum_length_um": su.length_tracked, "s0_um": float(m.s_profile_um[iref]),
         "c1_per_um": float(m.c1_per_um[iref]), "c2_over_c1": float(m.c2_over_c1[iref]),
         "phi_rad": float(m.phi_rad[iref]), "rotation_hz": su.rot,
@@ -691,6 +693,40 @@ def fit_model(
     return fit
 
 
+def _stop_warnings(su: _Setup, iv: dict, achieved: dict, stage1: dict, stage2: dict
+                   ) -> list[str]:
+    """Where the fit stops short: a parameter or its interval at its search bound, an
+    evaluation budget used up, the rotation outside its tolerance."""
+    out = []
+    for name in iv["at_bound"]:
+        v = iv[name]
+        out.append(f"{name} ended at its bound ({v['value']:.3g} {v['unit']}); "
+                   "the data push it beyond the model's range")
+    for name, v in iv.items():
+        if isinstance(v, dict) and v.get("interval_cut_at_bound") and not v.get("at_bound"):
+            sides = " and ".join(v["interval_cut_at_bound"])
+            out.append(f"the 95 % interval of {name} reaches the search bound at its {sides} "
+                       f"end ([{v['low']:.3g}, {v['high']:.3g}] {v['unit']}): the data do not "
+                       "bound it there")
+    for label, st in (("stage 1", stage1), ("stage 2", stage2)):
+        if st.get("stopped") == "evaluation_budget":
+            out.append(f"{label} stopped at its evaluation budget ({st['evaluations']} model "
+                       f"runs of max_evaluations={st['max_evaluations']}) before converging: "
+                       "the optimum may lie further; raise --max-evaluations")
+    rot, got = su.rot, achieved.get("rotation_hz")
+    if rot is not None and got is not None:
+        tol = rotation_tolerance_hz(rot)
+        sd = (su.boot.get("rotation") if isinstance(su.boot, dict) else None)
+        scatter = float(np.std(sd)) if sd is not None and len(sd) else 0.0
+        allowed = 2 * float(np.hypot(tol, scatter))
+        if abs(got - rot) > allowed:
+            out.append(f"the fitted rotation ({got:+.3f} Hz) is outside the tolerance of the "
+                       f"measured one ({rot:+.3f} Hz ± {allowed:.3f} Hz, twice the model "
+                       "tolerance and the scatter over time): the model does not reach the "
+                       "cell's rotation with these parameters")
+    return out
+
+
 def _report(exp, su: _Setup, values, p_all, obj, final, r_fin, jac, iv, prs, dof, chi2,
             stage1, stage2, sel) -> FitResult:
     """Targets and what was reached, conflicts, the rotation budget, warnings."""
@@ -700,10 +736,7 @@ def _report(exp, su: _Setup, values, p_all, obj, final, r_fin, jac, iv, prs, dof
                            su.to_params, su.spec, z)
     budget = rotation_budget(exp, su.m, final, su.rot, su.start, su.beat["beat_hz"])
     warnings = [c["message"] for c in confl]
-    for name in iv["at_bound"]:
-        v = iv[name]
-        warnings.append(f"{name} ended at its bound ({v['value']:.3g} {v['unit']}); "
-                        "the data push it beyond the model's range")
+    warnings += _stop_warnings(su, iv, achieved, stage1, stage2)
     return FitResult(params=su.to_params(values), start_um=su.start, targets=targets,
                      achieved=achieved, values={k: float(v) for k, v in values.items()},
                      intervals=iv, identifiability=prs, conflicts=confl,

@@ -33,6 +33,11 @@ class LMResult:
     iterations : int
     history : list of float
         χ² after each iteration.
+    stopped : str
+        Why it stopped: ``converged`` (the relative gain of an iteration fell below
+        ``rtol``), ``no_improvement`` (the damping grew beyond any useful step),
+        ``max_iterations``, ``evaluation_budget`` (the next iteration would exceed
+        ``max_evaluations``: the optimum may lie further) or ``not_finite`` (the start).
     """
 
     z: np.ndarray
@@ -42,6 +47,7 @@ class LMResult:
     evaluations: int
     iterations: int
     history: list
+    stopped: str = "converged"
 
 
 def _cost(r) -> float:
@@ -104,12 +110,18 @@ def levenberg_marquardt(
     r = r0
     cost = _cost(r)
     if not np.isfinite(cost):
-        return LMResult(z, r, cost, None, evals, 0, [cost])
+        return LMResult(z, r, cost, None, evals, 0, [cost], "not_finite")
     lam = 1e-2
     hist = [cost]
     jac = None
     it = 0
-    while it < max_iterations and evals + n + 3 <= max_evaluations:
+    stopped = "max_iterations"
+    while True:
+        if it >= max_iterations:
+            break
+        if evals + n + 3 > max_evaluations:
+            stopped = "evaluation_budget"
+            break
         it += 1
         jac, k = jacobian(batch, z, r, steps, lower, upper)
         evals += k
@@ -137,10 +149,12 @@ def levenberg_marquardt(
             lam = max(lams[best] / 3, 1e-6)
             hist.append(cost)
             if gain < rtol:
+                stopped = "converged"
                 break
         else:
             lam *= 100
             hist.append(cost)
             if lam > 1e6:
+                stopped = "no_improvement"
                 break
-    return LMResult(z, r, cost, jac, evals, it, hist)
+    return LMResult(z, r, cost, jac, evals, it, hist, stopped)

@@ -41,7 +41,7 @@ from flagella.analysis.spectral import (
 from flagella.errors import AnalysisError
 
 __all__ = ["WaveformTargets", "waveform_targets", "window_amplitudes", "profile_of",
-           "align_modes", "mode_distance_n", "bootstrap_deviations"]
+           "align_modes", "mode_distance_n", "bootstrap_deviations", "windows_at"]
 
 
 
@@ -173,15 +173,18 @@ def _phase_slope(x: np.ndarray, s: np.ndarray) -> float:
 
 
 def window_amplitudes(c: np.ndarray, s: np.ndarray, *, fps: float, window_frames: int,
-                      hop_frames: int, f0_hz: float | None, source: str):
+                      hop_frames: int, f0_hz: float | None, source: str,
+                      starts: np.ndarray | None = None):
     """The analysis' per-window harmonics (:func:`~flagella.analysis.harmonics.
     harmonics_along_s`, steps 1–2): smoothing along s, window fundamentals, A1, A2 and the
-    noise powers. Returns (WindowHarmonics, f0_hz)."""
+    noise powers, on windows every ``hop_frames`` (or starting at ``starts``). Returns
+    (WindowHarmonics, f0_hz)."""
     ds = float(np.median(np.diff(s)))
     sm = smoothing_matrix(c.shape[1], ds_um=ds)
     cs = c if sm is None else c @ sm.T
-    starts = window_starts(c.shape[0], window_frames=window_frames, hop_frames=hop_frames,
-                           source=source)
+    if starts is None:
+        starts = window_starts(c.shape[0], window_frames=window_frames,
+                               hop_frames=hop_frames, source=source)
     f0 = f0_hz or fundamental_frequency(cs, fps=fps, source=source)
     cols = np.unique(np.linspace(0, c.shape[1] - 1, min(8, c.shape[1])).round().astype(int))
     f_win = window_fundamentals(windows_of(cs[:, cols], starts, window_frames), fps=fps,
@@ -195,6 +198,32 @@ def window_amplitudes(c: np.ndarray, s: np.ndarray, *, fps: float, window_frames
                               window_frames=window_frames, noise_probe=c - cs,
                               noise_gain=noise_gain(sm, eye - sm))
     return wh, float(f0)
+
+
+def _window_dict(wh, cols) -> dict:
+    """Per window at the profile's columns: noise-corrected powers p1, p2, the phase
+    combination z, the second harmonic in the frame of the first z2, |A1| and C0."""
+    a1, a2 = wh.a1[:, cols], wh.a2[:, cols]
+    u1 = np.conj(a1) / np.maximum(np.abs(a1), 1e-300)
+    return {"time_s": wh.time_s, "fundamental_hz": wh.fundamental_hz,
+            "p1": np.abs(a1) ** 2 - wh.noise_power1[:, cols],
+            "p2": np.abs(a2) ** 2 - wh.noise_power[:, cols],
+            "z": np.abs(a2) * np.exp(1j * np.angle(a1**2 * np.conj(a2))),
+            "z2": a2 * u1**2, "c1": np.abs(a1), "c0": wh.a0[:, cols]}
+
+
+def windows_at(curvature_per_um: np.ndarray, s_um: np.ndarray, s_profile_um: np.ndarray, *,
+               fps: float, starts: np.ndarray, window_frames: int, f0_hz: float) -> dict:
+    """The per-window targets of :func:`waveform_targets` (``windows``) on windows of
+    ``window_frames`` frames starting at ``starts`` (e.g. the analysis' steering windows),
+    at the profile's arclengths ``s_profile_um``."""
+    c = np.asarray(curvature_per_um, dtype=float)
+    s = np.asarray(s_um, dtype=float)
+    wh, _ = window_amplitudes(c, s, fps=fps, window_frames=int(window_frames), hop_frames=1,
+                              f0_hz=f0_hz, source="<windows>",
+                              starts=np.asarray(starts, dtype=int))
+    cols = [int(np.argmin(np.abs(s - x))) for x in np.asarray(s_profile_um, dtype=float)]
+    return _window_dict(wh, cols)
 
 
 def profile_of(windows: dict, idx=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -250,14 +279,8 @@ def waveform_targets(
     jref = c.shape[1] // 2
     k = _phase_slope((wh.a1 * np.conj(wh.a1[:, jref:jref + 1])).sum(axis=0), s)
     k2 = _phase_slope((wh.a2 * np.conj(wh.a2[:, jref:jref + 1])).sum(axis=0), s)
-    a1, a2 = wh.a1[:, cols], wh.a2[:, cols]
-    u1 = np.conj(a1) / np.maximum(np.abs(a1), 1e-300)
-    windows = {"time_s": wh.time_s, "fundamental_hz": wh.fundamental_hz,
-               "p1": np.abs(a1) ** 2 - wh.noise_power1[:, cols],
-               "p2": np.abs(a2) ** 2 - wh.noise_power[:, cols],
-               "z": np.abs(a2) * np.exp(1j * np.angle(a1**2 * np.conj(a2))),
-               "z2": a2 * u1**2, "c1": np.abs(a1), "c0": wh.a0[:, cols],
-               "frame_time_s": np.arange(n_t) / fps, "curvature": c}
+    windows = {**_window_dict(wh, cols), "frame_time_s": np.arange(n_t) / fps,
+               "curvature": c}
     c1, c2, ph = profile_of(windows)
     tot = ev.sum() if ev.sum() > 0 else 1.0
     return WaveformTargets(

@@ -2,8 +2,9 @@
 
 The paper (Fig. 3, Suppl. Fig. 3) finds the rotation Ω(t) to follow the second-harmonic
 intensity C2 sin φ over time. Here the fitted filament model is asked the same question:
-κ, T1, λ, the lengths, k2 and the extensions stay at the global fit, and per spectrogram
-window of the recording (the analysis' own windows, W frames every hop)
+κ, T1, λ, the lengths, k2 and the extensions stay at the global fit, and per window of
+steering over time (the analysis' own windows of whole beats,
+:mod:`flagella.analysis.steering`; the harmonics over each window's frames)
 
 * the window's beat rate f(t) (the beat phase's rate, Hann-averaged over the window) and
   first-harmonic scale ρ(t) = median_s C1(s, t)/C1(s) set the model's beat_hz and T1;
@@ -20,13 +21,12 @@ window of the recording (the analysis' own windows, W frames every hop)
   have without modulating its second harmonic, and with ΔT0 = 0 the Ω(t) without modulating
   its slow part: which of the two the model needs says which modulation steers the cell.
 
-Each is compared with the measured Ω(t) of the same windows: the Hann-weighted mean of
-dα/dt of the raw rotation angle over the window's frames (the window of the harmonics;
-it suppresses the beat's wobble of the angle, which an unweighted slope leaks into Ω(t)).
-Correlations are Pearson's r with a Fisher-z 95 % interval on the number of independent
-windows the series is worth, 1/g (g the overlap factor of
-:func:`flagella.analysis.harmonics.overlap_factor`); below 4 such windows the interval is
-[−1, 1] and the correlation is reported as undetermined.
+Each is compared with the measured Ω(t) of the same windows, the one measured Ω(t) of the
+package (``steering.rotation_hz`` of the analysis: the mean of dα/dt over each window's
+whole beats, in which the beat's wobble of the angle cancels). Correlations are Pearson's
+r with a Fisher-z 95 % interval on the windows (which share no beat but their boundary
+ones); below 4 windows the interval is [−1, 1] and the correlation is reported as
+undetermined.
 """
 
 from __future__ import annotations
@@ -36,9 +36,8 @@ import time
 
 import numpy as np
 
-from flagella.analysis.harmonics import overlap_factor
 from flagella.fitting.evaluate import ModelRunner
-from flagella.fitting.targets import window_starts
+from flagella.fitting.targets import windows_at
 
 __all__ = ["fit_time_resolved", "correlation_with_interval", "fig_time_resolved"]
 
@@ -60,21 +59,6 @@ def correlation_with_interval(a: np.ndarray, b: np.ndarray, n_eff: float) -> dic
     z, h = math.atanh(max(min(r, 0.999999), -0.999999)), 1.96 / math.sqrt(n_eff - 3)
     return {"r": r, "ci95": [math.tanh(z - h), math.tanh(z + h)], "n_eff": float(n_eff),
             "determined": True}
-
-
-def _window_means(x: np.ndarray, starts: np.ndarray, w_frames: int) -> np.ndarray:
-    w = np.hanning(w_frames + 2)[1:-1]
-    w = w / w.sum()
-    return np.array([np.dot(w, x[s:s + w_frames]) for s in starts])
-
-
-def _window_rotation_hz(angle_rad: np.ndarray, starts: np.ndarray, w_frames: int,
-                        fps: float) -> np.ndarray:
-    """Hann-weighted mean of dα/dt over each window, Hz: the same window as the
-    harmonics; it suppresses the beat's wobble of the angle (an unweighted slope leaks it,
-    aliased by the hop, into Ω(t))."""
-    rate = np.gradient(np.unwrap(angle_rad)) * fps / (2 * np.pi)
-    return _window_means(rate, starts, w_frames)
 
 
 def _q(e: dict) -> np.ndarray:
@@ -153,16 +137,20 @@ def fit_time_resolved(exp, fit, su, *, client=None) -> dict:
     """
     t0 = time.perf_counter()
     m, fps = su.m, float(exp.recording.fps)
-    w = m.windows
-    n_k = len(w["time_s"])
-    wf, hop = exp.params.window_frames, exp.params.hop_frames
+    steer = getattr(exp, "steering", None)
+    if steer is None:
+        return {"error": "no windows of steering over time (no measured rotation, or too "
+                         "few beats): no time-resolved fit"}
+    sw = steer.windows
     n_t = exp.kymograph.curvature_per_um.shape[0]
-    if n_t < wf:
-        wf = max(16, n_t // 2)
-        hop = max(1, min(hop, n_t // 20))
-    starts = window_starts(n_t, window_frames=wf, hop_frames=hop)[:n_k]
-    f_t = _window_means(su.beat["frequency_hz"], starts, wf)
-    om_meas = _window_rotation_hz(exp.rotation_angle_rad, starts, wf, fps)
+    span = np.round(sw.span_s * fps).astype(int)
+    wf = int(np.median(span[:, 1] - span[:, 0]))
+    starts = np.clip(span[:, 0], 0, n_t - wf)
+    w = windows_at(exp.kymograph.curvature_per_um, exp.kymograph.s_um, m.s_profile_um,
+                   fps=fps, starts=starts, window_frames=wf, f0_hz=m.beat_hz)
+    n_k = len(starts)
+    f_t = np.asarray(sw.beat_hz, dtype=float)
+    om_meas = np.asarray(steer.rotation_hz, dtype=float)
     c1w = np.sqrt(np.maximum(w["p1"], 0.0))
     rho = np.median(c1w / m.c1_per_um[None, :], axis=1)
     q_data = w["z2"] / np.maximum(w["c1"], 1e-300)
@@ -193,13 +181,13 @@ def fit_time_resolved(exp, fit, su, *, client=None) -> dict:
     om_mod = np.array([e.get("rotation_hz", np.nan) for e in ev2[:n_k]])
     om_unmod = np.array([e.get("rotation_hz", np.nan) for e in ev2[n_k:2 * n_k]])
     om_noslow = np.array([e.get("rotation_hz", np.nan) for e in ev2[2 * n_k:]])
-    n_eff = 1.0 / overlap_factor(n_k, window_frames=wf, hop_frames=hop) if n_k > 1 else 1.0
+    n_eff = float(n_k)
     corr = correlation_with_interval(om_mod, om_meas, n_eff)
     corr_un = correlation_with_interval(om_unmod, om_meas, n_eff)
     corr_ns = correlation_with_interval(om_noslow, om_meas, n_eff)
     intensity = np.abs(v) * np.sin(-np.angle(v))
     out = {
-        "time_s": w["time_s"].tolist(), "window_frames": int(wf), "hop_frames": int(hop),
+        "time_s": sw.time_s.tolist(), "window_frames": int(wf),
         "beat_hz": f_t.tolist(), "t1_scale": rho.tolist(),
         "T2_over_T1": np.abs(v).tolist(), "psi_rad": ((-np.angle(v)) % (2 * np.pi)).tolist(),
         "T2_sin_psi_over_T1": intensity.tolist(),
@@ -268,7 +256,7 @@ def fig_time_resolved(exp, fit):
         return None
     t = np.asarray(d["time_s"])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    a1.plot(t, d["rotation_measured_hz"], "k-", label="measured (window mean of dα/dt)")
+    a1.plot(t, d["rotation_measured_hz"], "k-", label="measured (whole beats per window)")
     a1.plot(t, d["rotation_model_hz"], "C3--", label="model, T2(t), ψ(t) fitted")
     a1.plot(t, d["rotation_model_unmodulated_hz"], "C0:", label="model, T2, ψ frozen")
     a1.plot(t, d["rotation_model_static_slow_part_hz"], "C1-.", label="model, slow part frozen")

@@ -77,11 +77,14 @@ def intervals(params: list[FitParameter], z: np.ndarray, cov: np.ndarray) -> dic
             lo = p.from_z(max(lo_z, p.z_bounds()[0])) if p.log else max(lo_z, p.lower)
             hi = p.from_z(min(hi_z, p.z_bounds()[1])) if p.log else min(hi_z, p.upper)
         unconstrained = not np.isfinite(sd[j]) or sd[j] > 5 * max(abs(p.step) * 20, 1.0)
+        zb = p.z_bounds()
+        cut = [] if p.periodic else [side for side, hit in (("low", lo_z <= zb[0]),
+                                                              ("high", hi_z >= zb[1])) if hit]
         out[p.name] = {"value": float(val), "low": float(lo), "high": float(hi),
                        "unit": p.unit, "sd_optimiser_units": float(sd[j]),
                        "log": p.log, "at_bound": bool(not p.periodic and (
-                           abs(z[j] - p.z_bounds()[0]) < 1e-9
-                           or abs(z[j] - p.z_bounds()[1]) < 1e-9)),
+                           abs(z[j] - zb[0]) < 1e-9 or abs(z[j] - zb[1]) < 1e-9)),
+                       "interval_cut_at_bound": cut,
                        "unconstrained": bool(unconstrained)}
     return out
 

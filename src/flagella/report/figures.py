@@ -368,7 +368,7 @@ def fig_stimulus(res):
     n_beat = int(round(fps / max(res.fundamental_hz, 1e-3))) + 1
     step = max(1, int(round(0.004 * fps)))
     pts = res.kymograph.points_um
-    qs = [q for q in ("fundamental_hz", "rotation_hz", "second_harmonic_intensity_per_um",
+    qs = [q for q in ("beat_frequency_hz", "rotation_hz", "second_harmonic_intensity_per_um",
                       "mean_curvature_per_um") if q in st.before]
     ncol = (2 if pts is not None else 0) + 1
     fig, axes = plt.subplots(1, ncol, figsize=(4 * ncol, 3.6), constrained_layout=True)
@@ -391,8 +391,10 @@ def fig_stimulus(res):
     scale = np.array([max(abs(u), abs(v)) or 1.0 for u, v in zip(b, a, strict=True)])
     ax.bar(x - 0.2, np.array(b) / scale, 0.4, label="before", color=_GREY)
     ax.bar(x + 0.2, np.array(a) / scale, 0.4, label="after", color=_RED)
-    ax.set_xticks(x, [q.replace("_per_um", "").replace("_hz", " (Hz)").replace("_", " ")
-                      for q in qs], rotation=20, fontsize=7)
+    words = {"beat_frequency_hz": "beat rate (Hz)", "rotation_hz": "rotation (Hz)",
+             "second_harmonic_intensity_per_um": "second-harmonic intensity",
+             "mean_curvature_per_um": "mean curvature"}
+    ax.set_xticks(x, [words[q] for q in qs], rotation=20, fontsize=7)
     ax.set_ylabel("mean, scaled to the larger")
     ax.set_title(f"{st.window_s:g} s before/after t = {st.stimulus_time_s:g} s (Fig. 3e–g)",
                  fontsize=9)

@@ -33,6 +33,12 @@ class Fit:
     result: object
 
     @property
+    def summary(self) -> dict:
+        """The content of ``fit.json`` (as :attr:`Analysis.summary` is ``summary.json``):
+        parameters, targets and what was achieved, intervals, conflicts, warnings."""
+        return self.to_dict()
+
+    @property
     def params(self):
         """The fitted :class:`~flagella.simulation.params.FilamentParams` (feed them to
         :func:`flagella.simulate`)."""
