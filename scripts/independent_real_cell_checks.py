@@ -89,3 +89,19 @@ for r in np.array(frames):
 c0 = np.gradient(np.mean(prof, axis=0), ds); Sm = S[:-1] + ds / 2
 print("mean curvature C0(s), 1/µm (±1.8 µm):", {s0: round(float(c0[abs(Sm - s0) <= 1.8].mean()), 4)
                                                for s0 in (9.9, 13.5, 17.1, 20.7, 24.3, 27.9)})
+
+# --- steering over time (issue 25): rotation per window of 3 beats, beats from the zero
+# up-crossings of the band-passed chord angle (not flagella's beat phase), each window's Ω
+# the difference of the mean angle over its last and its first beat over the time between
+# their centres; the flagellum-mean curvature per window from the mean tangent-angle slope
+tu = t[up] - y[up] / (y[up + 1] - y[up]) / fps  # fractional up-crossing times
+beats = [(a, b) for a, b in zip(tu[:-1], tu[1:])]
+def beat_mean(a, b):
+    m = (t >= a) & (t < b); return ang[m].mean(), t[m].mean()
+win = []
+for j in range(0, len(beats) - 3, 3):
+    (a0, c0_) , (a1, c1_) = beat_mean(*beats[j]), beat_mean(*beats[j + 3])
+    win.append(((c0_ + c1_) / 2, (a1 - a0) / (2 * np.pi * (c1_ - c0_))))
+print("steering windows (3 beats): t, Ω (Hz):",
+      [(round(float(a), 2), round(float(b), 3)) for a, b in win])
+print("  s.d. of Ω over the windows (Hz):", round(float(np.std([b for _, b in win])), 4))

@@ -213,7 +213,10 @@ def fit_time_resolved(exp, fit, su, *, client=None) -> dict:
                    "weighted mean of dα/dt over each window; r with a Fisher-z interval on "
                    "1/g independent windows"),
     }
-    out["statement"] = _statement(out)
+    out["statement"] = _statement(out) + (
+        f". The analysis' own answer from the data (steering over time): {steer.driver}"
+        f" — {steer.reason}")
+    out["steering_driver"] = steer.driver
     return out
 
 
