@@ -8,6 +8,11 @@ Data conventions (written down once, used everywhere):
 * ``head_um`` : ndarray, shape (T, 2), µm, head (or tether) position per frame, optional.
 * ``tether_um`` : ndarray, shape (2,), µm, the fixed point the cell rotates about, optional.
 * ``fps`` : frames per second (Hz).
+* ``z_um`` : ndarray, shape (T, N), µm, optional: the depth of each midline point along the
+  optical axis (a 3D recording, e.g. multifocal imaging), NaN where not tracked or not
+  trusted. The x-y midlines stay ``midlines_um`` (T, N, 2), so that every 2D analysis reads
+  a 3D recording as its x-y projection; :attr:`Recording.positions_3d_um` stacks the two
+  into (T, N, 3).
 """
 
 from __future__ import annotations
@@ -44,6 +49,9 @@ class Recording:
         Where the data came from (file name), used in messages.
     meta : dict
         Anything else the reader found (pixel size, tracking quality, ...).
+    z_um : ndarray, shape (T, N), µm, optional
+        Depth of each midline point (the optical axis, z), aligned with ``midlines_um``;
+        NaN where not tracked or not trusted. None for a 2D recording.
     """
 
     fps: float | None
@@ -54,6 +62,7 @@ class Recording:
     tether_um: np.ndarray | None = None
     source: str = "<array>"
     meta: dict = field(default_factory=dict)
+    z_um: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.midlines_um is None and self.curvature_per_um is None:
@@ -129,6 +138,39 @@ class Recording:
                     raise InputError(f"{self.source}: {name} is infinite or beyond "
                                      f"±{COORDINATE_LIMIT_UM:g} µm")
                 object.__setattr__(self, name, v)
+        if self.z_um is not None:
+            object.__setattr__(self, "z_um", self._checked_z(self.z_um))
+
+    def _checked_z(self, z) -> np.ndarray:
+        """``z_um`` as float (T, N) aligned with the midlines, or an InputError."""
+        if self.midlines_um is None:
+            raise InputError(f"{self.source}: z_um (depth) needs midlines (x, y) to go with it")
+        z = np.asarray(z)
+        if np.iscomplexobj(z) or not (np.issubdtype(z.dtype, np.number) and z.dtype != bool):
+            raise InputError(f"{self.source}: z_um must be real numbers in µm, got dtype "
+                             f"{z.dtype}")
+        z = z.astype(float)
+        if z.shape != self.midlines_um.shape[:2]:
+            raise InputError(f"{self.source}: z_um must have shape (frames, points) = "
+                             f"{self.midlines_um.shape[:2]} like the midlines, got {z.shape}")
+        big = np.abs(np.nan_to_num(z, nan=0.0, posinf=np.inf, neginf=np.inf))
+        if (big > COORDINATE_LIMIT_UM).any():
+            t = int(np.argwhere(big > COORDINATE_LIMIT_UM)[0, 0])
+            raise InputError(f"{self.source}: depth z infinite or beyond "
+                             f"±{COORDINATE_LIMIT_UM:g} µm in frame {t}")
+        return z
+
+    @property
+    def has_z(self) -> bool:
+        """True for a 3D recording (midlines with a depth z per point)."""
+        return self.z_um is not None
+
+    @property
+    def positions_3d_um(self) -> np.ndarray | None:
+        """(T, N, 3) µm: x, y from ``midlines_um`` and z from ``z_um`` (None for 2D)."""
+        if self.z_um is None:
+            return None
+        return np.concatenate([self.midlines_um, self.z_um[..., None]], axis=2)
 
     @property
     def n_frames(self) -> int:

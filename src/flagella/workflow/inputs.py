@@ -102,7 +102,7 @@ def trim_frames(rec, frames: tuple[int | None, int | None] | None):
                              f"{n} frames (0 to {n - 1}); choose a range within them")
     sl = slice(a, b)
     changes = {"meta": {**rec.meta, "frames": [a, b]}}
-    for name in ("midlines_um", "curvature_per_um", "head_um"):
+    for name in ("midlines_um", "curvature_per_um", "head_um", "z_um"):
         v = getattr(rec, name)
         if v is not None:
             changes[name] = v[sl]
