@@ -8,19 +8,27 @@ Midline CSV
     ``head_x_um,head_y_um`` give the head/tether position per frame. The frame rate is an
     ``fps`` column (Hz, the same on every row), so that the file opens with
     ``pandas.read_csv`` defaults; the older form, a comment line ``# fps=500`` at the top, is
-    still read. A (frame, point) pair given twice must have the same coordinates.
+    still read. A (frame, point) pair given twice must have the same coordinates. A
+    ``z_um`` column (the depth along the optical axis) makes it a 3D recording
+    (``Recording.z_um``); an empty z cell is a depth not measured.
 XYZ text
     For each frame: a line with the point count, a comment line, then one ``name x y z``
     line per point in µm. All-zero rows are points not tracked in that frame. The tether
-    point is the origin.
+    point is the origin. A file whose tracked points all have z = 0 is 2D; any other z
+    makes it a 3D recording (``Recording.z_um``).
+SpermQ / SpermQ-MF tables
+    ``…_coordX.txt``, ``…_coordY.txt`` (, ``…_coordZ.txt``), or their folder: see
+    :mod:`flagella.io.spermq`.
 
 Every size read from a file (frame and point indices, point counts, array shapes) is checked
 against :func:`flagella.io.validate.memory_limit_bytes` before anything is allocated, and
 coordinates beyond ±``COORDINATE_LIMIT_UM`` are refused.
 NumPy ``.npy`` / ``.npz``
-    Midlines of shape (frames, points, 2) in µm with NaN for untracked points, or a
-    curvature kymograph of shape (frames, points) in 1/µm. An ``.npz`` may hold
-    ``midlines_um`` or ``curvature_per_um`` plus optional ``fps``, ``head_um``, ``tether_um``.
+    Midlines of shape (frames, points, 2) in µm with NaN for untracked points, 3D midlines
+    of shape (frames, points, 3) (x, y, z), or a curvature kymograph of shape (frames,
+    points) in 1/µm. An ``.npz`` may hold ``midlines_um`` ((T, N, 2) or (T, N, 3)) or
+    ``curvature_per_um`` plus optional ``fps``, ``head_um``, ``tether_um`` and ``z_um``
+    (T, N).
 Results file (``.nc``/``.h5``)
     The project's own results, see :mod:`flagella.io.results`.
 """
@@ -51,7 +59,8 @@ def read_recording(path: str | os.PathLike, *, fps: float | None = None) -> Reco
     Parameters
     ----------
     path : path-like
-        ``.csv``, ``.xyz``/``.txt``, ``.npy``, ``.npz`` or a results file ``.nc``/``.h5``.
+        ``.csv``, ``.xyz``/``.txt``, ``.npy``, ``.npz``, a results file ``.nc``/``.h5``, or
+        a SpermQ table (``…_coordX.txt`` etc.) or the folder of one.
     fps : float, optional
         Frame rate (Hz); overrides what the file carries.
 
@@ -60,11 +69,17 @@ def read_recording(path: str | os.PathLike, *, fps: float | None = None) -> Reco
     InputError
         When the file does not exist, cannot be parsed, or holds invalid values.
     """
+    from flagella.io.spermq import is_spermq_path, read_spermq
+
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")
+    if is_spermq_path(path):
+        return read_spermq(path, fps=fps)
     if path.is_dir():
-        raise InputError(f"{path}: is a folder; give a midline file or a video")
+        raise InputError(f"{path}: is a folder; give a midline file, a folder of SpermQ "
+                         "coordinate tables (…_coordX.txt, …_coordY.txt, …_coordZ.txt) or "
+                         "a video")
     suffix = path.suffix.lower()
     if suffix == ".csv":
         rec = read_midline_csv(path)
@@ -119,12 +134,13 @@ def _read_fps_comment(path: Path) -> float | None:
 
 
 def read_midline_csv(path: str | os.PathLike) -> Recording:
-    """Read a midline CSV (``frame,point,x_um,y_um[,head_x_um,head_y_um]``).
+    """Read a midline CSV (``frame,point,x_um,y_um[,z_um][,head_x_um,head_y_um]``).
 
     Returns
     -------
     Recording
-        With ``midlines_um`` of shape (T, N, 2), T = max frame + 1, N = max point + 1.
+        With ``midlines_um`` of shape (T, N, 2), T = max frame + 1, N = max point + 1, and
+        ``z_um`` (T, N) when the file has a ``z_um`` column.
     """
     import pandas as pd
 
@@ -180,6 +196,7 @@ def read_midline_csv(path: str | os.PathLike) -> Recording:
     point = point.astype(np.int64)
     n_t, n_p = int(n_t), int(n_p)
     x, y = numeric["x_um"], numeric["y_um"]
+    z = _csv_depth(path, df, frame) if "z_um" in df.columns else None
     key = frame * n_p + point
     order = np.argsort(key, kind="stable")
     ks = key[order]
@@ -187,6 +204,8 @@ def read_midline_csv(path: str | os.PathLike) -> Recording:
     if len(dup):
         a, b = order[dup], order[dup + 1]
         differ = (x[a] != x[b]) | (y[a] != y[b])
+        if z is not None:
+            differ |= ~((z[a] == z[b]) | (np.isnan(z[a]) & np.isnan(z[b])))
         if differ.any():
             i = int(np.flatnonzero(differ)[0])
             ra, rb = sorted((int(a[i]), int(b[i])))
@@ -208,7 +227,28 @@ def read_midline_csv(path: str | os.PathLike) -> Recording:
                              f"infinite or beyond ±{COORDINATE_LIMIT_UM:g} µm")
         head[frame, 0] = hx
         head[frame, 1] = hy
-    return Recording(fps=_csv_fps(path, df), midlines_um=mid, head_um=head, source=str(path))
+    z_um = None
+    if z is not None:
+        z_um = np.full((n_t, n_p), np.nan)
+        z_um[frame, point] = z
+    return Recording(fps=_csv_fps(path, df), midlines_um=mid, head_um=head, z_um=z_um,
+                     source=str(path))
+
+
+def _csv_depth(path: Path, df, frame: np.ndarray) -> np.ndarray:
+    """The ``z_um`` column (µm); an empty cell is NaN, anything else must be a number."""
+    import pandas as pd
+
+    raw = df["z_um"]
+    vals = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float, na_value=np.nan)
+    bad = (np.isnan(vals) & raw.notna().to_numpy()
+           & (raw.astype(str).str.strip() != "").to_numpy())
+    bad |= np.isinf(vals) | (np.abs(np.nan_to_num(vals)) > COORDINATE_LIMIT_UM)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise InputError(f"{path}: row {row + 2} (frame {frame[row]}): column 'z_um' must be "
+                         f"a depth in µm (or empty), got {raw.iloc[row]!r}")
+    return vals
 
 
 def _csv_fps(path: Path, df) -> float | None:
@@ -257,13 +297,13 @@ def read_xyz(path: str | os.PathLike) -> Recording:
                 f"line {i + 2}, file ends at line {len(lines)}"
             )
         block = lines[i + 2 : i + 2 + n]
-        pts = np.empty((n, 2))
+        pts = np.empty((n, 3))
         for j, row in enumerate(block):
             parts = row.split()
             try:
-                pts[j] = float(parts[1]), float(parts[2])
-                if not (abs(pts[j, 0]) <= COORDINATE_LIMIT_UM
-                        and abs(pts[j, 1]) <= COORDINATE_LIMIT_UM):
+                pts[j] = (float(parts[1]), float(parts[2]),
+                          float(parts[3]) if len(parts) > 3 else 0.0)
+                if not (np.abs(pts[j]) <= COORDINATE_LIMIT_UM).all():
                     raise InputError(
                         f"{path}: line {i + 3 + j} (frame {len(frames)}, point {j}): "
                         f"coordinate not finite or beyond ±{COORDINATE_LIMIT_UM:g} µm "
@@ -280,14 +320,17 @@ def read_xyz(path: str | os.PathLike) -> Recording:
     if not frames:
         raise InputError(f"{path}: no frames found")
     n_p = max(len(f) for f in frames)
-    check_allocation(len(frames) * n_p * 2 * 8,
+    check_allocation(len(frames) * n_p * 3 * 8,
                      what=f"{path}: {len(frames)} frames × {n_p} points")
-    mid = np.full((len(frames), n_p, 2), np.nan)
+    mid = np.full((len(frames), n_p, 3), np.nan)
     for t, f in enumerate(frames):
         mid[t, : len(f)] = f
     if not np.isfinite(mid).all(axis=2).any():
         raise InputError(f"{path}: every point is untracked (all-zero rows)")
-    return Recording(fps=None, midlines_um=mid, tether_um=np.zeros(2), source=str(path))
+    z = mid[..., 2]
+    z_um = z if np.nan_to_num(z, nan=0.0).any() else None  # all z = 0: a 2D file
+    return Recording(fps=None, midlines_um=np.ascontiguousarray(mid[..., :2]),
+                     tether_um=np.zeros(2), z_um=z_um, source=str(path))
 
 
 def read_numpy(path: str | os.PathLike) -> Recording:
@@ -314,13 +357,14 @@ def read_numpy(path: str | os.PathLike) -> Recording:
                                 "(pickles) are never loaded") from None
     except (ValueError, OSError, EOFError, zipfile.BadZipFile, MemoryError) as exc:
         raise InputError(f"{path}: not a readable NumPy file ({exc})") from None
-    fps = head = tether = None
+    fps = head = tether = z_um = None
     if get is not None:
         keys = set(get)
         if "fps" in get:
             fps = _scalar(get["fps"], path=path, name="fps")
         head = _optional_xy(get.get("head_um"), path=path, name="head_um")
         tether = _optional_xy(get.get("tether_um"), path=path, name="tether_um")
+        z_um = _optional_xy(get.get("z_um"), path=path, name="z_um")
         if "midlines_um" in get:
             arr, name = get["midlines_um"], "midlines_um"
         elif "curvature_per_um" in get:
@@ -335,18 +379,31 @@ def read_numpy(path: str | os.PathLike) -> Recording:
     else:
         arr, name = obj, "array"
     arr = _real_array(arr, path=path, name=name)
+    if arr.ndim == 3 and arr.shape[2] == 3:
+        if z_um is not None:
+            raise InputError(f"{path}: {name!r} holds x, y, z (shape {arr.shape}) and a "
+                             "'z_um' is given too; give the depth once")
+        if not (np.abs(np.nan_to_num(arr, nan=0.0)) <= COORDINATE_LIMIT_UM).all():
+            raise InputError(f"{path}: {name!r} holds infinite values or values beyond "
+                             f"±{COORDINATE_LIMIT_UM:g} µm")
+        z_um, arr = arr[..., 2].copy(), np.ascontiguousarray(arr[..., :2])
+        z_um[~np.isfinite(arr).all(axis=2)] = np.nan
+    if z_um is not None and not (arr.ndim == 3 and arr.shape[2] == 2):
+        raise InputError(f"{path}: 'z_um' (depth) needs midlines (frames, points, 2) to go "
+                         f"with it, got {name!r} of shape {arr.shape}")
     if arr.ndim == 3 and arr.shape[2] == 2:
         if head is not None and head.shape != (arr.shape[0], 2):
             raise InputError(f"{path}: 'head_um' must have shape (frames, 2) = "
                              f"({arr.shape[0]}, 2), got {head.shape}")
         if tether is not None and tether.shape != (2,):
             raise InputError(f"{path}: 'tether_um' must have shape (2,), got {tether.shape}")
-        return Recording(fps=fps, midlines_um=arr, head_um=head, tether_um=tether, source=str(path))
+        return Recording(fps=fps, midlines_um=arr, head_um=head, tether_um=tether,
+                         z_um=z_um, source=str(path))
     if arr.ndim == 2:
         return Recording(fps=fps, curvature_per_um=arr, source=str(path))
     raise InputError(
-        f"{path}: array of shape {arr.shape} is neither midlines (frames, points, 2) nor a "
-        "curvature kymograph (frames, points)"
+        f"{path}: array of shape {arr.shape} is neither midlines (frames, points, 2), 3D "
+        "midlines (frames, points, 3) nor a curvature kymograph (frames, points)"
     )
 
 
@@ -411,6 +468,7 @@ def write_midline_csv(
     *,
     fps: float | None = None,
     head_um: np.ndarray | None = None,
+    z_um: np.ndarray | None = None,
 ) -> Path:
     """Write midlines in the midline CSV format (atomically).
 
@@ -425,12 +483,22 @@ def write_midline_csv(
         and still opens with ``pandas.read_csv`` defaults.
     head_um : ndarray, shape (T, 2), µm, optional
         Written as ``head_x_um,head_y_um`` on every row of the frame.
+    z_um : ndarray, shape (T, N), µm, optional
+        The depth of each point, written as a ``z_um`` column (empty where NaN).
     """
     m = np.asarray(midlines_um, dtype=float)
     t_idx, p_idx = np.nonzero(np.isfinite(m).all(axis=2))
     cols = [t_idx, p_idx, m[t_idx, p_idx, 0], m[t_idx, p_idx, 1]]
     header = "frame,point,x_um,y_um"
     fmt = ["%d", "%d", "%.6f", "%.6f"]
+    if z_um is not None:
+        z = np.asarray(z_um, dtype=float)
+        if z.shape != m.shape[:2]:
+            raise InputError(f"z_um must have shape {m.shape[:2]} like the midlines, got "
+                             f"{z.shape}")
+        cols.append(z[t_idx, p_idx])
+        header += ",z_um"
+        fmt.append("%.6f")
     if head_um is not None:
         h = np.asarray(head_um, dtype=float)
         cols += [h[t_idx, 0], h[t_idx, 1]]
@@ -444,5 +512,11 @@ def write_midline_csv(
     path = Path(path)
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         fh.write(header + "\n")
-        np.savetxt(fh, table, fmt=fmt, delimiter=",")
+        if z_um is None:
+            np.savetxt(fh, table, fmt=fmt, delimiter=",")
+        else:  # an unmeasured depth is an empty cell
+            for row in table:
+                fh.write(",".join("" if np.isnan(v) else f % v for f, v in zip(fmt, row,
+                                                                              strict=True))
+                         + "\n")
     return path

@@ -25,21 +25,31 @@ def is_video(path: str | os.PathLike) -> bool:
 
 
 def _recognised(p: Path) -> bool:
+    """A file of a recognised kind; of a SpermQ set (…_coordX/Y/Z.txt) only the X table, so
+    that the set counts once."""
+    from flagella.io.spermq import is_spermq_path
+
+    if p.is_file() and is_spermq_path(p):
+        return p.name.lower().endswith("_coordx.txt")
     return p.is_file() and (p.suffix.lower() in RECOGNISED_SUFFIXES or is_video(p))
 
 
 def expand_inputs(inputs: Iterable[str | os.PathLike], *, recursive: bool = False) -> list[str]:
     """Replace each folder that is not itself a recording by the inputs inside it.
 
-    A folder of images is a video and stays one input. Any other folder gives every file of
-    a recognised kind (:data:`RECOGNISED_SUFFIXES`, videos) directly inside it, sorted by
-    path; with ``recursive`` also those in its sub-folders (and image folders among them).
-    Files are kept as given. A folder with nothing recognised is an :class:`InputError`.
+    A folder of images is a video and stays one input, and so does a folder holding one
+    SpermQ recording (its ``…_coordX/Y/Z.txt`` tables). Any other folder gives every file of
+    a recognised kind (:data:`RECOGNISED_SUFFIXES`, videos, the X table of each SpermQ set)
+    directly inside it, sorted by path; with ``recursive`` also those in its sub-folders
+    (and image folders among them). Files are kept as given. A folder with nothing
+    recognised is an :class:`InputError`.
     """
+    from flagella.io.spermq import is_spermq_path
+
     out: list[str] = []
     for item in inputs:
         p = Path(item)
-        if not p.is_dir() or is_video(p):
+        if not p.is_dir() or is_video(p) or is_spermq_path(p):
             out.append(str(item))
             continue
         found = sorted(f for f in (p.rglob("*") if recursive else p.iterdir())
@@ -47,7 +57,7 @@ def expand_inputs(inputs: Iterable[str | os.PathLike], *, recursive: bool = Fals
         if not found:
             hint = "" if recursive else " (pass --recursive to search its sub-folders)"
             raise InputError(f"{p}: a folder without any recognised input (midline CSV, XYZ, "
-                             f".npy/.npz, results .nc or video){hint}")
+                             f".npy/.npz, SpermQ tables, results .nc or video){hint}")
         out.extend(str(f) for f in found)
     return out
 
@@ -153,8 +163,11 @@ def read(path: str | os.PathLike, fps: float | None = None, *,
     Parameters
     ----------
     path : path-like
-        A midline CSV, an XYZ file, a ``.npy``/``.npz`` of midlines (frames, points, 2) µm or
-        of a curvature kymograph (frames, points) 1/µm, a ``results.nc`` of an earlier
+        A midline CSV (with a ``z_um`` column: 3D), an XYZ file, a ``.npy``/``.npz`` of
+        midlines (frames, points, 2) or (frames, points, 3) µm or of a curvature kymograph
+        (frames, points) 1/µm, SpermQ / SpermQ-MF coordinate tables (any one of
+        ``…_coordX.txt``, ``…_coordY.txt``, ``…_coordZ.txt`` or their folder; tracking
+        defects handled, see ``Recording.meta["defects"]``), a ``results.nc`` of an earlier
         analysis, or a video (TIFF stack, AVI/MP4, folder of images, ND2), which is tracked
         first exactly as ``flagella analyze VIDEO`` does (use :func:`flagella.track` to keep
         the tracking's quality control).
