@@ -3,24 +3,25 @@
 :func:`clean_midlines` takes midlines whose columns sit at known arclengths from the head
 end (a SpermQ / SpermQ-MF table, ``s_um``) and handles, in this order:
 
-1. **Depth placeholders**: z exactly 0 in a frame whose other depths are far from 0 (the
-   plug-in writes 0 where the depth failed): z set to NaN.
-2. **Unreliable depth near the head and the tip**: the roughness of z along s (median
-   |z(s−h) − 2z(s) + z(s+h)| per 2.5-µm bin) is compared with that of the middle of the
-   flagellum; bins at either end rougher than ``ROUGH_FACTOR`` times it are untrusted,
-   and so is everything outside ``z_trusted_um`` (the source's own range, ~5–45/50 µm): z
-   there is set to NaN (x, y are kept).
-3. **Isolated distal fragments**: the points after a gap longer than ``FRAGMENT_GAP_UM``
+1. **Isolated distal fragments**: the points after a gap longer than ``FRAGMENT_GAP_UM``
    are dropped when the fragment is shorter than ``FRAGMENT_MIN_UM`` or when the chord
    across the gap is longer than the gap's arclength (impossible for an inextensible
    flagellum); so is everything distal to a dropped fragment.
-4. **Registration of each frame's first point** against its neighbouring frames: a frame
+2. **Registration of each frame's first point** against its neighbouring frames: a frame
    whose first column is really a mid-flagellum point (the proximal part was lost) lies
    ``a`` µm along its neighbours' midlines; it is shifted ``a`` µm distally (its proximal
    columns become NaN). A frame with a **spurious segment before the head** has its
    neighbours' head ``b`` µm along its own midline; its first ``b`` µm are dropped and it is
-   shifted back. A frame that cannot be matched to its neighbours (its first point neither
-   on their midlines nor theirs on its) is blanked. Shifts are whole columns (±h/2).
+   shifted back. The shift is the whole-column offset that best overlays the frame on its
+   neighbours interpolated to its time (median distance); a frame that no offset overlays
+   within ``MATCH_TOL_UM`` is blanked. Shifts are whole columns (±h/2).
+3. **Depth placeholders** (at the registered arclengths): z exactly 0 in a frame whose
+   other depths are far from 0 (the plug-in writes 0 where the depth failed): NaN.
+4. **Unreliable depth near the head and the tip**: the roughness of z along s (median
+   |z(s−h) − 2z(s) + z(s+h)| per 2.5-µm bin) is compared with that of the middle of the
+   flagellum; bins at either end rougher than ``ROUGH_FACTOR`` times it are untrusted,
+   and so is everything outside ``z_trusted_um`` (the source's own range, ~5–45/50 µm): z
+   there is set to NaN (x, y are kept).
 
 Units: µm. Arrays: ``xyz`` (T, N, 2 or 3), NaN where untracked, head first.
 """
@@ -92,8 +93,12 @@ def arclength_along(points: np.ndarray, curves: np.ndarray, s_cols: np.ndarray
 
 
 def _depth_placeholders(xyz: np.ndarray) -> int:
+    import warnings
+
     z = xyz[..., 2]
-    med = np.nanmedian(np.where(z == 0, np.nan, z), axis=1, keepdims=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # frames without any depth
+        med = np.nanmedian(np.where(z == 0, np.nan, z), axis=1, keepdims=True)
     bad = (z == 0) & (np.abs(np.nan_to_num(med, nan=0.0)) > 3.0)
     z[bad] = np.nan
     return int(bad.sum())
@@ -297,18 +302,6 @@ def clean_midlines(xyz: np.ndarray, s_um: np.ndarray, *,
                          f"are); got spacings {h.min():.4g}–{h.max():.4g} µm")
     rep: dict = {}
     actions = []
-    if out.shape[2] == 3 and z_trusted_um is not None:
-        n0 = _depth_placeholders(out)
-        rep["z_placeholder_zeros"] = n0
-        if n0:
-            actions.append(f"{n0} depths written as exactly 0 in frames whose depth is far "
-                           "from 0 (the plug-in's placeholder) set to untracked")
-        rep.update(_trusted_depth(out, s, z_trusted_um))
-        lo, hi = rep["z_trusted_um"]
-        actions.append(f"depth z trusted from {lo:g} to {hi:g} µm of arclength (z rougher "
-                       f"than {ROUGH_FACTOR:g}x the middle of the flagellum, or outside the "
-                       f"given {z_trusted_um[0]:g}–{z_trusted_um[1]:g} µm, is set to NaN; "
-                       "x, y kept)")
     frames, removed = _fragments(out, s)
     rep["distal_fragments"] = {"frames": frames, "points_removed": removed}
     if frames:
@@ -331,5 +324,17 @@ def clean_midlines(xyz: np.ndarray, s_um: np.ndarray, *,
     if reg["unregistered_frames"]:
         actions.append(f"{len(reg['unregistered_frames'])} frames that match neither "
                        "neighbour blanked (filled in time later)")
+    if out.shape[2] == 3 and z_trusted_um is not None:  # at the registered arclengths
+        n0 = _depth_placeholders(out)
+        rep["z_placeholder_zeros"] = n0
+        if n0:
+            actions.append(f"{n0} depths written as exactly 0 in frames whose depth is far "
+                           "from 0 (the plug-in's placeholder) set to untracked")
+        rep.update(_trusted_depth(out, s, z_trusted_um))
+        lo, hi = rep["z_trusted_um"]
+        actions.append(f"depth z trusted from {lo:g} to {hi:g} µm of arclength (z rougher "
+                       f"than {ROUGH_FACTOR:g}x the middle of the flagellum, or outside the "
+                       f"given {z_trusted_um[0]:g}–{z_trusted_um[1]:g} µm, is set to NaN; "
+                       "x, y kept)")
     rep["actions"] = actions
     return out, rep
