@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flagella.analysis.kymograph import fill_gaps_in_time
+from flagella.analysis.path import whole_beats
 from flagella.analysis.space_curve import MAX_PLANARITY, SpaceCurve, space_curve
 from flagella.errors import InputError
 from flagella.io.recording import Recording
@@ -361,14 +362,6 @@ def beat_plane_recording(geom: ThreeDGeometry, rec: Recording) -> Recording:
                      meta={"beat_plane_of": rec.source, "point_s_um": geom.s_um.tolist()})
 
 
-def _whole_beats(phase_rad: np.ndarray) -> list[tuple[int, int]]:
-    """(first, last) frame of each whole beat of an increasing phase."""
-    th = np.asarray(phase_rad, float) - phase_rad[0]
-    k = np.floor(th / (2 * np.pi)).astype(int)
-    edges = np.flatnonzero(np.diff(k) > 0) + 1
-    return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
-
-
 def rolling_rate(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float, *,
                  level: float = 0.95) -> dict:
     """Mean rolling rate over whole beats with its interval, or why it is not resolvable.
@@ -381,7 +374,7 @@ def rolling_rate(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float, *,
     """
     from scipy.stats import t as student
 
-    beats = _whole_beats(phase_rad)
+    beats = whole_beats(phase_rad)
     rho = geom.roll_angle_rad
     step = np.abs(np.diff(rho))
     planar = float(np.median(geom.planarity))
@@ -424,7 +417,7 @@ def three_d_summary(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float) -> 
     roll = rolling_rate(geom, phase_rad, fps)
     w = geom.out_of_plane_um
     per_beat = []
-    for a, b in _whole_beats(phase_rad):
+    for a, b in whole_beats(phase_rad):
         mid = (a + b) // 2
         per_beat.append({
             "start_s": a / fps, "stop_s": b / fps,
