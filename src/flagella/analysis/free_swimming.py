@@ -173,24 +173,29 @@ def _theory(wave: np.ndarray, ang: np.ndarray, phase: np.ndarray, fps: float, dr
     pred_turn = float(np.trapezoid(om_z[a:b + 1]) / (b - a) / (2 * np.pi)) if b > a else None
     path = beat_averaged_path(pos[:, :2], fps=fps, phase_rad=phase)
     ok = np.isfinite(path).all(axis=1)
-    pc = mean_path_curvature(path, phase)
     speed = (float(np.sum(np.linalg.norm(np.diff(path[ok], axis=0), axis=1))
                    / ((ok.sum() - 1) / fps)) if ok.sum() > 2 else None)
+    curv = (2 * np.pi * pred_turn / speed) if (speed and pred_turn is not None) else None
+    m_turn, m_speed = measured["turning"], measured["speed"]
     return {
         "predicted_speed_um_per_s": speed,
         "predicted_turning_rate_hz": pred_turn,
-        "predicted_path_curvature_per_um": pc["path_curvature_per_um"],
-        "measured_speed_um_per_s": measured["speed"],
-        "measured_turning_rate_hz": measured["turning"],
+        "predicted_path_curvature_per_um": curv,
+        "measured_speed_um_per_s": m_speed,
+        "measured_turning_rate_hz": m_turn,
         "measured_path_curvature_per_um": measured["curvature"],
+        "measured_turning_over_speed_per_um": (2 * np.pi * m_turn / m_speed
+                                               if (m_speed and m_turn is not None) else None),
         "head": None if head is None else {"semi_axes_um": list(head.semi_axes_um),
                                            "offset_um": head.offset_um},
         "drag": {"xi_par_nNs_per_um2": drag.xi_par, "ratio": drag.ratio},
         "definition": (
             "resistive-force theory, force- and torque-free at every frame, of the "
             "head-frame shapes (in-plane) with an ellipsoidal head (Jeffery), integrated to "
-            "a path; speed along its beat-averaged path, turning rate over whole beats, path "
-            "curvature as for the measured path"),
+            "a path; speed along its beat-averaged path, turning rate (about the beat "
+            "plane's normal) over whole beats, path curvature = 2 pi x turning rate / speed "
+            "(a steady swimmer's path); measured: VAP, the head axis's turning rate in the "
+            "beat plane (3D; in x-y for 2D), the beat-averaged path's curvature"),
         "_predicted_path_um": path, "_predicted_turning_rad_per_s": om_z,
     }
 
@@ -233,12 +238,13 @@ def free_swimming_analysis(rec, res, *, phase_rad: np.ndarray, geometry=None,
     cs = casa(head_xyz, avg, fps=fps, phase_rad=phase)
     pc = mean_path_curvature(avg, phase)
     turning = whole_beat_rate(ang, phase, fps)
+    in_plane = _in_plane_turning(geometry, s, phase, fps) if geometry is not None else turning
     drag = drag or Drag(xi_par_nNs_per_um2=res.params.xi_par, ratio=res.params.drag_ratio)
     head = head if head is not None else HeadParams(offset_um=2.25)
     th = None
     if theory:
         th = _theory(wave, ang, phase, fps, drag, head,
-                     {"speed": cs["vap_um_per_s"], "turning": turning,
+                     {"speed": cs["vap_um_per_s"], "turning": in_plane,
                       "curvature": pc["path_curvature_per_um"]})
         s16 = _s16(res, cs["vap_um_per_s"])
         th.update(s16)
@@ -251,6 +257,26 @@ def free_swimming_analysis(rec, res, *, phase_rad: np.ndarray, geometry=None,
         head_frame_um=wave, head_frame_s_um=s,
         lateral_um=_lateral(head_xyz, avg), steering=_steering(res, kappa_t, turning_t, fps),
         theory=th, summary=summary)
+
+
+def _in_plane_turning(geometry, s: np.ndarray, phase: np.ndarray, fps: float
+                      ) -> float | None:
+    """Whole-beat mean rate (Hz) of the head frame's turning about the beat plane's normal:
+    Ω_n of Bᵀ dB/dt, B = [h1, n × h1, n] with h1 the head axis in the plane."""
+    n = geometry.normal
+    k = max(1, int(np.argmin(np.abs(s - HEAD_AXIS_UM))))
+    ch = geometry.points_um[:, k] - geometry.points_um[:, 0]
+    ch = np.where(np.isfinite(ch), ch, 0.0)
+    h1 = ch - (ch * n).sum(axis=1, keepdims=True) * n
+    h1 /= np.linalg.norm(h1, axis=1, keepdims=True)
+    h2 = np.cross(n, h1)
+    # the rate of h1 about n: (dh1/dt) · h2
+    rate = (central_derivative(h1, fps) * h2).sum(axis=1)
+    beats = whole_beats(phase)
+    if not beats:
+        return None
+    a, b = beats[0][0], beats[-1][1]
+    return float(np.trapezoid(np.nan_to_num(rate[a:b + 1])) / (b - a) / (2 * np.pi))
 
 
 def _lateral(head, avg):
@@ -299,6 +325,8 @@ def _summary(cs: dict, pc: dict, turning, series: dict, th: dict | None, three_d
             "the recording's x-y frame (counter-clockwise positive); interval: Student-t "
             f"over blocks of {pc['block_beats']} whole beats ({pc['n_blocks']} blocks)"),
         "body_turning_rate_hz": turning,
+        "body_turning_rate_definition": "rate of the head axis's angle in x-y over whole beats "
+                                        "(counter-clockwise positive)",
         "alh_max_um": cs["alh_max_um"], "mad_deg": cs["mad_deg"],
         "vcl_60hz_um_per_s": cs["vcl_60hz_um_per_s"],
         "casa_definition": cs["casa_definition"],

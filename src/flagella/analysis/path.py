@@ -35,10 +35,18 @@ __all__ = ["beat_averaged_path", "path_curvature_series", "mean_path_curvature",
 
 def whole_beats(phase_rad: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) frame of each whole beat of an increasing beat phase (rad)."""
-    th = np.asarray(phase_rad, float) - phase_rad[0]
+    th = np.maximum.accumulate(np.asarray(phase_rad, float) - phase_rad[0])
     k = np.floor(th / (2 * np.pi)).astype(int)
     edges = np.flatnonzero(np.diff(k) > 0) + 1
     return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+
+def _monotone(phase_rad: np.ndarray) -> np.ndarray:
+    """The phase held where it steps back (noise in a weak beat), strictly increasing."""
+    th = np.maximum.accumulate(np.asarray(phase_rad, float))
+    if not np.isfinite(th).all() or th[-1] <= th[0]:
+        raise InputError("the beat phase must be finite and advance")
+    return th + 1e-9 * np.arange(len(th))
 
 
 def beat_averaged_path(position_um: np.ndarray, *, fps: float,
@@ -52,7 +60,7 @@ def beat_averaged_path(position_um: np.ndarray, *, fps: float,
         No NaN.
     fps : float, Hz
     phase_rad : ndarray, shape (T,), optional
-        The beat phase θ(t) (increasing, 2π per beat).
+        The beat phase θ(t) (2π per beat; held where it steps back).
     beat_hz : float, optional
         Used when no phase is given.
 
@@ -68,9 +76,7 @@ def beat_averaged_path(position_um: np.ndarray, *, fps: float,
         if not (beat_hz and beat_hz > 0):
             raise InputError("a beat phase or a beat frequency is needed for the average path")
         phase_rad = 2 * np.pi * float(beat_hz) * np.arange(n) / fps
-    th = np.asarray(phase_rad, float)
-    if np.any(np.diff(th) <= 0):
-        raise InputError("the beat phase must increase")
+    th = _monotone(phase_rad)
     idx = np.arange(n, dtype=float)
     cum = np.concatenate([np.zeros((1, x.shape[1])),
                           np.cumsum(0.5 * (x[1:] + x[:-1]), axis=0)])

@@ -122,6 +122,11 @@ class AnalysisResult:
         Ω(t) of the balance on the tracked shapes beside the measured Ω(t).
     predictions : Predictions or None
         Rotation predicted by resistive-force theory.
+    free_swimming : FreeSwimming or None
+        A free swimmer's path, CASA and theory (issue 22; set by ``flagella.analyze``).
+    three_d : ThreeDGeometry or None
+        A 3D recording's beat plane, rolling and torsion (issue 22; set by
+        ``flagella.analyze``).
     """
 
     recording: Recording
@@ -153,6 +158,9 @@ class AnalysisResult:
     rotation_by_harmonic: RotationByHarmonic | None = None
     steering: object | None = None
     predictions: Predictions | None = None
+    # issue 22 (free swimmers, 3D): filled in by flagella.workflow.free_swimmer
+    free_swimming: object | None = None
+    three_d: object | None = None
 
     @property
     def time_s(self) -> np.ndarray:

@@ -3,6 +3,9 @@
 :func:`clean_midlines` takes midlines whose columns sit at known arclengths from the head
 end (a SpermQ / SpermQ-MF table, ``s_um``) and handles, in this order:
 
+0. **Repeated head point**: leading columns that repeat the first point exactly (the
+   plug-in pads some frames so) are dropped and the frame shifted back, so that its next
+   point sits one column from the head; repeated points further along are untracked.
 1. **Isolated distal fragments**: the points after a gap longer than ``FRAGMENT_GAP_UM``
    are dropped when the fragment is shorter than ``FRAGMENT_MIN_UM`` or when the chord
    across the gap is longer than the gap's arclength (impossible for an inextensible
@@ -139,6 +142,22 @@ def _trusted_depth(xyz: np.ndarray, s: np.ndarray, lo_hi: tuple[float, float]) -
                                        for e, r in zip(edges, rough, strict=True)},
             "z_roughness_middle_um": None if not np.isfinite(ref) else ref,
             "z_values_untrusted": n}
+
+
+def _repeats(xyz: np.ndarray) -> tuple[list[int], int]:
+    """Drop a repeated head point (shift back) and repeated interior points, in place."""
+    xy = xyz[..., :2]
+    same = np.all(xy[:, 1:] == xy[:, :-1], axis=2)
+    frames = []
+    for t in np.flatnonzero(same[:, 0]):
+        k = int(np.argmin(same[t])) if not same[t].all() else same.shape[1]
+        row = xyz[t].copy()
+        xyz[t] = np.nan
+        xyz[t, : xyz.shape[1] - k] = row[k:]
+        frames.append(int(t))
+    same = np.all(xyz[:, 1:, :2] == xyz[:, :-1, :2], axis=2)
+    xyz[:, 1:][same] = np.nan
+    return frames, int(same.sum())
 
 
 def _fragments(xyz: np.ndarray, s: np.ndarray) -> tuple[list[int], int]:
@@ -302,6 +321,12 @@ def clean_midlines(xyz: np.ndarray, s_um: np.ndarray, *,
                          f"are); got spacings {h.min():.4g}–{h.max():.4g} µm")
     rep: dict = {}
     actions = []
+    rep_frames, rep_points = _repeats(out)
+    rep["repeated_head_point"] = {"frames": rep_frames, "interior_repeats": rep_points}
+    if rep_frames or rep_points:
+        actions.append(f"{len(rep_frames)} frames whose first point is repeated in the next "
+                       f"column(s) shifted back to it; {rep_points} repeated points further "
+                       "along set to untracked")
     frames, removed = _fragments(out, s)
     rep["distal_fragments"] = {"frames": frames, "points_removed": removed}
     if frames:

@@ -5,8 +5,9 @@ a prescribed rigid motion, so every quantity an analysis estimates has an exact 
 
 * **Beat** (body frame, origin at the head–flagellum junction, x along the body axis
   pointing from the head to the tip): either the planar two-harmonic curvature wave of
-  :class:`~flagella.synthetic.waveforms.SyntheticBeat` (eqs. S9–S10, head clamped to the
-  body axis), optionally with an out-of-plane wave ``out_of_plane_um · sin(k s − ω0 t +
+  :class:`~flagella.synthetic.waveforms.SyntheticBeat` (eqs. S9–S10), the head yawing with
+  the beat so that the flagellum's mean tangent angle stays along the body axis (as a
+  free cell's does, instead of the tethered cell's clamp), optionally with an out-of-plane wave ``out_of_plane_um · sin(k s − ω0 t +
   out_of_plane_phase_rad)`` growing linearly along s (a non-planar beat), or a rigid
   **helix** of radius ``helix_radius_um`` and pitch ``helix_pitch_um`` turning about the
   body axis at the beat frequency (a helical wave; curvature R/(R² + c²) and torsion
@@ -124,6 +125,7 @@ def body_frame_shapes(cell: FreeSwimmer, s_um: np.ndarray, t_s: np.ndarray) -> n
         return out
     fine = np.linspace(0.0, s[-1], max(4 * len(s), 801))
     psi = _tangent_angle(fine, t, cell.beat)
+    psi = psi - psi.mean(axis=1, keepdims=True)  # the head yaws: the mean direction is +x
     d = np.diff(fine)[None, :]
     cx, cy = np.cos(psi), np.sin(psi)
     x = np.concatenate([np.zeros((len(t), 1)), np.cumsum(0.5 * (cx[:, 1:] + cx[:, :-1]) * d,

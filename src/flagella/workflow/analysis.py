@@ -104,6 +104,17 @@ class Analysis:
         return None if not corr else corr.get("R")
 
     @property
+    def free_swimming(self) -> dict | None:
+        """The ``free_swimming`` block (CASA, path curvature, theory), None for a tethered
+        cell."""
+        return self.summary.get("free_swimming")
+
+    @property
+    def three_d(self) -> dict | None:
+        """The ``three_d`` block (rolling, beat-plane tilt, torsion), None for 2D."""
+        return self.summary.get("three_d")
+
+    @property
     def predicted_rotation_hz(self) -> dict | None:
         """The theory's rotation predictions, Hz (None with ``theory=False``)."""
         return self.summary.get("predicted_rotation_hz")
@@ -240,7 +251,10 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
     stimulus_s : float, optional
         Stimulus time, s: adds a before/after comparison (Fig. 3e–g).
     free_swimmer : bool
-        Analyse the beat although the head moves (else such midlines are refused).
+        Analyse the beat although the head moves (else such midlines are refused), and add
+        the ``free_swimming`` block (path, CASA, path curvature, theory;
+        docs/free_swimming.md). A 3D recording (``Recording.z_um``) is analysed in its beat
+        plane (the ``three_d`` block) and counts as a free swimmer when its head travels.
     theory : bool
         Add the theory's rotation predictions (``predicted_rotation_hz``).
     progress : callable, optional
@@ -304,13 +318,23 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
     if tether_um is not None:
         tether_um = (float(tether_um[0]), float(tether_um[1]))
     stimulus_s = None if stimulus_s is None else float(stimulus_s)
-    check_arclengths(rec, s0_um=s0, reference_s0_um=ref, ds_um=p.ds_um)
-    check_analysis_cost(rec, p, sigma_given=options.get("rotation_sigma_s") is not None)
-    res = run_pipeline(rec, p, tether_um=tether_um, stimulus_time_s=stimulus_s, progress=say,
-                       predictions=theory)
+    from flagella.workflow.free_swimmer import add_free_swimming, in_plane_recording
+
+    if rec.has_z:
+        say("3D: beat plane")
+    plane, geom = in_plane_recording(rec, p)  # issue 22: a 3D cell's beat plane
+    check_arclengths(plane, s0_um=s0, reference_s0_um=ref, ds_um=p.ds_um)
+    check_analysis_cost(plane, p, sigma_given=options.get("rotation_sigma_s") is not None)
+    res = run_pipeline(plane, p, tether_um=tether_um, stimulus_time_s=stimulus_s,
+                       progress=say, predictions=theory)
     for n in res.predictions.warnings if res.predictions is not None else ():
         warn(n)
-    res = _checked(res, s0_um=s0, reference_s0_um=ref, free_swimmer=free_swimmer, warn=warn)
+    res = _checked(res, s0_um=s0, reference_s0_um=ref,
+                   free_swimmer=free_swimmer or geom is not None, warn=warn)
+    if free_swimmer or geom is not None:
+        say("free swimming")
+        res = add_free_swimming(res, rec, geom, free_swimmer=free_swimmer, theory=theory,
+                                warn=warn)
     res = _with_context(res, tracking)
     return Analysis(result=res, tracking=tracking)
 
