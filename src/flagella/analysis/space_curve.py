@@ -19,12 +19,13 @@ enters at its own size, not amplified by 1/h³ as in the Frenet–Serret formula
   there. Its summary is the κ²-weighted median over the defined values
   (:func:`torsion_summary`).
 
-Bias, measured on truths (``tests/analysis/test_space_curve.py``, numbers in
-``docs/free_swimming.md``): on a helix (κ = 0.206, τ = 0.246 1/µm) with a 6-µm window,
-+2 % in τ without noise and within 4 % up to 0.2 µm of noise; on a planar beat the torsion
-median stays within ±0.01 1/µm of 0 and κ within 0.01 1/µm of |C(s, t)| on average up to
-0.1 µm of noise (the window averages curvature that varies along s: about −1 % of
-|C| at λ = 40 µm).
+Bias, measured on truths (``tests/analysis/test_space_curve.py``; window 6 µm, points
+0.5 µm apart, isotropic noise σ): on a helix (κ = 0.206, τ = 0.246 1/µm) τ is +2.3 %
+without noise and +2.7, +3.6, +2.9 % at σ = 0.05, 0.1, 0.2 µm; κ is −4.7 % (the torsion's
+out-of-plane share of λ2) and −4.9, −5.7, −7.0 %. On a planar beat (|C| r.m.s. 0.088
+1/µm, tilted 35°) the torsion median is 0.0000, +0.002, +0.010, +0.009 1/µm and κ
+against |C(s, t)| has a mean error of −0.0005, −0.0014, −0.0021, +0.0007 1/µm and an
+r.m.s. error of 0.002, 0.011, 0.023, 0.050 1/µm.
 """
 
 from __future__ import annotations

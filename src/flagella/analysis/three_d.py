@@ -48,7 +48,7 @@ from flagella.errors import InputError
 from flagella.io.recording import Recording
 
 __all__ = ["ThreeDGeometry", "three_d_geometry", "three_d_summary", "beat_plane_recording",
-           "rolling_rate", "MIN_NZ", "HEAD_AXIS_UM", "MAX_ROLL_STEP_RAD"]
+           "beat_plane", "rolling_rate", "MIN_NZ", "HEAD_AXIS_UM", "MAX_ROLL_STEP_RAD"]
 
 #: Points without a trusted depth are placed in the plane through their (x, y) only where
 #: |n_z| (the cosine of the tilt) is at least this (tilt ≤ 66°; the x, y error grows as
@@ -410,6 +410,37 @@ def rolling_rate(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float, *,
     return out
 
 
+def beat_plane(geom: ThreeDGeometry, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+    """The plane of one beat (frames a … b): every frame's trusted points about its head,
+    turned back about the swimming direction (the head's displacement over the beat) by
+    the beat's steady roll (a straight-line fit of ρ(t), so a roll is undone but the beat's
+    own out-of-plane wobble is not), fitted by principal components. Returns (normal (3,),
+    distances (frames, points) µm)."""
+    from flagella.theory.free_swimming import rotation_matrix
+
+    zc = geom.z_columns
+    x = geom.points_um[a:b + 1, zc] - geom.points_um[a:b + 1, :1]
+    if not np.isfinite(x).all():  # the head's depth unknown in some frame: its centroid
+        x = geom.points_um[a:b + 1, zc] - geom.points_um[a:b + 1, zc].mean(axis=1,
+                                                                            keepdims=True)
+    t = np.arange(b - a + 1)
+    rho = geom.roll_angle_rad[a:b + 1]
+    trend = np.polyval(np.polyfit(t, rho, 1), t) if len(t) > 1 else rho
+    f = geom.points_um[b, 0] - geom.points_um[a, 0]  # the head's way over the beat
+    if not (np.linalg.norm(f) > 1.0):  # barely moving (or no depth): the long axis
+        f = -geom.axis[a:b + 1].mean(axis=0)
+    f /= np.linalg.norm(f)
+    rot = rotation_matrix(-(trend - trend[len(t) // 2])[:, None] * f[None, :])
+    y = np.einsum("tij,tkj->tki", rot, x)
+    c = y.reshape(-1, 3)
+    c = c - c.mean(axis=0)
+    normal = np.linalg.eigh(c.T @ c)[1][:, 0]
+    if normal[2] < 0:
+        normal = -normal
+    dist = ((y - y.reshape(-1, 3).mean(axis=0)) @ normal)
+    return normal, dist
+
+
 def three_d_summary(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float) -> dict:
     """The ``three_d`` block of ``summary.json`` (see docs/free_swimming.md)."""
     from flagella.analysis.space_curve import torsion_summary
@@ -419,14 +450,17 @@ def three_d_summary(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float) -> 
     per_beat = []
     for a, b in whole_beats(phase_rad):
         mid = (a + b) // 2
+        normal, dist = beat_plane(geom, a, b)
         per_beat.append({
             "start_s": a / fps, "stop_s": b / fps,
-            "normal": geom.normal[mid].round(4).tolist(),
-            "tilt_deg": float(np.median(geom.tilt_deg[a:b + 1])),
-            "out_of_plane_rms_um": float(np.sqrt(np.mean(w[a:b + 1] ** 2))),
-            "out_of_plane_max_um": float(np.max(np.abs(w[a:b + 1]))),
+            "normal": normal.round(4).tolist(),
+            "tilt_deg": float(np.degrees(np.arccos(min(1.0, abs(normal[2]))))),
+            "out_of_plane_rms_um": float(np.sqrt(np.mean(dist**2))),
+            "out_of_plane_max_um": float(np.max(np.abs(dist))),
+            "instantaneous_out_of_plane_rms_um": float(np.sqrt(np.mean(w[a:b + 1] ** 2))),
             "roll_change_deg": float(np.degrees(geom.roll_angle_rad[b]
                                                 - geom.roll_angle_rad[a])),
+            "normal_mid_frame": geom.normal[mid].round(4).tolist(),
         })
     ts = torsion_summary(geom.space)
     zc = geom.z_columns
@@ -435,7 +469,9 @@ def three_d_summary(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float) -> 
         "rolling_note": roll["rolling_note"],
         "beat_plane_tilt_deg": float(np.median(geom.tilt_deg)),
         "beat_plane_tilt_range_deg": np.percentile(geom.tilt_deg, [5, 95]).tolist(),
-        "out_of_plane_rms_um": float(np.sqrt(np.mean(w**2))),
+        "out_of_plane_rms_um": (float(np.median([b["out_of_plane_rms_um"] for b in per_beat]))
+                                if per_beat else None),
+        "instantaneous_out_of_plane_rms_um": float(np.sqrt(np.mean(w**2))),
         "planarity_median": float(np.median(geom.planarity)),
         "torsion_median_per_um": ts["torsion_median_per_um"],
         "torsion_iqr_per_um": ts["torsion_iqr_per_um"],
@@ -454,7 +490,9 @@ def three_d_summary(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float) -> 
             "beat_plane": "principal components of the trusted-depth points of each frame; "
                           "normal = least component, smoothed over 5 frames as a director",
             "tilt": "angle between the beat plane and the focal (x-y) plane, arccos|n_z|",
-            "out_of_plane": "signed distance of the trusted points from their frame's plane",
+            "out_of_plane": "rms distance of the trusted points (about the head) from the plane "
+                            "of their beat (the beat's steady roll undone), median over beats; "
+                            "instantaneous: from each frame's own plane",
             "rolling": "rate of the plane normal's angle about the swimming direction, "
                        "right-handed (CCW seen from ahead), over whole beats",
             "torsion": "rotation rate along s of the binormal of local plane fits (windows "
