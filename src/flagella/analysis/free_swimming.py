@@ -99,12 +99,16 @@ class FreeSwimming:
 
 
 def whole_beat_rate(angle_rad: np.ndarray, phase_rad: np.ndarray, fps: float) -> float | None:
-    """Mean rate (Hz) of an unwrapped angle over the whole beats of ``phase_rad``."""
-    beats = whole_beats(phase_rad)
-    if not beats:
+    """Mean rate (Hz) of an unwrapped angle over the whole beats of ``phase_rad``: the time
+    mean of its rate between the fractional frames where whole beats begin and end
+    (:func:`flagella.theory.balance.whole_beat_mean`), so its wobble at the beat does not
+    leak in."""
+    from flagella.theory.balance import whole_beat_mean
+
+    if not whole_beats(phase_rad):
         return None
-    a, b = beats[0][0], beats[-1][1]
-    return float((angle_rad[b] - angle_rad[a]) * fps / ((b - a) * 2 * np.pi))
+    rate = np.gradient(np.asarray(angle_rad, float)) * fps
+    return float(whole_beat_mean(rate, np.maximum.accumulate(phase_rad)) / (2 * np.pi))
 
 
 def _head_and_axis(rec, res, geometry) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -271,12 +275,13 @@ def _in_plane_turning(geometry, s: np.ndarray, phase: np.ndarray, fps: float
     h1 /= np.linalg.norm(h1, axis=1, keepdims=True)
     h2 = np.cross(n, h1)
     # the rate of h1 about n: (dh1/dt) · h2
-    rate = (central_derivative(h1, fps) * h2).sum(axis=1)
-    beats = whole_beats(phase)
-    if not beats:
+    rate = (np.gradient(h1, axis=0) * fps * h2).sum(axis=1)
+    if not whole_beats(phase):
         return None
-    a, b = beats[0][0], beats[-1][1]
-    return float(np.trapezoid(np.nan_to_num(rate[a:b + 1])) / (b - a) / (2 * np.pi))
+    from flagella.theory.balance import whole_beat_mean
+
+    return float(whole_beat_mean(np.nan_to_num(rate), np.maximum.accumulate(phase))
+                 / (2 * np.pi))
 
 
 def _lateral(head, avg):

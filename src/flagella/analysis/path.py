@@ -15,7 +15,8 @@
   path) of the path resampled along its arclength, windows as long as the path of
   ``window_beats`` beats (third derivatives of a tracked path are noise).
 * **Mean path curvature** (:func:`mean_path_curvature`): the total turning of the
-  beat-averaged path's direction over its length (the simulator's definition,
+  beat-averaged path's direction over its length, the direction at each end that of the
+  chord over one beat (the simulator's definition,
   :func:`flagella.simulation.observables.path_curvature`, which samples one point per
   beat), with a 95 % interval from blocks of whole beats (Student-t over the blocks'
   turning/length; none with fewer than three blocks).
@@ -165,17 +166,23 @@ def _space_series(p: np.ndarray, fps: float, beat_hz: float, window_beats: float
     return {"curvature_3d_per_um": kap, "torsion_per_um": tau}
 
 
-def _turning(p: np.ndarray) -> tuple[float, float]:
-    """(total signed turning of the step directions (rad), length between the first and
-    last step midpoints (µm)) of a polyline in x-y."""
-    d = np.diff(p, axis=0)
-    step = np.linalg.norm(d, axis=1)
-    keep = step > 0
-    d, step = d[keep], step[keep]
-    if len(d) < 2:
+def _turning(p: np.ndarray, span: int) -> tuple[float, float]:
+    """(signed turning (rad) between the path's directions at its two ends, path length
+    (µm) between the midpoints of those directions' chords) of a polyline in x-y; each end
+    direction is the chord over ``span`` samples (one beat: a single step's direction is
+    noise)."""
+    span = 2 * int(max(1, min(span, (len(p) - 1) // 3)) // 2)  # even: chord midpoints
+    if span < 2 or len(p) < 3 * span + 1:
         return float("nan"), float("nan")
-    ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-    return float(ang[-1] - ang[0]), float(np.sum(step[1:-1]) + 0.5 * (step[0] + step[-1]))
+    d0, d1 = p[span] - p[0], p[-1] - p[-1 - span]
+    step = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    d = np.diff(p, axis=0)
+    ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))  # follows the turning between the ends
+    a0, a1 = np.arctan2(d0[1], d0[0]), np.arctan2(d1[1], d1[0])
+    a0 += 2 * np.pi * np.round((ang[span // 2] - a0) / (2 * np.pi))
+    a1 += 2 * np.pi * np.round((ang[-1 - span // 2] - a1) / (2 * np.pi))
+    length = float(np.sum(step[span // 2: len(step) - span // 2]))
+    return float(a1 - a0), length
 
 
 def mean_path_curvature(path_um: np.ndarray, phase_rad: np.ndarray, *,
@@ -192,16 +199,17 @@ def mean_path_curvature(path_um: np.ndarray, phase_rad: np.ndarray, *,
 
     p = np.asarray(path_um, float)[:, :2]
     ok = np.isfinite(p).all(axis=1)
-    if ok.sum() < 3:
+    beats = [(a, b) for a, b in whole_beats(phase_rad) if ok[a] and ok[b]]
+    span = int(np.median([b - a for a, b in beats])) if beats else 1
+    turn, length = (_turning(p[ok], span) if ok.sum() >= 4 else (float("nan"), float("nan")))
+    if not (np.isfinite(turn) and length > 0):
         return {"path_curvature_per_um": None, "path_curvature_ci95_per_um": None,
                 "path_length_um": None, "n_blocks": 0, "block_beats": block_beats}
-    turn, length = _turning(p[ok])
-    beats = [(a, b) for a, b in whole_beats(phase_rad) if ok[a] and ok[b]]
     blocks = [(beats[i][0], beats[i + block_beats - 1][1])
               for i in range(0, len(beats) - block_beats + 1, block_beats)]
     vals = []
     for a, b in blocks:
-        tb, lb = _turning(p[a:b + 1])
+        tb, lb = _turning(p[a:b + 1], span // 2)
         if np.isfinite(tb) and lb > 0:
             vals.append(tb / lb)
     ci = None

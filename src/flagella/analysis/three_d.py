@@ -397,9 +397,11 @@ def rolling_rate(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float, *,
             f" between frames in {jumpy:.0%} of the frames (rolling too fast for the frame "
             "rate, or the plane is ill-defined)")
         return out
+    from flagella.theory.balance import whole_beat_mean
+
     rates = np.array([(rho[b] - rho[a]) * fps / ((b - a) * 2 * np.pi) for a, b in beats])
-    a0, b1 = beats[0][0], beats[-1][1]
-    mean = float((rho[b1] - rho[a0]) * fps / ((b1 - a0) * 2 * np.pi))
+    mean = float(whole_beat_mean(np.gradient(rho) * fps, np.maximum.accumulate(phase_rad))
+                 / (2 * np.pi))
     se = float(np.std(rates, ddof=1) / np.sqrt(len(rates)))
     q = float(student.ppf(0.5 + level / 2, len(rates) - 1))
     out.update(rolling_hz=mean, rolling_ci95_hz=[mean - q * se, mean + q * se],
