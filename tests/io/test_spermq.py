@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tests._data import data_dir
 
 from flagella.errors import InputError
 from flagella.io.midlines import read_recording
 from flagella.io.spermq import parse_spermq_table, read_spermq, write_spermq_tables
 from flagella.synthetic.free_swimming import free_swimmer
 from flagella.workflow.inputs import expand_inputs, read
-from tests._data import data_dir
 
 REAL = data_dir() / "free_swimming_3d"
 

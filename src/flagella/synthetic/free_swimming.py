@@ -7,8 +7,9 @@ a prescribed rigid motion, so every quantity an analysis estimates has an exact 
   pointing from the head to the tip): either the planar two-harmonic curvature wave of
   :class:`~flagella.synthetic.waveforms.SyntheticBeat` (eqs. S9–S10), the head yawing with
   the beat so that the flagellum's mean tangent angle stays along the body axis (as a
-  free cell's does, instead of the tethered cell's clamp), optionally with an out-of-plane wave ``out_of_plane_um · sin(k s − ω0 t +
-  out_of_plane_phase_rad)`` growing linearly along s (a non-planar beat), or a rigid
+  free cell's does, instead of the tethered cell's clamp), optionally with an out-of-plane
+  wave ``out_of_plane_um · sin(k s − ω0 t + out_of_plane_phase_rad)`` growing linearly
+  along s (a non-planar beat), or a rigid
   **helix** of radius ``helix_radius_um`` and pitch ``helix_pitch_um`` turning about the
   body axis at the beat frequency (a helical wave; curvature R/(R² + c²) and torsion
   c/(R² + c²), c = pitch/2π, exactly).
