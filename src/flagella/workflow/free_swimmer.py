@@ -66,7 +66,8 @@ def _phase(res, fps: float, warn: Callable[[str], None]) -> tuple[np.ndarray, di
            f"default 4): beat_frequency_hz = {b.beat_frequency_hz:.2f} Hz")
     warn(msg)
     return b.phase_rad, {"beat_frequency_hz": b.beat_frequency_hz,
-                         "beat_frequency_ci95_hz": list(b.ci95_hz), "warning": msg}
+                         "beat_frequency_ci95_hz": list(b.ci95_hz), "warning": msg,
+                         "beat": b}
 
 
 def add_free_swimming(res, rec, geom, *, free_swimmer: bool, theory: bool,
@@ -81,9 +82,13 @@ def add_free_swimming(res, rec, geom, *, free_swimmer: bool, theory: bool,
     fps = float(rec.fps)
     phase, fallback = _phase(res, fps, warn)
     summary = dict(res.summary)
-    if fallback.get("beat_frequency_hz") is not None and summary.get("beat_frequency_hz") is None:
+    beat = res.beat
+    if fallback.get("beat") is not None and summary.get("beat_frequency_hz") is None:
+        beat = fallback["beat"]  # the fit runs its model at this rate (fitting.fit.beat_rate)
         summary["beat_frequency_hz"] = fallback["beat_frequency_hz"]
         summary["beat_frequency_ci95_hz"] = fallback["beat_frequency_ci95_hz"]
+        summary["unavailable"] = [u for u in summary.get("unavailable", [])
+                                  if u != "beat_frequency_hz"]
     if fallback.get("warning"):
         summary["warnings"] = [*summary.get("warnings", []), fallback["warning"]]
     fs = td = None
@@ -96,4 +101,4 @@ def add_free_swimming(res, rec, geom, *, free_swimmer: bool, theory: bool,
         if geom is not None:
             summary["warnings"] = [w for w in summary.get("warnings", [])
                                    if not w.startswith("the tether point cannot be estimated")]
-    return replace(res, summary=summary, free_swimming=fs, three_d=geom)
+    return replace(res, summary=summary, free_swimming=fs, three_d=geom, beat=beat)
