@@ -271,6 +271,28 @@ def _in_plane(p: np.ndarray, zc: np.ndarray, n, a1, a2, z_noise_ratio: float
     return uv, z
 
 
+def _fill_edge_on(uv: np.ndarray, zc: np.ndarray, h: float) -> np.ndarray:
+    """Fill the in-plane points an edge-on plane left undetermined (those without a trusted
+    depth) by interpolation in time in the frame of the first trusted point and its tangent
+    (over 2 µm), so the filled part joins the measured one without a kink."""
+    bad = ~np.isfinite(uv).all(axis=-1)
+    if not bad.any():
+        return uv
+    j0 = int(zc[0])
+    j1 = min(int(zc[-1]), j0 + max(1, int(round(2.0 / h))))
+    d = uv[:, j1] - uv[:, j0]
+    beta = np.arctan2(d[:, 1], d[:, 0])
+    c, sn = np.cos(beta)[:, None], np.sin(beta)[:, None]
+    q = uv - uv[:, j0:j0 + 1]
+    local = np.stack([c * q[..., 0] + sn * q[..., 1], -sn * q[..., 0] + c * q[..., 1]], -1)
+    local, _ = fill_gaps_in_time(local)
+    back = np.stack([c * local[..., 0] - sn * local[..., 1],
+                     sn * local[..., 0] + c * local[..., 1]], -1) + uv[:, j0:j0 + 1]
+    out = uv.copy()
+    out[bad] = back[bad]
+    return out
+
+
 def _head_frame(uv: np.ndarray, s: np.ndarray) -> np.ndarray:
     """In-plane midlines translated to the first point, head axis along +x."""
     q = uv - uv[:, :1]
@@ -332,7 +354,7 @@ def three_d_geometry(rec: Recording, *, min_coverage: float = 0.95, max_gap_fram
     a2 = np.cross(n, a1)
     uv, z = _in_plane(p, zc, n, a1, a2, float(z_noise_ratio))
     recon = ~np.isfinite(p[..., 2])
-    uv, _ = fill_gaps_in_time(uv)
+    uv = _fill_edge_on(uv, zc, h)
     if not np.isfinite(uv).all():
         raise InputError(f"{rec.source}: the beat plane is edge-on (|n_z| < {MIN_NZ:g}) in "
                          "every frame, so the points without a trusted depth cannot be put "

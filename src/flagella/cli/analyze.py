@@ -130,13 +130,15 @@ def run(args) -> int:
     """Run the analysis; print where the outputs are."""
     import sys
 
+    from flagella.io.spermq import is_spermq_path
     from flagella.workflow.analysis import analyze_to_folder
     from flagella.workflow.batch import analyze_batch
     from flagella.workflow.inputs import expand_inputs, is_video
 
     out = check_options(args)
     options = options_of(args)
-    folders = [p for p in args.inputs if Path(p).is_dir() and not is_video(p)]
+    folders = [p for p in args.inputs
+               if Path(p).is_dir() and not is_video(p) and not is_spermq_path(p)]
     if len(args.inputs) == 1 and not folders:
         s = analyze_to_folder(args.inputs[0], out, {**options, "quiet": args.quiet})
         rot = s.get("rotation_hz")

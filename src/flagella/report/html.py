@@ -341,6 +341,9 @@ def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None
         vec = "".join(f" <a href='{v}'>{v.rsplit('.', 1)[-1].upper()}</a>" for v in srcs[1:])
         body.append(f"<figure><img src='{srcs[0]}' alt='{html.escape(cap)}'>"
                     f"<figcaption>{html.escape(cap)}{vec}</figcaption></figure>")
+    from flagella.report.figures_free import free_swimming_section  # issue 22
+
+    body += free_swimming_section(result, out, figure_format=figure_format)
     page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
             f"{html.escape(title)}</title><style>{_CSS}</style></head><body>"
             + "\n".join(body) + "</body></html>\n")
