@@ -169,8 +169,7 @@ def _theory(wave: np.ndarray, ang: np.ndarray, phase: np.ndarray, fps: float, dr
     """RFT free swimming of the head-frame shapes against the measured motion."""
     v, tan, w = body_kinematics(wave, fps)
     sv = swimming_velocity(wave, v, tan, w, drag=drag, head=head)
-    rot0 = np.eye(3)
-    pos, rot = integrate_motion(sv, fps, orientation0=rot0)
+    pos, rot = integrate_motion(sv, fps)
     om_z = sv.angular_velocity_rad_per_s[:, 2]
     beats = whole_beats(phase)
     a, b = (beats[0][0], beats[-1][1]) if beats else (0, len(om_z) - 1)

@@ -122,12 +122,16 @@ class ThreeDGeometry:
 
 def _fill_along_s(a: np.ndarray, h: float, max_gap_um: float) -> None:
     """Bridge interior NaN runs of at most ``max_gap_um`` along axis 1, linearly, in place."""
-    bad = ~np.isfinite(a)
-    for t in np.flatnonzero(bad.any(axis=1) & (~bad).any(axis=1)):
-        ok = np.flatnonzero(~bad[t])
-        d = np.diff(ok)
+    ok = np.isfinite(a)
+    idx = np.arange(a.shape[1])
+    first = np.where(ok.any(axis=1), np.argmax(ok, axis=1), a.shape[1])
+    last = np.where(ok.any(axis=1), a.shape[1] - 1 - np.argmax(ok[:, ::-1], axis=1), -1)
+    inside = ~ok & (idx > first[:, None]) & (idx < last[:, None])
+    for t in np.flatnonzero(inside.any(axis=1)):  # frames with an interior gap only
+        good = np.flatnonzero(ok[t])
+        d = np.diff(good)
         for g in np.flatnonzero((d > 1) & ((d - 1) * h <= max_gap_um + 1e-9)):
-            i, j = ok[g], ok[g + 1]
+            i, j = good[g], good[g + 1]
             w = (np.arange(i + 1, j) - i) / (j - i)
             a[t, i + 1:j] = (1 - w) * a[t, i] + w * a[t, j]
 
@@ -257,9 +261,12 @@ def _in_plane(p: np.ndarray, zc: np.ndarray, n, a1, a2, z_noise_ratio: float
     noz = ~np.isfinite(d[..., 2])
     a = np.stack([a1, a2], axis=-1)  # (T, 3, 2)
     w = np.array([1.0, 1.0, 1.0 / z_noise_ratio**2])
-    m = np.einsum("tia,i,tib->tab", a, w, a)
-    rhs = np.einsum("tia,i,tmi->tma", a, w, np.nan_to_num(d))
-    uv = np.linalg.solve(m[:, None], rhs[..., None])[..., 0]
+    m = np.matmul(np.swapaxes(a, 1, 2) * w, a)  # Aᵀ W A, (T, 2, 2)
+    rhs = np.matmul(np.nan_to_num(d) * w, a)  # (T, M, 2)
+    det_m = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] ** 2
+    inv = np.stack([np.stack([m[:, 1, 1], -m[:, 0, 1]], -1),
+                    np.stack([-m[:, 0, 1], m[:, 0, 0]], -1)], -2) / det_m[:, None, None]
+    uv = np.matmul(rhs, inv)  # inv is symmetric
     det = a1[:, 0] * a2[:, 1] - a1[:, 1] * a2[:, 0]  # = n_z
     with np.errstate(all="ignore"):
         uu = (a2[:, 1:2] * d[..., 0] - a2[:, 0:1] * d[..., 1]) / det[:, None]

@@ -109,6 +109,10 @@ def swimming_velocity(r_um: np.ndarray, v_um_per_s: np.ndarray, tangent: np.ndar
         raise InputError(f"positions, velocities and tangents must share a shape (T, M, 2 or "
                          f"3), got {r.shape}, {v.shape}, {t.shape}")
     if r.shape[2] == 2:
+        hm = (head_resistance(head, mu_nNs_per_um2=mu_nNs_per_um2) if head_matrices is None
+              else tuple(np.asarray(a, float) for a in head_matrices))
+        return _planar(r, v, t, weights_um, drag, hm)
+    if r.shape[2] == 2:
         r, v, t = (np.concatenate([a, np.zeros(a.shape[:2] + (1,))], axis=2) for a in (r, v, t))
     if not (np.isfinite(r).all() and np.isfinite(v).all() and np.isfinite(t).all()):
         raise InputError("the shapes for the free-swimming balance must have no NaN")
@@ -138,6 +142,43 @@ def swimming_velocity(r_um: np.ndarray, v_um_per_s: np.ndarray, tangent: np.ndar
     return SwimmingVelocity(velocity_um_per_s=sol[:, :3], angular_velocity_rad_per_s=sol[:, 3:])
 
 
+def _planar(r, v, t, weights_um, drag: Drag, head_matrices) -> SwimmingVelocity:
+    """The balance of a planar beat: (Ux, Uy, Ωz) from a 3 × 3 system per frame, assembled
+    with sums over the elements (no 3 × 3 products per element); the head's in-plane
+    resistance added (its out-of-plane parts do not couple to a planar motion)."""
+    if not (np.isfinite(r).all() and np.isfinite(v).all() and np.isfinite(t).all()):
+        raise InputError("the shapes for the free-swimming balance must have no NaN")
+    w = np.broadcast_to(np.asarray(weights_um, float), r.shape[:2])
+    tx, ty = t[..., 0], t[..., 1]
+    dx = drag.xi_par - drag.xi_perp
+    a = drag.xi_perp + dx * tx * tx  # Ξ = [[a, c], [c, b]]
+    b = drag.xi_perp + dx * ty * ty
+    c = dx * tx * ty
+    x, y = r[..., 0], r[..., 1]
+    # the velocity of an element through the fluid: U + Ω ẑ × r + v, ẑ × r = (−y, x)
+    kx, ky = -a * y + c * x, -c * y + b * x  # Ξ (ẑ × r)
+    m = np.empty((r.shape[0], 3, 3))
+    m[:, 0, 0], m[:, 0, 1], m[:, 1, 1] = (w * a).sum(1), (w * c).sum(1), (w * b).sum(1)
+    m[:, 1, 0] = m[:, 0, 1]
+    m[:, 0, 2], m[:, 1, 2] = (w * kx).sum(1), (w * ky).sum(1)
+    m[:, 2, 0] = (w * (x * c - y * a)).sum(1)  # r × Ξ e_x
+    m[:, 2, 1] = (w * (x * b - y * c)).sum(1)
+    m[:, 2, 2] = (w * (x * ky - y * kx)).sum(1)
+    rt, rr, rh = head_matrices
+    rt2, (xh, yh) = rt[:2, :2], rh[:2]
+    kh = rt2 @ np.array([-yh, xh])  # R_t (ẑ × r_h)
+    m[:, :2, :2] += rt2
+    m[:, :2, 2] += kh
+    m[:, 2, :2] += xh * rt2[1] - yh * rt2[0]
+    m[:, 2, 2] += xh * kh[1] - yh * kh[0] + rr[2, 2]
+    fx, fy = a * v[..., 0] + c * v[..., 1], c * v[..., 0] + b * v[..., 1]
+    rhs = -np.stack([(w * fx).sum(1), (w * fy).sum(1), (w * (x * fy - y * fx)).sum(1)], 1)
+    sol = np.linalg.solve(m, rhs[..., None])[..., 0]
+    z = np.zeros(len(sol))
+    return SwimmingVelocity(np.stack([sol[:, 0], sol[:, 1], z], 1),
+                            np.stack([z, z, sol[:, 2]], 1))
+
+
 def rotation_matrix(omega_dt: np.ndarray) -> np.ndarray:
     """exp([ω dt]×) (Rodrigues), shape (..., 3) → (..., 3, 3)."""
     w = np.asarray(omega_dt, float)
@@ -158,6 +199,8 @@ def integrate_motion(sv: SwimmingVelocity, fps: float, *,
     u, om = sv.velocity_um_per_s, sv.angular_velocity_rad_per_s
     n = len(u)
     dt = 1.0 / float(fps)
+    if orientation0 is None and not np.any(om[:, :2]) and not np.any(u[:, 2]):
+        return _integrate_planar(u, om[:, 2], dt, position0_um)
     rot = np.empty((n, 3, 3))
     pos = np.empty((n, 3))
     rot[0] = np.eye(3) if orientation0 is None else orientation0
@@ -166,6 +209,24 @@ def integrate_motion(sv: SwimmingVelocity, fps: float, *,
         half = rot[k] @ rotation_matrix(0.25 * (om[k] + om[k + 1]) * dt)
         rot[k + 1] = rot[k] @ rotation_matrix(0.5 * (om[k] + om[k + 1]) * dt)
         pos[k + 1] = pos[k] + half @ (0.5 * (u[k] + u[k + 1])) * dt
+    return pos, rot
+
+
+def _integrate_planar(u, om_z, dt, position0_um) -> tuple[np.ndarray, np.ndarray]:
+    """The same midpoint rule for a planar motion, vectorised (the angle is a sum)."""
+    theta = np.concatenate([[0.0], np.cumsum(0.5 * (om_z[1:] + om_z[:-1]) * dt)])
+    half = theta[:-1] + 0.25 * (om_z[:-1] + om_z[1:]) * dt
+    um = 0.5 * (u[1:] + u[:-1])
+    c, s = np.cos(half), np.sin(half)
+    step = np.stack([c * um[:, 0] - s * um[:, 1], s * um[:, 0] + c * um[:, 1]], 1) * dt
+    pos = np.zeros((len(u), 3))
+    pos[1:, :2] = np.cumsum(step, axis=0)
+    if position0_um is not None:
+        pos += np.asarray(position0_um, float)
+    rot = np.zeros((len(u), 3, 3))
+    rot[:, 0, 0], rot[:, 0, 1] = np.cos(theta), -np.sin(theta)
+    rot[:, 1, 0], rot[:, 1, 1] = np.sin(theta), np.cos(theta)
+    rot[:, 2, 2] = 1.0
     return pos, rot
 
 
