@@ -23,6 +23,7 @@ nav:
       - Simulation numbers: simulation_numbers.md
       - Tracking: tracking.md
       - Fitting: fitting.md
+      - Free swimmers and 3D cells: free_swimming.md
       - Hydrodynamics beyond RFT: hydrodynamics.md
       - napari plugin: napari.md
       - Benchmarks: benchmarks.md

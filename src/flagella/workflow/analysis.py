@@ -335,6 +335,9 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
         say("free swimming")
         res = add_free_swimming(res, rec, geom, free_swimmer=free_swimmer, theory=theory,
                                 warn=warn)
+    if rec.meta.get("defects"):  # what the reader found in the input and did about it
+        d = {k: v for k, v in rec.meta["defects"].items() if k != "z_roughness_per_bin_um"}
+        res = replace(res, summary={**res.summary, "input_defects": d})
     res = _with_context(res, tracking)
     return Analysis(result=res, tracking=tracking)
 
