@@ -9,7 +9,7 @@ import numpy as np
 from flagella.errors import FlagellaError
 from flagella.io.video import is_video_path
 
-__all__ = ["get_reader", "read_tracking", "read_video"]
+__all__ = ["get_reader", "read_tracking", "read_video", "read_3d", "three_d_layers"]
 
 
 def get_reader(path):
@@ -24,6 +24,8 @@ def get_reader(path):
             return None
         path = path[0]
     p = Path(path)
+    if _is_spermq(p):  # issue 22: SpermQ / SpermQ-MF tables (3D)
+        return read_3d
     if p.is_dir():
         if (p / "tracking.nc").is_file():
             return read_tracking
@@ -116,9 +118,67 @@ def _read_midlines(path) -> list[tuple]:
 
     path = Path(path[0] if isinstance(path, list | tuple) else path)
     try:
-        return _recording_layers(read_recording(path), path.stem)
+        rec = read_recording(path)
+        if rec.has_z:  # issue 22: 3D midlines
+            return three_d_layers(rec, name=path.stem)
+        return _recording_layers(rec, path.stem)
     except FlagellaError as exc:
         raise OSError(str(exc)) from None
 
 
 _read_results = _read_midlines
+
+
+# --- 3D recordings (issue 22) ---------------------------------------------------------
+def _is_spermq(p: Path) -> bool:
+    from flagella.io.spermq import is_spermq_path
+
+    return is_spermq_path(p)
+
+
+def three_d_layers(rec, *, name: str = "") -> list[tuple]:
+    """napari layer data of a 3D recording, on the time axis: the midline of each frame as
+    a path and the head as points, both (frame, z, −y, x) µm (y up the screen, as the 2D
+    layers without a pixel size), so napari's 3D view shows the flagellum in depth.
+
+    Returns
+    -------
+    list of (data, kwargs, layer_type)
+        ``midline 3D`` (shapes, one path per frame with at least two tracked points; z
+        NaN where not trusted is drawn at the frame's median depth) and ``head 3D``.
+    """
+    pre = f"{name} " if name else ""
+    p = rec.positions_3d_um
+    paths, frames, heads = [], [], []
+    for t in range(p.shape[0]):
+        ok = np.isfinite(p[t, :, :2]).all(axis=1)
+        if ok.sum() < 2:
+            continue
+        q = p[t, ok].copy()
+        zt = q[:, 2]
+        fill = float(np.nanmedian(zt)) if np.isfinite(zt).any() else 0.0
+        q[~np.isfinite(zt), 2] = fill
+        paths.append(np.column_stack([np.full(len(q), float(t)), q[:, 2], -q[:, 1], q[:, 0]]))
+        frames.append(t)
+        heads.append(paths[-1][0])
+    meta = {"flagella": "midline 3D", "source": rec.source}
+    out = [(paths, {"name": f"{pre}midline 3D", "shape_type": "path", "edge_width": 0.4,
+                    "edge_color": "lime", "metadata": meta}, "shapes")]
+    if heads:
+        out.append((np.array(heads), {"name": f"{pre}head 3D", "size": 2,
+                                      "face_color": "cyan", "border_color": "cyan",
+                                      "metadata": {"flagella": "head 3D"}}, "points"))
+    return out
+
+
+def read_3d(path) -> list[tuple]:
+    """A 3D recording (SpermQ-MF tables, or any midline file with a depth) as 3D layers."""
+    from flagella.io.midlines import read_recording
+
+    path = Path(path[0] if isinstance(path, list | tuple) else path)
+    try:
+        rec = read_recording(path)
+    except FlagellaError as exc:
+        raise OSError(str(exc)) from None
+    name = Path(rec.source).name
+    return three_d_layers(rec, name=name) if rec.has_z else _recording_layers(rec, name)

@@ -21,7 +21,8 @@ contributions:
       filename_patterns: ["*.tif", "*.tiff", "*.btf", "*.tf8", "*.avi", "*.mp4", "*.mov",
                           "*.mkv", "*.m4v", "*.wmv", "*.mpg", "*.mpeg", "*.webm", "*.ogv",
                           "*.flv", "*.mj2", "*.mts", "*.gif", "*.nd2", "*.png", "*.jpg",
-                          "*.jpeg", "*.bmp", "*.nc", "*.h5", "*.csv"]
+                          "*.jpeg", "*.bmp", "*.nc", "*.h5", "*.csv", "*_coordX.txt",
+                          "*_coordY.txt", "*_coordZ.txt"]
   widgets:
     - command: flagella.track_widget
       display_name: Track
