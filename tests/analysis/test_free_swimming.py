@@ -102,3 +102,27 @@ def test_mean_path_curvature_needs_three_blocks_for_an_interval():
     out = mean_path_curvature(p, 2 * np.pi * 20 * t, block_beats=4)
     assert out["path_curvature_per_um"] == pytest.approx(0.01, rel=1e-3)
     assert out["path_curvature_ci95_per_um"] is None and out["n_blocks"] == 2
+
+
+def test_a_mean_curvature_swims_the_circle_of_the_models_own_balance():
+    """A planar travelling wave with a mean curvature C0 (the simulator's free swimmer with a
+    static moment T0, no second harmonic) swims on a circle set by its own force and torque
+    balance: the analysis of its tracked shapes recovers that circle, its speed, turning
+    rate and C0 (the simulator's own path curvature samples one point per beat; the
+    analysis uses the beat-averaged path of every frame)."""
+    from flagella.io.recording import Recording
+    from flagella.simulation import simulate
+    from flagella.simulation.params import FilamentParams
+
+    sim = simulate(FilamentParams(T2=0.0, T0=0.05), duration_s=2.2, fps=500, free=True)
+    truth = sim.summary()
+    rec = Recording(fps=500, midlines_um=sim.beads_um[250:], source="<simulated free cell>")
+    a = flagella.analyze(rec, free_swimmer=True)
+    fs = a.free_swimming
+    assert truth["path_curvature_per_um"] < -0.05  # a tight clockwise circle
+    assert fs["path_curvature_per_um"] == pytest.approx(truth["path_curvature_per_um"],
+                                                        rel=0.01)
+    assert fs["vap_um_per_s"] == pytest.approx(truth["speed_um_per_s"], rel=0.01)
+    assert fs["body_turning_rate_hz"] == pytest.approx(truth["rotation_hz"], rel=0.01)
+    assert a.summary["mean_curvature_flagellum_per_um"] == pytest.approx(
+        truth["mean_curvature_per_um"], rel=0.02)
