@@ -22,7 +22,8 @@ contributions:
                           "*.mkv", "*.m4v", "*.wmv", "*.mpg", "*.mpeg", "*.webm", "*.ogv",
                           "*.flv", "*.mj2", "*.mts", "*.gif", "*.nd2", "*.cih", "*.cihx",
                           "*.mraw", "*.cine", "*.czi", "*.lif", "*.png", "*.jpg", "*.jpeg",
-                          "*.bmp", "*.nc", "*.h5", "*.csv", "*.xyz"]
+                          "*.bmp", "*.nc", "*.h5", "*.csv", "*.xyz", "*_coordX.txt",
+                          "*_coordY.txt", "*_coordZ.txt"]
   widgets:
     - command: flagella.track_widget
       display_name: Track
