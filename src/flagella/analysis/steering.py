@@ -104,6 +104,7 @@ class Steering:
     chi2_p: float | None
     notes: list = field(default_factory=list)
     placements: list = field(default_factory=list)
+    response_name: str = "rotation_per_beat"
 
     @property
     def sentence(self) -> str:
@@ -119,7 +120,10 @@ class Steering:
                 f"{float(np.median(w.duration_s)):.2f} s each): {self.reason}")
 
     def fitted_hz(self, name: str) -> np.ndarray:
-        """The driver's least-squares fit to the response, as Ω (Hz) per window."""
+        """The driver's least-squares fit to the response, as Ω (Hz) per window (a rotation
+        per beat times the beat rate; for a path-curvature response, its fit in 1/µm)."""
+        if self.response_name != "rotation_per_beat":
+            return self.stats[name].fitted
         return self.stats[name].fitted * self.windows.beat_hz
 
     def to_dict(self) -> dict:
@@ -134,7 +138,8 @@ class Steering:
             "rotation_se_hz": self.rotation_se_hz.tolist(),
             "rotation_sd_hz": float(np.std(self.rotation_hz)),
             "beat_hz": w.beat_hz.tolist(),
-            "rotation_varies": self.response_varies, "rotation_varies_p_value": self.chi2_p,
+            "response": {"name": self.response_name, "values": _values(self.response)},
+            "response_varies": self.response_varies, "response_varies_p_value": self.chi2_p,
             "drivers": {k: {"label": DRIVER_LABELS[k], **s.to_dict(),
                             "values": _values(self.drivers[k])}
                         for k, s in self.stats.items()},
@@ -142,7 +147,8 @@ class Steering:
             "placements": [dict(p) for p in self.placements],
             "definition": (
                 "windows of whole beats (beat phase), the same weights for every series; "
-                "response: measured rotation per beat Omega_k/f_k; per driver: correlation of "
+                "response: measured rotation per beat Omega_k/f_k (tethered) or the "
+                "beat-averaged path's curvature (free swimmer); per driver: correlation of "
                 "its least-squares fit with a Fisher-z interval on the independent windows, "
                 "p-value against phase-randomised surrogates (fit redone), partial "
                 "correlation given the other primary drivers, out-of-sample R^2 (fitted on "
@@ -256,6 +262,7 @@ def steering_over_time(
     harmonic_curvature_per_um: np.ndarray | None = None,
     junction_rad: np.ndarray | None = None,
     balance_omega_hz: dict | None = None,
+    path_um: np.ndarray | None = None,
     seed: int = 0,
 ) -> Steering | None:
     """Steering over time (module docstring); None when fewer than one window fits.
@@ -281,6 +288,9 @@ def steering_over_time(
     balance_omega_hz : dict of str -> ndarray (T,), optional
         Ω(t) (Hz, NaN where undefined) of the balances: ``balance_shapes``,
         ``balance_slow``, ``balance_second``.
+    path_um : ndarray, shape (T, 2 or 3), optional
+        A free swimmer's beat-averaged head path, µm: the response is then its curvature
+        per window (1/µm) and ``angle_rad`` the body axis' angle in the lab.
     seed : int
         Of the surrogates.
     """
@@ -298,7 +308,8 @@ def steering_over_time(
                   angle=np.asarray(angle_rad, dtype=float),
                   phase=np.asarray(phase_rad, dtype=float), fps=float(fps),
                   ref=int(reference_column), k=float(k_per_um),
-                  s_ref=float(s_um[reference_column]))
+                  s_ref=float(s_um[reference_column]),
+                  path=None if path_um is None else np.asarray(path_um, dtype=float))
     w0 = _windows(inp.phase, fps, beat_hz)
     if w0 is None:
         return None
@@ -337,6 +348,22 @@ class _Inputs:
     ref: int
     k: float
     s_ref: float
+    path: np.ndarray | None = None
+
+
+def _path_curvature(w: BeatWindows, path_um: np.ndarray, turn_se_hz: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Curvature of the beat-averaged path per window, 1/µm (signed in its x-y frame): the
+    window's mean turning rate of the path's heading over its mean speed, and its standard
+    error from the body's turning rate's."""
+    p = np.asarray(path_um, dtype=float)[:, :2]
+    v = np.gradient(p, axis=0) * w.fps
+    heading = np.full(len(p), np.nan)
+    ok = np.isfinite(v).all(axis=1)
+    heading[ok] = np.unwrap(np.arctan2(v[ok, 1], v[ok, 0]))
+    speed = window_means(w, np.hypot(v[:, 0], v[:, 1]))
+    return (2 * np.pi * window_rates_hz(w, heading) / speed,
+            2 * np.pi * turn_se_hz / speed)
 
 
 def _placement(inp: _Inputs, w: BeatWindows, seed: int) -> Steering:
@@ -344,7 +371,10 @@ def _placement(inp: _Inputs, w: BeatWindows, seed: int) -> Steering:
     om = window_rates_hz(w, inp.angle)
     se = np.hypot(window_noise_gain(w) * angle_jitter_rad(inp.angle, inp.phase),
                   _placement_spread_hz(w, inp.phase, inp.angle, om))
-    y = om / w.beat_hz
+    if inp.path is None:
+        y, se_y, word = om / w.beat_hz, se / w.beat_hz, "the rotation"
+    else:
+        (y, se_y), word = _path_curvature(w, inp.path, se), "the path curvature"
     z, amp = _intensity(inp.bands, w, inp.ref, inp.k, inp.s_ref)
     # the slow shape turns the cell also while it changes (a torque-free cell counter-
     # rotates as its flagellum bends): its drivers are its level and its rate of change
@@ -361,13 +391,15 @@ def _placement(inp: _Inputs, w: BeatWindows, seed: int) -> Steering:
         others = {k: v for k, v in drivers.items() if k in PRIMARY and k != key
                   and PRIMARY[k] != PRIMARY.get(key)}
         stats[key] = driver_stats(y, x, others=others, seed=seed + i)
-    varies, p_chi2 = _varies(y, se / w.beat_hz)
+    varies, p_chi2 = _varies(y, se_y)
     ok = bool(np.median(se) <= NONE_MAX_SE_HZ)
     v = verdict(stats, n_windows=int(np.isfinite(y).sum()), response_varies=varies,
-                response_noise_ok=ok, labels=DRIVER_LABELS)
+                response_noise_ok=ok, labels=DRIVER_LABELS, response_word=word)
     return Steering(windows=w, rotation_hz=om, rotation_se_hz=se, response=y,
                     drivers=drivers, stats=stats, driver=v.driver, reason=v.reason,
-                    response_varies=varies, chi2_p=p_chi2)
+                    response_varies=varies, chi2_p=p_chi2,
+                    response_name=("rotation_per_beat" if inp.path is None
+                                   else "path_curvature_per_um"))
 
 
 def _varies(y: np.ndarray, se: np.ndarray) -> tuple[bool | None, float | None]:

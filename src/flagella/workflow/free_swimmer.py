@@ -95,10 +95,36 @@ def add_free_swimming(res, rec, geom, *, free_swimmer: bool, theory: bool,
     if geom is not None:
         td = three_d_summary(geom, phase, fps)
         summary["three_d"] = td
+    steer = None
     if free:
         fs = free_swimming_analysis(rec, res, phase_rad=phase, geometry=geom, theory=theory)
         summary["free_swimming"] = fs.summary
+        steer = _steering(res, fs, phase, fps)
+        summary["steering"] = steer.to_dict() if steer is not None else None
         if geom is not None:
             summary["warnings"] = [w for w in summary.get("warnings", [])
                                    if not w.startswith("the tether point cannot be estimated")]
-    return replace(res, summary=summary, free_swimming=fs, three_d=geom, beat=beat)
+    return replace(res, summary=summary, free_swimming=fs, three_d=geom, beat=beat,
+                   steering=steer if free else res.steering)
+
+
+def _steering(res, fs, phase: np.ndarray, fps: float):
+    """Steering over time of a free swimmer: the curvature of its beat-averaged path per
+    window of whole beats against the drivers, with the statistics and the verdict of the
+    tethered cell's (:mod:`flagella.analysis.steering`)."""
+    from flagella.analysis.harmonics import smoothing_matrix
+    from flagella.analysis.steering import steering_over_time
+
+    k = res.kymograph
+    c = k.curvature_per_um
+    p = res.params
+    ds = float(k.s_um[1] - k.s_um[0]) if len(k.s_um) > 1 else p.ds_um
+    sm = smoothing_matrix(c.shape[1], ds_um=ds, width_um=p.smoothing_um or 12.6,
+                          order=p.smoothing_order)
+    beat_hz = (phase[-1] - phase[0]) / (2 * np.pi) * fps / (len(phase) - 1)
+    return steering_over_time(
+        curvature_per_um=c, s_um=k.s_um, phase_rad=phase, fps=fps, beat_hz=beat_hz,
+        reference_column=int(np.argmin(np.abs(k.s_um - res.reference_s0_um))),
+        k_per_um=res.wavenumber_per_um, angle_rad=fs.body_angle_rad,
+        harmonic_curvature_per_um=None if sm is None else c @ sm.T,
+        path_um=fs.average_path_um, seed=p.seed)
