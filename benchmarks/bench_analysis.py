@@ -7,9 +7,9 @@ machine the CPU time is the meaningful one. Numba kernels are compiled (and cach
 before timing. Run: ``python benchmarks/bench_analysis.py``.
 
 ``python benchmarks/bench_analysis.py --attribution`` measures the analysis of a 2,000-frame
-recording (issue 14: beat phase, rotation by harmonic, steering and the rotation
-predictions are stages of ``analyze``), target >= 10,000 frames per CPU-second on one core,
-and the rotation by harmonic alone.
+recording per named stage (beat phase, rotation by harmonic, steering over time, the
+rotation predictions, …), targets >= 10,000 (issue 25) and >= 20,000 (issue 23) frames per
+CPU-second for every stage on one core.
 
 ``python benchmarks/bench_analysis.py --bias-table`` instead measures the bias of C2 and
 φ at s0 = 25 µm for each estimator (``harmonics_from``) on the synthetic truths of
@@ -67,12 +67,26 @@ def main() -> dict:
     return out
 
 
+def _stage_times(analyze, rec) -> dict:
+    """CPU seconds of each named stage of one ``analyze`` (the time from one progress
+    message to the next; the last stage runs to the end, the summary included)."""
+    marks = []
+
+    def say(msg):
+        marks.append((msg, time.process_time()))
+
+    analyze(rec, progress=say)
+    marks.append(("end", time.process_time()))
+    return {a: b2 - b1 for (a, b1), (_, b2) in zip(marks[:-1], marks[1:], strict=True)}
+
+
 def attribution_benchmark() -> dict:
-    """CPU time of ``analyze`` and of ``rotation_by_harmonic`` on 2,000 frames (one core)."""
-    import numpy as np
+    """CPU time of ``analyze`` on 2,000 frames (one core), per stage: every stage of the
+    analysis (beat phase, rotation by harmonic, steering over time with its surrogates,
+    the balance and its sensitivities, the rotation predictions) at >= 10,000 frames per
+    CPU-second (issue 25) and >= 20,000 (issue 23)."""
     from threadpoolctl import threadpool_limits
 
-    from flagella.analysis.attribution import rotation_by_harmonic
     from flagella.analysis.pipeline import analyze
     from flagella.synthetic.waveforms import phase_locked_cell
 
@@ -82,24 +96,18 @@ def attribution_benchmark() -> dict:
     rec = cell.recording
     n = rec.midlines_um.shape[0]
     with threadpool_limits(1):
-        res = analyze(rec)  # warm-up: compile kernels
-        k = res.kymograph
-        an, at = [], []
-        for _ in range(5):
-            c0 = time.process_time()
-            analyze(rec)
-            an.append(time.process_time() - c0)
-            c0 = time.process_time()
-            rotation_by_harmonic(k.points_um, k.curvature_per_um, res.beat.phase_rad,
-                                 fps=rec.fps, tether_um=np.zeros(2))
-            at.append(time.process_time() - c0)
-    out = {"frames": n, "analysis_cpu_s": min(an), "attribution_cpu_s": min(at),
-           "analysis_frames_per_cpu_s": n / min(an),
-           "attribution_frames_per_cpu_s": n / min(at)}
-    print(f"analysis of {n} frames with the attribution (1 core): CPU {min(an):.3f} s = "
-          f"{n / min(an):,.0f} frames/s (target >= 10,000); rotation by harmonic alone "
-          f"{min(at):.3f} s = {n / min(at):,.0f} frames/s")
-    return out
+        analyze(rec)  # warm-up: compile kernels
+        runs = [_stage_times(analyze, rec) for _ in range(5)]
+    stages = {k: min(r[k] for r in runs) for k in runs[0]}
+    total = min(sum(r.values()) for r in runs)
+    print(f"analysis of {n} frames (1 core): CPU {total:.3f} s = {n / total:,.0f} frames/s "
+          "(issue 25 target >= 10,000; issue 23 >= 20,000 for every stage)")
+    for k, v in stages.items():
+        print(f"  {k:24s} {v:.4f} s = {n / max(v, 1e-9):>10,.0f} frames/s")
+    slowest = max(stages, key=stages.get)
+    print(f"  slowest stage: {slowest} at {n / stages[slowest]:,.0f} frames/s")
+    return {"frames": n, "analysis_cpu_s": total, "analysis_frames_per_cpu_s": n / total,
+            "stages_cpu_s": stages}
 
 
 def bias_table(seeds: int = 3) -> list[dict]:

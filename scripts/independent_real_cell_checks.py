@@ -95,7 +95,7 @@ print("mean curvature C0(s), 1/µm (±1.8 µm):", {s0: round(float(c0[abs(Sm - s
 # the difference of the mean angle over its last and its first beat over the time between
 # their centres; the flagellum-mean curvature per window from the mean tangent-angle slope
 tu = t[up] - y[up] / (y[up + 1] - y[up]) / fps  # fractional up-crossing times
-beats = [(a, b) for a, b in zip(tu[:-1], tu[1:])]
+beats = list(zip(tu[:-1], tu[1:], strict=True))
 def beat_mean(a, b):
     m = (t >= a) & (t < b); return ang[m].mean(), t[m].mean()
 win = []

@@ -797,6 +797,8 @@ def test_the_catalogue_is_large(request):
                                         "test_free_swimmer_is_analysed_on_request_and_says_so")]
     if len(items) < 150:  # running a subset (-k): nothing to check
         pytest.skip(f"only {len(items)} cases selected")
+    if "not slow" in (request.config.getoption("-m") or ""):  # the fit's cases are slow
+        pytest.skip("the slow cases are deselected")
     commands = {"analyze", "track", "simulate", "sweep", "fit", "theory", "demo"}
     covered = {c for c in commands if any(c in i.name for i in items)}
     assert covered == commands

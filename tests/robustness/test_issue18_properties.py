@@ -85,7 +85,7 @@ def test_a_rotation_that_vanishes_gives_no_significance():
     from flagella.analysis.correlation import surrogate_significance
 
     out = surrogate_significance(np.zeros(200), np.full(200, 0.02), np.zeros(200),
-                                 r_observed=float("nan"), min_shift_windows=10)
+                                 r_observed=float("nan"))
     assert out["p_value"] is None and out["R_surrogate_95"] is None and out["reason"]
 
 

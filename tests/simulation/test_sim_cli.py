@@ -36,7 +36,8 @@ def test_simulate_writes_every_output(tmp_path, capsys):
     assert s["params"]["T2"] == 0.13
     # the midline file is a recording: 500 fps, head = tether, points 0.9 µm apart
     rec = read_recording(out / "midlines.csv")
-    assert rec.fps == 500.0 and rec.midlines_um.shape == (101, 45, 2)
+    # 0.9 µm apart from 0.9 µm, and the tip of the 41-µm filament (issue 25)
+    assert rec.fps == 500.0 and rec.midlines_um.shape == (101, 46, 2)
     np.testing.assert_allclose(rec.head_um, 0.0, atol=1e-12)
     steps = np.linalg.norm(np.diff(rec.midlines_um[0], axis=0), axis=1)
     np.testing.assert_allclose(steps, 0.9, rtol=1e-6)

@@ -190,9 +190,19 @@ def surrogate_significance(a: np.ndarray, c2: np.ndarray, phi_rad: np.ndarray, *
         out["reason"] = "R is not defined for the rotation series (constant zero rotation?)"
         return out
     x = np.column_stack([c2 * np.cos(phi), c2 * np.sin(phi)])
-    sur = phase_surrogates(x, n_surrogates, np.random.default_rng(seed))
-    r = np.array([max_correlation(a, np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0]),
-                                  centred=centred)[0] for q in sur])
+    sur = phase_surrogates(x, n_surrogates, np.random.default_rng(seed))  # (n, K, 2)
+    # max_correlation for every surrogate at once: x = (C2 sin φ, C2 cos φ) per window
+    xs = np.stack([sur[..., 1], sur[..., 0]], axis=2)
+    aa = a - a.mean() if centred else a
+    if centred:
+        xs = xs - xs.mean(axis=1, keepdims=True)
+    k = len(aa)
+    q = np.einsum("nki,nkj->nij", xs, xs) / k
+    g = np.einsum("k,nki->ni", aa, xs) / k
+    qi = np.linalg.pinv(q)
+    r2 = np.einsum("ni,nij,nj->n", g, qi, g)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.sqrt(np.maximum(r2, 0.0) / np.mean(aa ** 2))
     r = r[np.isfinite(r)]
     out["p_value"] = float((1 + np.sum(r >= r_observed - 1e-12)) / (1 + len(r)))
     out["R_surrogate_95"] = float(np.percentile(r, 95))

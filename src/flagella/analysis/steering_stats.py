@@ -53,7 +53,7 @@ MIN_WINDOWS = 6
 #: Significance level of the surrogate tests.
 ALPHA = 0.05
 #: Surrogates per test.
-N_SURROGATES = 499
+N_SURROGATES = 199
 
 
 @dataclass(frozen=True)

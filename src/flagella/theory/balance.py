@@ -19,6 +19,7 @@ Units: µm, s, nN; Ω returned in Hz, counter-clockwise positive.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,14 +46,23 @@ __all__ = ["BalanceResult", "EDGE_FRAMES", "central_difference_weights", "stenci
 EDGE_FRAMES = 6
 
 
-def central_difference_weights(half_width: int) -> np.ndarray:
-    """Weights c_k (k = 1 … p) of the centred first derivative of order 2p,
-    f'(t) ≈ Σ_k c_k (f(t + k) − f(t − k)) per frame (exact for polynomials of degree 2p)."""
+@functools.lru_cache(maxsize=32)
+def _weights(half_width: int) -> tuple[float, ...]:
     k = np.arange(1, half_width + 1, dtype=float)
     m = 2.0 * k[None, :] ** (2 * np.arange(1, half_width + 1)[:, None] - 1)
     rhs = np.zeros(half_width)
     rhs[0] = 1.0
-    return np.linalg.solve(m, rhs)
+    return tuple(np.linalg.solve(m, rhs))
+
+
+def central_difference_weights(half_width: int) -> np.ndarray:
+    """Weights c_k (k = 1 … p) of the centred first derivative of order 2p,
+    f'(t) ≈ Σ_k c_k (f(t + k) − f(t − k)) per frame (exact for polynomials of degree 2p)."""
+    return np.array(_weights(int(half_width)))
+
+
+def _half_width(f: int, n_frames: int, p: int) -> int:
+    return min(f, n_frames - 1 - f, p)
 
 
 def stencil_table(n_frames: int, half_width: int = EDGE_FRAMES) -> np.ndarray:
@@ -62,9 +72,14 @@ def stencil_table(n_frames: int, half_width: int = EDGE_FRAMES) -> np.ndarray:
     (n_frames, half_width)."""
     p = int(half_width)
     table = np.zeros((n_frames, p))
-    for f in range(n_frames):
-        h = min(f, n_frames - 1 - f, p)
+    if n_frames > 2 * p:
+        table[p:n_frames - p] = central_difference_weights(p)
+    edges = [f for f in range(1, min(p, n_frames)) ] + [
+        f for f in range(max(n_frames - p, p), n_frames - 1)]
+    for f in edges:
+        h = _half_width(f, n_frames, p)
         if h > 0:
+            table[f] = 0.0
             table[f, :h] = central_difference_weights(h)
     return table
 
@@ -80,17 +95,17 @@ def time_derivative(x: np.ndarray, *, fps: float, half_width: int = EDGE_FRAMES,
     v = np.full_like(x, fill)
     if n < 3:
         return v
-    table = stencil_table(n, p)
-    acc = np.zeros_like(x[1:n - 1])
-    frames = np.arange(1, n - 1)
-    for k in range(1, p + 1):
-        c = table[1:n - 1, k - 1]
-        ok = c != 0
-        if not ok.any():
+    if n > 2 * p:
+        acc = np.zeros_like(x[p:n - p])
+        for k, c in enumerate(central_difference_weights(p), start=1):
+            acc += c * (x[p + k:n - p + k] - x[p - k:n - p - k])
+        v[p:n - p] = acc * fps
+    for f in sorted(set(range(1, min(p, n - 1))) | set(range(max(n - p, 1), n - 1))):
+        h = _half_width(f, n, p)
+        if h <= 0 or (n > 2 * p and p <= f < n - p):
             continue
-        f = frames[ok]
-        acc[ok] += c[ok].reshape((-1,) + (1,) * (x.ndim - 1)) * (x[f + k] - x[f - k])
-    v[1:n - 1] = acc * fps
+        w = central_difference_weights(h)
+        v[f] = fps * sum(c * (x[f + k] - x[f - k]) for k, c in enumerate(w, start=1))
     return v
 
 
