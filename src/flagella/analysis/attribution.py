@@ -503,7 +503,7 @@ def _alone_words(rot: dict) -> str:
     alone = [n for n in ("0", "1", "2") if abs(rot[n]) >= ALONE_FRACTION * abs(c)]
     if not alone:
         big = max(abs(rot[n]) for n in ("0", "1", "2"))
-        return f"no band turns it alone (each at most {big:.3f} Hz)"
+        return f"no band turns it alone (each at most {big:.2g} Hz)"
     return "; ".join(f"band {n} alone gives {rot[n]:+.3f} Hz" for n in alone)
 
 

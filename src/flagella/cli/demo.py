@@ -206,7 +206,7 @@ def run(args) -> int:
     for k, (a, b) in truth.items():
         print(f"{k:<22} {a:9.4f} {b:9.4f}")
     cor = s["correlation"]
-    sig = (f"p = {cor['p_value']:.3g} against shifted rotation series"
+    sig = (f"p = {cor['p_value']:.3g} against surrogate second-harmonic series"
            if cor.get("p_value") is not None else "significance not testable")
     print(f"R = {cor['R']:.3f} (eq. 6), centred correlation {cor.get('R_centred') or 0:.3f}, "
           f"{sig} (the demo turns as resistive-force theory predicts)")
@@ -216,6 +216,8 @@ def run(args) -> int:
           f"{pred.get('balance_midlines', float('nan')):.3f}; straight-rod balance (S7) "
           f"{pred['exact']:.3f}; corrected closed form {pred['corrected']:.3f}; eq. 4 as "
           f"printed {pred['eq4']:.3f}; measured mean {s['rotation_hz']['mean']:.3f}")
+    if s.get("steering"):  # the demo's rotation follows its second-harmonic intensity
+        print(f"steering over time (truth: second harmonic): {s['steering']['summary']}")
     _print_written(out)
     print(f"report: {paths['report'].resolve()}")
     return 0

@@ -625,7 +625,7 @@ def fig_steering(res):
     from flagella.analysis.steering import DRIVER_LABELS
 
     t = st.windows.time_s
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.6), sharex=True, constrained_layout=True)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 5.6), sharex=True, constrained_layout=True)
     a1.errorbar(t, st.rotation_hz, yerr=1.96 * st.rotation_se_hz, color="k", marker="o",
                 ms=3, lw=1, capsize=2, label="measured Ω (95 % band)")
     colours = {"mean_curvature": _GREEN, "junction_angle": "#9467bd",
