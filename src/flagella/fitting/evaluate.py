@@ -87,9 +87,11 @@ def evaluate_model(params, spec: EvalSpec, *, with_shapes: bool = False) -> dict
         ``midlines_um``. On failure ``{"error": message}``.
     """
     from flagella.analysis.attribution import junction_series_rad
+    from flagella.analysis.beat_windows import linear_phase, whole_recording
     from flagella.analysis.kymograph import kymograph_from_midlines
+    from flagella.analysis.shape_balance import shape_balance
     from flagella.fitting.targets import waveform_targets
-    from flagella.theory import torque_balance_midlines
+    from flagella.theory.drag import Drag
 
     try:
         mid, res = simulated_midlines(params, spec)
@@ -103,7 +105,12 @@ def evaluate_model(params, spec: EvalSpec, *, with_shapes: bool = False) -> dict
                              window_frames=spec.window_frames, hop_frames=spec.hop_frames,
                              source="<simulation>")
         pts = kymo.points_um
-        bal = torque_balance_midlines(pts, fps=spec.fps, beat_hz=t.beat_hz).rotation_hz
+        # the analysis' one balance on the shapes, over the model's whole (steady) beats
+        win = whole_recording(linear_phase(len(pts), fps=spec.fps, beat_hz=t.beat_hz),
+                              fps=spec.fps, first_frame=1, last_frame=len(pts) - 2)
+        bal = shape_balance(pts, tether_um=np.zeros(2), fps=spec.fps,
+                            drag=Drag(xi_par_nNs_per_um2=params.xi_par_nN,
+                                      ratio=params.drag_ratio), window=win).mean_hz
         jun = junction_series_rad(pts, np.zeros(2))
         out = {"modes": t.modes, "s_um": t.s_um, "c1": t.c1_per_um, "c2": t.c2_per_um,
                "phi": t.phi_rad, "phase": t.local_phase_rad,
@@ -112,7 +119,7 @@ def evaluate_model(params, spec: EvalSpec, *, with_shapes: bool = False) -> dict
                "beat_hz": t.beat_hz, "wavelength_um": t.wavelength_um,
                "c0_per_um": t.c0_per_um, "c0": t.windows["c0"].mean(axis=0),
                "phi_slope_per_um": t.phi_slope_per_um,
-               "balance_hz": float(bal),
+               "balance_hz": float("nan") if bal is None else float(bal),
                "junction_rad": float(np.mean(jun)) if jun is not None else float("nan")}
         if with_shapes:
             out["midlines_um"] = pts
