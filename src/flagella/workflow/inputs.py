@@ -9,8 +9,8 @@ from pathlib import Path
 
 from flagella.errors import InputError, ParameterError
 
-__all__ = ["RECOGNISED_SUFFIXES", "expand_inputs", "parse_frames", "trim_frames", "load", "read",
-           "is_video"]
+__all__ = ["RECOGNISED_SUFFIXES", "expand_inputs", "parse_frames", "check_frames", "trim_frames",
+           "load", "read", "is_video"]
 
 #: Suffixes of the midline / kymograph / results files a folder of inputs is searched for
 #: (besides videos, :func:`flagella.io.video.is_video_path`).
@@ -69,28 +69,78 @@ def parse_frames(text: str | None, *,
     except ValueError:
         raise ParameterError(f"{flag} expects 'A:B' (first frame, stop frame; integers, "
                              f"either may be empty), got {text!r}") from None
-    if (a is not None and a < 0) or (b is not None and b < 0):
-        raise ParameterError(f"{flag} {text}: frame numbers are >= 0 (as in the file)")
+    return check_frames((a, b), flag=flag, shown=str(text))
+
+
+def _frame_number(v, *, what: str, flag: str, shown: str) -> int | None:
+    """One end of a frame range: None, or an integer >= 0 (a float only when whole)."""
+    import numbers
+
+    if v is None:
+        return None
+    whole = (isinstance(v, numbers.Integral) and not isinstance(v, bool)) or (
+        isinstance(v, numbers.Real) and not isinstance(v, bool) and float(v).is_integer())
+    if not whole:
+        raise ParameterError(f"{flag} {shown}: the {what} frame must be a whole frame number "
+                             f"(an integer >= 0, numbered as in the file), got {v!r}")
+    if int(v) < 0:
+        raise ParameterError(f"{flag} {shown}: frame numbers are >= 0 (numbered as in the "
+                             f"file, from 0), got {int(v)} as the {what} frame")
+    return int(v)
+
+
+def check_frames(frames, *, flag: str = "frames",
+                 shown: str | None = None) -> tuple[int | None, int | None] | None:
+    """A frame range as every ``frames=`` option takes it, checked: ``(A, B)`` or None.
+
+    Parameters
+    ----------
+    frames : None, "A:B", or a pair (A, B)
+        Frames ``A`` to ``B - 1`` (numbered as in the file, from 0; half-open); either end may
+        be None (or empty in the string).
+    flag : str
+        The option's name in the messages (``--frames`` on the command line).
+
+    Raises
+    ------
+    ParameterError
+        Not a pair, an end that is not a whole number >= 0, a stop frame not after the first.
+    """
+    if frames is None:
+        return None
+    if isinstance(frames, str):
+        return parse_frames(frames, flag=flag)
+    try:
+        a, b = frames
+    except (TypeError, ValueError):
+        raise ParameterError(f"{flag} {frames!r}: expected a pair (first frame, stop frame) "
+                             "of integers, or 'A:B'") from None
+    shown = shown or f"({a!r}, {b!r})"
+    a = _frame_number(a, what="first", flag=flag, shown=shown)
+    b = _frame_number(b, what="stop", flag=flag, shown=shown)
     if a is not None and b is not None and b <= a:
-        raise ParameterError(f"{flag} {text}: the stop frame must be after the first "
-                             "(half-open: A:B keeps frames A to B-1)")
+        raise ParameterError(f"{flag} {shown}: the stop frame must be after the first "
+                             f"(half-open: frames {a}:{b} would keep frames {a} to {b - 1}, "
+                             "none)")
     return a, b
 
 
-def trim_frames(rec, frames: tuple[int | None, int | None] | None):
+def trim_frames(rec, frames: tuple[int | None, int | None] | str | None):
     """The recording's frames ``A`` to ``B - 1`` (half-open, numbered as in the file).
 
     Parameters
     ----------
     rec : Recording
-    frames : (int or None, int or None) or None
-        None keeps every frame.
+    frames : (int or None, int or None), "A:B" or None
+        None keeps every frame (checked by :func:`check_frames`).
 
     Raises
     ------
     ParameterError
-        A range that starts beyond the recording or keeps no frame.
+        A range that is not one (:func:`check_frames`), that starts beyond the recording or
+        keeps no frame.
     """
+    frames = check_frames(frames)
     if frames is None:
         return rec
     n = rec.n_frames
@@ -98,8 +148,9 @@ def trim_frames(rec, frames: tuple[int | None, int | None] | None):
     a = 0 if a is None else a
     b = n if b is None else b
     if a >= n or b > n:
-        raise ParameterError(f"--frames {frames[0] or ''}:{frames[1] or ''}: {rec.source} has "
-                             f"{n} frames (0 to {n - 1}); choose a range within them")
+        shown = f"{'' if frames[0] is None else frames[0]}:{'' if frames[1] is None else frames[1]}"
+        raise ParameterError(f"frames {shown}: {rec.source} has {n} frames (0 to {n - 1}); "
+                             "choose a range within them")
     sl = slice(a, b)
     changes = {"meta": {**rec.meta, "frames": [a, b]}}
     for name in ("midlines_um", "curvature_per_um", "head_um"):
@@ -186,8 +237,6 @@ def read(path: str | os.PathLike, fps: float | None = None, *,
     InputError, ParameterError
         A file that cannot be read, a frame range outside the recording.
     """
-    if isinstance(frames, str):
-        frames = parse_frames(frames)
     rec, _ = load(path, fps=fps, pixel_size_um=pixel_size_um, invert=invert, y_axis=y_axis,
                   flip_sign=flip_sign, kymograph_ds_um=kymograph_ds_um, frames=frames,
                   progress=progress)
