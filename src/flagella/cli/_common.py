@@ -8,7 +8,61 @@ import math
 from flagella.errors import ParameterError
 
 __all__ = ["DefaultsHelpFormatter", "out_folder", "parse_xy", "progress_printer",
-           "check_number_options", "check_parallel_options"]
+           "check_number_options", "check_parallel_options", "warn", "check_video_options",
+           "check_parallel_companions"]
+
+
+def warn(command: str, message: str) -> None:
+    """``flagella COMMAND: warning: MESSAGE`` on stderr (an option that changes nothing)."""
+    import sys
+
+    print(f"flagella {command}: warning: {message}", file=sys.stderr, flush=True)
+
+
+#: Options of analyze and fit that concern a video only (it is tracked first): name → flag.
+VIDEO_OPTIONS = {"pixel_size_um": "--pixel-size-um", "invert": "--invert",
+                 "y_axis": "--y-axis"}
+
+
+def check_video_options(args, inputs) -> None:
+    """Refuse a video-only option (``--pixel-size-um``, ``--invert``, ``--y-axis``) when no
+    input is a video: it would change nothing, while the user expects it to.
+
+    ``inputs``: the inputs with folders expanded. Options left unset (None, False) pass.
+    """
+    from flagella.workflow.inputs import is_video
+
+    given = [flag for name, flag in VIDEO_OPTIONS.items()
+             if getattr(args, name, None) not in (None, False)]
+    if not given or any(is_video(p) for p in inputs):
+        return
+    shown = ", ".join(str(p) for p in inputs[:3]) + (" ..." if len(inputs) > 3 else "")
+    raise ParameterError(
+        f"{' and '.join(given)} appl{'ies' if len(given) == 1 else 'y'} to a video (which is "
+        f"tracked first), and no input is one ({shown}); midline, XYZ and kymograph files are "
+        "already in µm in the displayed frame: leave the option out")
+
+
+def check_parallel_companions(args, command: str, *, batch: bool,
+                              one_input_parallel: bool = False) -> None:
+    """Warn about parallel options that change nothing: ``--workers`` beside ``--scheduler``
+    (the scheduler's workers are used), ``--workers``/``--scheduler`` for one input (analysed
+    in this process, unless ``one_input_parallel``: fit spreads one input's simulations),
+    ``--recursive`` without a folder input.
+
+    Warned, not refused: the results are those asked for, only the way they are computed is
+    not the one the option names."""
+    if getattr(args, "scheduler", None) and getattr(args, "workers", None) is not None:
+        warn(command, f"--workers {args.workers} is not used with --scheduler (the "
+                      "scheduler's own workers run the work)")
+    if not batch and not one_input_parallel:
+        for flag, v in (("--scheduler", getattr(args, "scheduler", None)),
+                        ("--workers", getattr(args, "workers", None))):
+            if v is not None:
+                warn(command, f"{flag} {v} is not used: one input is analysed in this "
+                              "process (it applies to several inputs or a folder)")
+    if getattr(args, "recursive", False) and not batch:
+        warn(command, "--recursive is not used: no input is a folder")
 
 
 def out_folder(text: str):

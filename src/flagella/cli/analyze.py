@@ -50,11 +50,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--stimulus-s", type=float, help="stimulus time (s): before/after comparison")
     p.add_argument("--flip-sign", action="store_true",
                    help="negate a kymograph's curvature (for sources with the opposite sign)")
-    p.add_argument("--kymograph-ds-um", type=float, default=0.9,
-                   help="arclength spacing of kymograph columns, µm (0.9)")
+    p.add_argument("--kymograph-ds-um", type=float, default=None,
+                   help="arclength spacing of kymograph columns, µm (0.9); a kymograph only")
     p.add_argument("--pixel-size-um", type=float, help="video: µm per pixel, if not in metadata")
     p.add_argument("--invert", action="store_true", help="video: dark flagellum on bright")
-    p.add_argument("--y-axis", choices=("up", "down"), default="up",
+    p.add_argument("--y-axis", choices=("up", "down"), default=None,
                    help="video: direction of y on the displayed image; up (default): "
                    "rotation and curvature as seen on the screen; down: the image array's "
                    "frame (signs mirrored)")
@@ -88,7 +88,7 @@ def options_of(args) -> dict:
         "rotation_sigma_s": args.rotation_sigma_s, "harmonics_from": args.harmonics_from,
         "beat_range_hz": parse_range_hz(args.beat_range_hz, flag="--beat-range-hz"),
         "fps": args.fps, "pixel_size_um": args.pixel_size_um, "invert": args.invert,
-        "y_axis": args.y_axis, "flip_sign": args.flip_sign,
+        "y_axis": args.y_axis or "up", "flip_sign": args.flip_sign,
         "kymograph_ds_um": args.kymograph_ds_um,
         "frames": parse_frames(args.frames),
         "tether_um": parse_xy(args.tether, flag="--tether"), "stimulus_s": args.stimulus_s,
@@ -98,8 +98,14 @@ def options_of(args) -> dict:
 
 
 def check_options(args) -> Path:
-    """Every option and the output folder checked before any work; returns the folder."""
+    """Every option and the output folder checked before any work; returns the folder.
+
+    An option that needs a companion it lacks is refused (``--figure-format svg`` with
+    ``--no-report``; a video's option when no input is a video) or, when it changes only how
+    the work runs, warned about (``--workers``/``--scheduler`` for one input)."""
+    from flagella.cli._common import check_parallel_companions, check_video_options
     from flagella.io.validate import check_output_dir
+    from flagella.workflow.inputs import expand_inputs, is_video
 
     for flag, v in (("--ds-um", args.ds_um), ("--kymograph-ds-um", args.kymograph_ds_um)):
         if v is not None and math.isfinite(v) and v > 0 and not 1e-3 <= v <= 1e3:
@@ -114,8 +120,14 @@ def check_options(args) -> Path:
     from flagella.workflow.inputs import parse_frames
 
     parse_frames(args.frames)
+    if args.no_report and args.figure_format != "png":
+        raise ParameterError(f"--figure-format {args.figure_format} writes the report's "
+                             "figures as vector files, and --no-report skips the report: "
+                             "leave one of them out")
     out = check_output_dir(args.out)
-    if len(args.inputs) > 1 or Path(args.inputs[0]).is_dir():
+    batch = len(args.inputs) > 1 or any(Path(p).is_dir() and not is_video(p)
+                                        for p in args.inputs)
+    if batch:
         check_parallel_options(args)
     else:
         if not Path(args.inputs[0]).exists():
@@ -123,6 +135,9 @@ def check_options(args) -> Path:
         from flagella.distributed import check_workers
 
         check_workers(args.workers)
+    check_video_options(args, expand_inputs(args.inputs, recursive=args.recursive,
+                                            exclude=[out]))
+    check_parallel_companions(args, "analyze", batch=batch)
     return out
 
 
@@ -149,16 +164,20 @@ def run(args) -> int:
         print(f"results in {out}/ (summary.json, timeseries.csv, results.nc"
               + (")" if args.no_report else f", report.html); open {out / 'report.html'}"))
         return 0
-    inputs = expand_inputs(args.inputs, recursive=args.recursive)
+    inputs = expand_inputs(args.inputs, recursive=args.recursive, exclude=[out],
+                           note=lambda m: print(f"flagella analyze: note: {m}",
+                                                file=sys.stderr))
     if folders and not args.quiet:
         print(f"flagella analyze: {len(inputs)} input(s) from {', '.join(folders)}",
               file=sys.stderr)
     table = analyze_batch(inputs, out, options=options, workers=args.workers,
                           scheduler=args.scheduler, quiet=args.quiet)
     failed = table[table["status"] != "ok"]
+    cells = " and ".join(str(out / n) for n in ("cells.csv", "cells.xlsx")
+                         if (out / n).is_file())
     print(f"analysed {len(table) - len(failed)} of {len(table)} recordings; population "
-          f"table {out / 'population.csv'}, every cell's numbers in {out / 'cells.csv'} "
-          f"and {out / 'cells.xlsx'}")
+          f"table {out / 'population.csv'}"
+          + (f", every cell's numbers in {cells}" if cells else ""))
     if len(failed):
         for name, err in zip(failed["recording"], failed["error"], strict=True):
             print(f"flagella analyze: error: {name}: {err}", file=sys.stderr)

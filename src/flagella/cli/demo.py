@@ -161,6 +161,10 @@ def run(args) -> int:
     if not (math.isfinite(d) and 0 < d <= MAX_DURATION_S):
         raise ParameterError(f"--duration-s must be a number of seconds in (0, "
                              f"{MAX_DURATION_S:g}], got {d!r}")
+    if args.keep_video and args.from_midlines:
+        raise ParameterError("--keep-video keeps the rendered video, and --from-midlines "
+                             "renders none (it analyses the synthetic midlines directly); "
+                             "leave one of them out")
     out = check_output_dir(args.out)
     say = progress_printer("demo", quiet=args.quiet)
     tracking = None

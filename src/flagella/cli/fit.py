@@ -64,8 +64,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-rotation", action="store_true",
                    help="stage 1 only: skip T2, ψ")
     p.add_argument("--flip-sign", action="store_true", help="negate a kymograph's curvature")
-    p.add_argument("--kymograph-ds-um", type=float, default=0.9,
-                   help="point spacing of a kymograph file, µm (> 0)")
+    p.add_argument("--kymograph-ds-um", type=float, default=None,
+                   help="point spacing of a kymograph file, µm (> 0; default 0.9)")
     p.add_argument("--pixel-size-um", type=float, default=None, help="video: µm per pixel")
     p.add_argument("--invert", action="store_true", help="video: dark flagellum on bright")
     p.add_argument("--scheduler", default=None,
@@ -110,7 +110,37 @@ def validate(args) -> None:
 
     parse_frames(args.frames)
     check_output_dir(args.out)
+    _check_companions(args)
     _sim_options(args)  # --hydrodynamics / --height-um checked before any work
+
+
+def _check_companions(args) -> None:
+    """Refuse an option whose companion is missing (it would be ignored: ``--height-um``
+    without ``--hydrodynamics wall``, ``--also`` with ``--no-rotation``, a video's option for
+    no video); warn about options that change only how the work runs."""
+    from flagella.cli._common import check_parallel_companions, check_video_options, warn
+    from flagella.fitting.parameters import OPTIONAL_PARAMETERS
+    from flagella.workflow.inputs import expand_inputs, is_video
+
+    if args.height_um is not None and args.hydrodynamics != "wall":
+        raise ParameterError(
+            f"--height-um {args.height_um:g}: the beat plane's height above a wall is used by "
+            "--hydrodynamics wall only, and the fitted model's drag is "
+            f"{args.hydrodynamics or 'rft (the default)'}; add --hydrodynamics wall, or leave "
+            "--height-um out")
+    stage2 = [n for n in args.also if OPTIONAL_PARAMETERS[n].stage == 2]
+    if args.no_rotation and stage2:
+        raise ParameterError(
+            f"--also {' --also '.join(stage2)}: fitted in stage 2 (with T2 and ψ), which "
+            "--no-rotation skips; leave out --no-rotation or the --also")
+    inputs = expand_inputs(args.input, recursive=args.recursive, exclude=[args.out])
+    check_video_options(args, inputs)
+    batch = len(args.input) > 1 or any(Path(p).is_dir() and not is_video(p)
+                                       for p in args.input)
+    check_parallel_companions(args, "fit", batch=batch, one_input_parallel=True)
+    if args.force and not batch:
+        warn("fit", "--force is not needed: one input is always fitted afresh (--force "
+                    "redoes the finished members of a batch)")
 
 
 def _sim_options(args):
@@ -140,6 +170,11 @@ def _report(path: str, out: Path, f) -> None:
     for pr in fit.identifiability:
         print(f"  determined together: {pr['determined_combination']} = {pr['value']:.3g} "
               f"[{pr['low']:.3g}, {pr['high']:.3g}]")
+    o = f.options
+    if o is not None and o.hydrodynamics != "rft":
+        print(f"  model drag: {o.hydrodynamics}"
+              + (f", beat plane {o.height_um:g} µm above the wall"
+                 if o.hydrodynamics == "wall" else ""))
     for w in fit.warnings:
         print(f"  warning: {w}")
     print(f"  results in {out}/ (fit.json, fit_params.toml, fit_report.html, figures)")
@@ -163,25 +198,45 @@ def fit_options(args) -> dict:
 
 
 def run(args) -> int:
-    """Fit every input; with several, resume and write the population table."""
+    """Fit every input; with several, resume and write the population table. A batch member
+    that fails is a failed row (as in ``flagella analyze``): the others are finished and the
+    exit code is 2."""
     from flagella.workflow.fitting import fit_many
     from flagella.workflow.inputs import expand_inputs, is_video
 
     validate(args)
-    inputs = expand_inputs(args.input, recursive=args.recursive)
+    inputs = expand_inputs(args.input, recursive=args.recursive, exclude=[args.out],
+                           note=lambda m: print(f"flagella fit: note: {m}", file=sys.stderr))
 
     def kept(path, folder):
         print(f"{Path(path).name}: already fitted in {folder}/ (pass --force to redo)",
               file=sys.stderr)
 
+    def failed(path, msg):
+        print(f"flagella fit: error: {msg}", file=sys.stderr, flush=True)
+
+    def warner(path):
+        name = Path(path).name
+        return lambda msg: print(f"WARNING: {name}: {msg}", file=sys.stderr, flush=True)
+
     batch = len(args.input) > 1 or any(Path(p).is_dir() and not is_video(p)
                                        for p in args.input)
+    if batch and not args.quiet:
+        print(f"flagella fit: {len(inputs)} input(s)", file=sys.stderr)
     done = fit_many(inputs, args.out, batch=batch, force=args.force, workers=args.workers,
                     scheduler=args.scheduler, on_done=_report, on_kept=kept,
+                    on_failed=failed, warn_for=warner,
                     progress_for=lambda p: progress_printer(f"fit {Path(p).name}",
                                                             quiet=args.quiet),
                     **fit_options(args))
     if done["population"]:
         paths = done["population"]
-        print(f"population of {len(done['rows'])} cells: {paths['csv']}, {paths['figure']}")
+        n, bad = len(done["rows"]), len(done["failed"])
+        print(f"fitted {n - bad} of {n} recordings; population table {paths['csv']}, "
+              f"{paths['figure']}")
+    if done["failed"]:
+        print(f"flagella fit: error: {len(done['failed'])} of {len(done['rows'])} recordings "
+              f"failed (see the 'error' column of {Path(args.out) / 'population.csv'})",
+              file=sys.stderr)
+        return 2
     return 0

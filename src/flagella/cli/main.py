@@ -6,7 +6,9 @@ Each sub-command lives in its own module ``flagella.cli.<name>`` with two functi
 Any :class:`~flagella.errors.FlagellaError` becomes a one-paragraph message on stderr
 and exit code 2; no traceback reaches the user for bad input. SIGTERM is turned into
 :class:`Terminated` (a KeyboardInterrupt) so that staging folders and clusters are cleaned
-up on the way out; the exit code is then 143 (130 for Ctrl-C).
+up on the way out; the exit code is then 143 (130 for Ctrl-C). A command with ``--out``
+holds that folder's lock (:mod:`flagella.io.lock`) while it runs: a second run into the
+same folder is refused.
 """
 
 from __future__ import annotations
@@ -94,6 +96,21 @@ def _extreme_options(args) -> str:
     return ", ".join(f"--{k.replace('_', '-')} {v:g}" for k, v in pick.items()) or "these inputs"
 
 
+#: Commands that may start a local Dask cluster (Ctrl-C there: :mod:`flagella.cli._interrupt`).
+_DASK_COMMANDS = ("analyze", "fit", "sweep")
+
+
+def _interrupts(command: str):
+    """Quiet Ctrl-C for the commands that run a Dask cluster (else nothing)."""
+    import contextlib
+
+    if command not in _DASK_COMMANDS:
+        return contextlib.nullcontext()
+    from flagella.cli._interrupt import quiet_interrupts
+
+    return quiet_interrupts()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     parser = build_parser()
@@ -105,14 +122,25 @@ def main(argv: list[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        if args.command in _STRICT_FLOATS:
-            import numpy as np
+        from flagella.io.lock import command_line, output_lock
 
-            with np.errstate(over="raise", divide="raise", invalid="raise"):
-                return int(args.func(args) or 0)
-        return int(args.func(args) or 0)
+        # one run at a time per output folder: a second run into it is refused (exit 2)
+        with (output_lock(getattr(args, "out", None), command=command_line(argv)),
+              _interrupts(args.command)):
+            if args.command in _STRICT_FLOATS:
+                import numpy as np
+
+                with np.errstate(over="raise", divide="raise", invalid="raise"):
+                    return int(args.func(args) or 0)
+            return int(args.func(args) or 0)
     except FlagellaError as exc:
         print(f"flagella {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:  # an optional package missing (or broken) at run time
+        name = getattr(exc, "name", None) or "a package"
+        print(f"flagella {args.command}: error: this needs the package {name}, which cannot "
+              f"be imported ({exc}); install it (pip install {name}) and run again",
+              file=sys.stderr)
         return 2
     except MemoryError:
         print(f"flagella {args.command}: error: out of memory; the input or the options ask "

@@ -63,6 +63,9 @@ def _check_args(args) -> None:
             f"{MAX_POINT_BEATS} allowed; use fewer --points or --beats")
     check_parallel_options(args)
     check_output_dir(args.out)
+    from flagella.cli._common import check_parallel_companions
+
+    check_parallel_companions(args, "sweep", batch=True)
 
 
 def _check_point_cost(args, options, overrides) -> None:
@@ -80,12 +83,14 @@ def run(args: argparse.Namespace) -> int:
     from flagella.simulation.params import FilamentParams, SimOptions, apply_overrides, parse_set
     from flagella.simulation.sweep import run_sweep
     from flagella.workflow.progress import bars_wanted
+    from flagella.workflow.simulation import check_settings_apply
 
     _check_args(args)
     changes = parse_set(args.sets)
     base = SimOptions(discretisation=getattr(args, "discretisation", None) or "converged",
                       hydrodynamics=getattr(args, "hydrodynamics", None) or "rft")
-    _, options = apply_overrides(FilamentParams(), base, changes)
+    params, options = apply_overrides(FilamentParams(), base, changes)
+    check_settings_apply(params, options)  # a setting the model would ignore, refused
     param_names = set(FilamentParams().to_dict())
     overrides = {k: v for k, v in changes.items() if k in param_names}
     _check_point_cost(args, options, overrides)

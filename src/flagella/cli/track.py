@@ -63,6 +63,13 @@ def run(args) -> int:
     if not Path(args.video).exists():
         raise InputError(f"{args.video}: no such file or folder")
     params = read_tracking_params(args.params) if args.params else None
+    from flagella.cli._common import warn
+    from flagella.workflow.inputs import metadata_conflicts, video_metadata
+
+    own_fps, own_px = video_metadata(args.video)
+    for note in metadata_conflicts(args.video, fps=args.fps, pixel_size_um=args.pixel_size_um,
+                                   file_fps=own_fps, file_pixel_size_um=own_px):
+        warn("track", note)
     bars = bars_wanted(quiet=args.quiet)
     printer("track", quiet=args.quiet or bars)(f"tracking {args.video}")
     result = track(args.video, pixel_size_um=args.pixel_size_um, fps=args.fps,

@@ -12,7 +12,22 @@ import json
 import math
 from pathlib import Path
 
-__all__ = ["write_fit_outputs", "is_complete", "population_row", "write_population"]
+__all__ = ["write_fit_outputs", "is_complete", "population_row", "write_population",
+           "model_record"]
+
+
+def model_record(options=None) -> dict:
+    """The fitted model's discretisation and drag as ``fit.json`` records them (``model``):
+    ``hydrodynamics`` and, with the wall, ``height_um`` (µm)."""
+    from flagella.simulation.params import SimOptions
+
+    o = options or SimOptions()
+    rec = {"discretisation": o.discretisation, "hydrodynamics": o.hydrodynamics}
+    if o.hydrodynamics == "wall":
+        rec["height_um"] = float(o.height_um)
+    if o.hydrodynamics != "rft":
+        rec["filament_radius_um"] = float(o.filament_radius_um)
+    return rec
 
 
 def is_complete(folder: Path) -> bool:
@@ -85,8 +100,10 @@ table{{border-collapse:collapse}}tr:nth-child(even){{background:#f4f4f4}}</style
 """
 
 
-def write_fit_outputs(exp, fit, out: str | Path) -> dict:
-    """Write one fit into ``out`` (staged); returns the fit.json dict."""
+def write_fit_outputs(exp, fit, out: str | Path, *, model_options=None) -> dict:
+    """Write one fit into ``out`` (staged); returns the fit.json dict.
+
+    ``model_options``: the SimOptions of the fitted model (recorded as ``model``)."""
     import matplotlib.pyplot as plt
 
     from flagella.fitting.figures import FIT_FIGURES
@@ -99,6 +116,7 @@ def write_fit_outputs(exp, fit, out: str | Path) -> dict:
     out = Path(out)
     d = fit.to_dict()
     d["source"] = exp.recording.source
+    d["model"] = model_record(model_options)
     written: list[tuple[str, str]] = []
     with staged_output_dir(out) as st:
         extra = [("fit_time_resolved", "Time-resolved fit: the model's Ω(t) with T2(t), ψ(t) "

@@ -529,10 +529,51 @@ _PARAM_NAMES = tuple(f.name for f in fields(FilamentParams))
 _OPTION_NAMES = tuple(f.name for f in fields(SimOptions))
 
 
+#: FilamentParams fields that are lists of (s µm, value) points (TOML arrays of pairs).
+_PROFILE_PARAMS = ("static_curvature_per_um",)
+#: Integer-valued fields (``--set`` refuses a fraction).
+_INTEGER_FIELDS = ("steps_per_beat", "samples_per_beat", "transient_beats", "newton_max",
+                   "n_segments")
+#: ``--set`` examples of fields whose default is None.
+_EXAMPLES = {"max_step_s": "1e-05", "n_segments": "40", "steps_per_beat": "120",
+             "head_drag_nNs_per_um": "0.05", "second_harmonic_wavelength_um": "40",
+             "static_curvature_per_um": "[[0, 0.02], [40, 0]]"}
+
+
+def set_example(name: str) -> str:
+    """A ``NAME=VALUE`` that ``--set`` accepts for ``name`` (its default, or a typical value
+    where the default is None): the example the refusals show."""
+    if name in _EXAMPLES:
+        return f"{name}={_EXAMPLES[name]}"
+    default = getattr(FilamentParams() if name in _PARAM_NAMES else SimOptions(), name)
+    if isinstance(default, bool):
+        return f"{name}={str(default).lower()}"
+    return f"{name}={default}"
+
+
+def _coerce_profile(name: str, text: str) -> Any:
+    """A profile from ``--set``: a TOML array of [s, value] pairs, as in a config file."""
+    t = text.strip()
+    if t.lower() in ("none", "null"):
+        return None
+    try:
+        value = tomllib.loads(f"v = {t}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = None
+    if not isinstance(value, list):
+        raise ParameterError(
+            f"--set {name}={text!r}: {name} needs (s µm, curvature 1/µm) points as a TOML "
+            f"array, as in a config file, e.g. --set '{set_example(name)}' (quote it for "
+            "the shell)")
+    return value
+
+
 def _coerce(name: str, text: str, target: type | None) -> Any:
     t = text.strip()
     if name in ("integrator", "backend", "fast_stepper", "discretisation", "hydrodynamics"):
         return t.strip("'\"")
+    if name in _PROFILE_PARAMS:
+        return _coerce_profile(name, text)
     if t.lower() in ("none", "null") and name in ("max_step_s", "n_segments", "steps_per_beat",
                                                    *_OPTIONAL_PARAMS):
         return None
@@ -542,16 +583,17 @@ def _coerce(name: str, text: str, target: type | None) -> Any:
         if t.lower() in ("false", "0", "no"):
             return False
         raise ParameterError(f"--set {name}={text!r}: {name} needs true or false")
+    kind = "an integer" if name in _INTEGER_FIELDS else "a number"
     try:
         v = float(t)
     except ValueError:
         raise ParameterError(
-            f"--set {name}={text!r}: {name} needs a number (e.g. {name}=0.5)"
+            f"--set {name}={text!r}: {name} needs {kind} (e.g. {set_example(name)})"
         ) from None
-    if name in ("steps_per_beat", "samples_per_beat", "transient_beats", "newton_max",
-                "n_segments"):
-        if v != int(v):
-            raise ParameterError(f"--set {name}={text!r}: {name} needs an integer")
+    if name in _INTEGER_FIELDS:
+        if not math.isfinite(v) or v != int(v):
+            raise ParameterError(f"--set {name}={text!r}: {name} needs an integer (e.g. "
+                                 f"{set_example(name)})")
         return int(v)
     return v
 

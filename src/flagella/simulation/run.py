@@ -30,7 +30,7 @@ from flagella.simulation.model import (
     turning_angles,
 )
 from flagella.simulation.observables import compute_observables
-from flagella.simulation.params import FilamentParams, SimOptions
+from flagella.simulation.params import PROFILE_EXTENSIONS, FilamentParams, SimOptions
 from flagella.simulation.reference import run_reference, stable_step
 from flagella.simulation.result import SimulationResult
 
@@ -133,7 +133,9 @@ def run_simulation(
                              options=options, progress=progress, initial_um=initial_um,
                              record_frames=record_frames)
     if params.has_profile_extensions:
-        raise ParameterError("T0, junction_angle_rad, T1_ramp and T2_ramp exist in the "
+        set_ = [n for n in PROFILE_EXTENSIONS if getattr(params, n) != 0.0]
+        set_ += ["static_curvature_per_um"] if params.has_static_curvature else []
+        raise ParameterError(f"{', '.join(set_)} exist{'s' if len(set_) == 1 else ''} in the "
                              "converged model only; use discretisation='converged'")
     model = build_model(params, free=free, ramp_s=options.ramp_beats / params.beat_hz)
     frames, window, n_beats, samples = time_grids(params, options, duration_s, fps)

@@ -246,8 +246,10 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
     progress : callable, optional
         Called with a short message before each step.
     warn : callable, optional
-        Called with each warning of the checks and the theory (they are in the summary's
-        ``warnings`` in any case).
+        Called once with each warning of the summary's ``warnings`` (the reading, the
+        analysis, the checks, the theory): ``flagella analyze`` prints them on stderr, so
+        that a frame rate that puts the beat outside the species' range is seen on the
+        console, not only in ``summary.json``.
     progress_bars : bool
         Draw the tracking's progress bar (a video input) on stderr.
     **options
@@ -271,7 +273,7 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
     from flagella.analysis.pipeline import analyze as run_pipeline
     from flagella.io.recording import Recording
     from flagella.workflow.cost import check_analysis_cost, check_arclengths
-    from flagella.workflow.inputs import load, parse_frames, trim_frames
+    from flagella.workflow.inputs import load, metadata_conflicts, parse_frames, trim_frames
 
     unknown = set(options) - set(_PARAM_FIELDS) - set(_READ_FIELDS)
     if unknown:
@@ -291,7 +293,13 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
     recording, tracking = _tracked(recording)
     if isinstance(recording, Recording):
         if options.get("fps") is not None:
+            notes = metadata_conflicts(recording.source, fps=options["fps"],
+                                       file_fps=recording.fps)
             recording = recording.with_fps(options["fps"])
+            if notes:
+                recording = replace(recording, meta={
+                    **recording.meta, "warnings": [*recording.meta.get("warnings", []),
+                                                   *notes]})
         rec = trim_frames(recording, frames)
     else:
         read_kw = {k: options[k] for k in _READ_FIELDS if options.get(k) is not None}
@@ -302,16 +310,28 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
     s0 = None if s0 is None else list(_as_number("s0_um", s0))
     ref = None if ref is None else float(ref)
     if tether_um is not None:
+        if not rec.has_positions:
+            from flagella.errors import ParameterError
+
+            raise ParameterError(f"{rec.source}: a tether point (--tether) applies to midlines "
+                                 "(positions); this recording is a curvature kymograph, which "
+                                 "has no positions to turn about it: leave it out")
         tether_um = (float(tether_um[0]), float(tether_um[1]))
     stimulus_s = None if stimulus_s is None else float(stimulus_s)
     check_arclengths(rec, s0_um=s0, reference_s0_um=ref, ds_um=p.ds_um)
     check_analysis_cost(rec, p, sigma_given=options.get("rotation_sigma_s") is not None)
     res = run_pipeline(rec, p, tether_um=tether_um, stimulus_time_s=stimulus_s, progress=say,
                        predictions=theory)
-    for n in res.predictions.warnings if res.predictions is not None else ():
-        warn(n)
-    res = _checked(res, s0_um=s0, reference_s0_um=ref, free_swimmer=free_swimmer, warn=warn)
+    res = _checked(res, s0_um=s0, reference_s0_um=ref, free_swimmer=free_swimmer,
+                   warn=lambda msg: None)
     res = _with_context(res, tracking)
+    read_notes = [n for n in rec.meta.get("warnings", [])
+                  if n not in res.summary.get("warnings", [])]
+    if read_notes:
+        res = replace(res, summary={**res.summary,
+                                    "warnings": [*read_notes, *res.summary.get("warnings", [])]})
+    for n in dict.fromkeys(res.summary.get("warnings", [])):  # each once, on the console too
+        warn(n)
     return Analysis(result=res, tracking=tracking)
 
 
@@ -329,8 +349,11 @@ def analyze_to_folder(path: str | os.PathLike, out: str | os.PathLike,
     report = opts.pop("report", True)
     quiet = opts.pop("quiet", False)
     figure_format = opts.pop("figure_format", None) or "png"
-    say = printer(f"analyze {display_name(path)}", quiet=quiet)
-    warn = _stderr_warning
+    name = display_name(path)
+    say = printer(f"analyze {name}", quiet=quiet)
+
+    def warn(msg: str) -> None:  # named, for the lines of a batch's inputs interleave
+        _stderr_warning(msg if msg.startswith((str(path), name)) else f"{name}: {msg}")
     a = analyze(Path(path), progress=say, warn=warn, progress_bars=bars_wanted(quiet=quiet),
                 **opts)
     say("writing outputs" + ("" if not report else " and report"))

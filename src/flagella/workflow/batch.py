@@ -91,6 +91,30 @@ def _run_one(worker: Callable, path: str, out: str, options: Mapping, key: str) 
     return {"error": msg}
 
 
+#: Options that concern one kind of input only: a video's (it is tracked first), a
+#: kymograph's; in a batch they apply to the inputs of that kind (refused when none is).
+_VIDEO_ONLY = {"pixel_size_um": None, "invert": False, "y_axis": "up"}
+_KYMOGRAPH_ONLY = {"flip_sign": False, "kymograph_ds_um": None}
+#: Suffixes of files that always hold midlines (positions), never a kymograph.
+_MIDLINE_SUFFIXES = (".csv", ".xyz", ".txt")
+
+
+def options_for(path: str | os.PathLike, options: Mapping) -> dict:
+    """The options of one batch member: a video's options left out for a file that is not a
+    video, a kymograph's for a midline file (so that a folder of both kinds can be given
+    ``--pixel-size-um`` for its videos)."""
+    from flagella.workflow.inputs import is_video
+
+    opts = dict(options)
+    drop = {} if is_video(path) else dict(_VIDEO_ONLY)
+    if Path(path).suffix.lower() in _MIDLINE_SUFFIXES:
+        drop.update(_KYMOGRAPH_ONLY)
+    for k, default in drop.items():
+        if k in opts:
+            opts[k] = default
+    return opts
+
+
 def _run_all(todo, results, worker, options, *, workers, scheduler, quiet) -> None:
     """Run ``todo`` (path, out, name, key) in this process or on Dask; fill ``results``."""
 
@@ -101,7 +125,7 @@ def _run_all(todo, results, worker, options, *, workers, scheduler, quiet) -> No
 
     if workers == 1 and not scheduler:
         for k, (p, o, name, key) in enumerate(todo, 1):
-            results[name] = _run_one(worker, p, o, options, key)
+            results[name] = _run_one(worker, p, o, options_for(p, options), key)
             report(k, name)
         return
     from dask.distributed import as_completed
@@ -109,7 +133,8 @@ def _run_all(todo, results, worker, options, *, workers, scheduler, quiet) -> No
     from flagella.distributed import dask_client
 
     with dask_client(scheduler=scheduler, n_workers=workers, max_workers=len(todo)) as client:
-        futs = {client.submit(_run_one, worker, p, o, options, key, pure=False): name
+        futs = {client.submit(_run_one, worker, p, o, options_for(p, options), key,
+                              pure=False): name
                 for p, o, name, key in todo}
         for k, fut in enumerate(as_completed(futs), 1):
             try:
@@ -120,50 +145,87 @@ def _run_all(todo, results, worker, options, *, workers, scheduler, quiet) -> No
 
 
 def _population_outputs(out: Path, names, summaries, inputs, *, quiet: bool):
-    """population.*, report.html, cells.csv/.xlsx; returns the population table."""
-    from flagella.analysis.population import (
-        _mode_collapse_figure,
-        _population_figure,
-        population_summary,
-        population_table,
-    )
-    from flagella.io.atomic import atomic_path, write_json
+    """population.*, report.html, cells.csv/.xlsx; returns the population table.
+
+    Each file is written on its own: one that cannot be (a figure of identical values, a
+    writer that is not installed) is left out with a warning that says why, and the others
+    are written. The population table is always written.
+    """
+    from flagella.analysis.population import population_table
+    from flagella.io.atomic import atomic_path
     from flagella.io.outputs import remove_previous
     from flagella.workflow.tables import cells_table, write_cells
 
+    warn = _warner(quiet)
     table = population_table(summaries, names)
-    written = ["population.csv", "population.json"]
     with atomic_path(out / "population.csv") as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g")
-    pop = population_summary(table)
-    write_json(out / "population.json", pop)
-    written += write_cells(cells_table(summaries, names, inputs), out)
+    written = ["population.csv"]
+    steps = [("population.json", lambda: _write_summary(out, table)),
+             ("cells.csv", lambda: write_cells(cells_table(summaries, names, inputs), out,
+                                               warn=warn))]
     ok = [n for n, sm in zip(names, summaries, strict=True) if "error" not in sm]
     (out / "population_modes.png").unlink(missing_ok=True)
-    warn = (lambda m: None) if quiet else (
-        lambda m: print(f"flagella analyze: warning: {m}", file=sys.stderr, flush=True))
     if ok:
-        # a figure that cannot be drawn (e.g. identical values) must not lose the batch
+        steps += [("population.png", lambda: _population_png(table, out)),
+                  ("population_modes.png", lambda: _modes_png(out, names, summaries, ok)),
+                  ("report.html", lambda: _population_report(table, out))]
+    for name, step in steps:
         try:
-            _population_figure(table, out / "population.png")
-            written.append("population.png")
-        except (ValueError, FloatingPointError, OverflowError) as exc:
-            warn(f"population.png not drawn ({exc})")
-        if len(ok) >= 2:
-            by_name = dict(zip(names, summaries, strict=True))
-            try:
-                _mode_collapse_figure([out / n / "results.nc" for n in ok],
-                                      [by_name[n] for n in ok], out / "population_modes.png")
-            except (ValueError, FloatingPointError, FlagellaError) as exc:
-                warn(f"population_modes.png not drawn ({exc})")
-            if (out / "population_modes.png").exists():
-                written.append("population_modes.png")
-        from flagella.report.html import write_population_report
-
-        write_population_report(table, pop, out)
-        written.append("report.html")
+            got = step()
+        except (ValueError, FloatingPointError, OverflowError, ImportError, FlagellaError,
+                KeyError, TypeError) as exc:
+            warn(f"{name} not written ({exc.__class__.__name__}: {exc}); the other "
+                 "population files are")
+            continue
+        if isinstance(got, list):  # the cells files written
+            written += got
+        elif got is not False:
+            written.append(name)
     remove_previous(out, POPULATION_FILES, keep=written)
     return table
+
+
+def _warner(quiet: bool):
+    if quiet:
+        return lambda m: None
+    return lambda m: print(f"flagella analyze: warning: {m}", file=sys.stderr, flush=True)
+
+
+def _write_summary(out: Path, table) -> dict:
+    from flagella.analysis.population import population_summary
+    from flagella.io.atomic import write_json
+
+    pop = population_summary(table)
+    write_json(out / "population.json", pop)
+    return pop
+
+
+def _population_png(table, out: Path) -> bool:
+    from flagella.analysis.population import _population_figure
+
+    _population_figure(table, out / "population.png")
+    return True
+
+
+def _modes_png(out: Path, names, summaries, ok) -> bool:
+    """population_modes.png (two cells or more); False when not drawn."""
+    from flagella.analysis.population import _mode_collapse_figure
+
+    if len(ok) < 2:
+        return False
+    by_name = dict(zip(names, summaries, strict=True))
+    _mode_collapse_figure([out / n / "results.nc" for n in ok], [by_name[n] for n in ok],
+                          out / "population_modes.png")
+    return (out / "population_modes.png").exists()
+
+
+def _population_report(table, out: Path) -> bool:
+    from flagella.analysis.population import population_summary
+    from flagella.report.html import write_population_report
+
+    write_population_report(table, population_summary(table), out)
+    return True
 
 
 def analyze_batch(inputs: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *,
@@ -199,9 +261,13 @@ def analyze_batch(inputs: Sequence[str | os.PathLike], out_dir: str | os.PathLik
     from flagella.io.atomic import sweep_stale
     from flagella.workflow.analysis import analyze_to_folder
     from flagella.workflow.naming import output_names
+    from flagella.workflow.tables import missing_excel_writer
 
     worker = worker or analyze_to_folder
     options = dict(options or {})
+    missing = missing_excel_writer()
+    if missing:  # told before the work, and again where the table is written
+        _warner(quiet)(missing)
     run_opts = {**options, "quiet": quiet}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -209,7 +275,7 @@ def analyze_batch(inputs: Sequence[str | os.PathLike], out_dir: str | os.PathLik
     results: dict[str, dict] = {}
     todo = []
     for p, name in zip(inputs, names, strict=True):
-        key = input_key(p, options)
+        key = input_key(p, options_for(p, options))
         prev = finished_summary(out / name, key)
         if prev is not None:
             results[name] = prev

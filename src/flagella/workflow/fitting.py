@@ -27,10 +27,14 @@ class Fit:
     result : flagella.fitting.FitResult
         Fitted parameters, targets and what the model achieves, intervals, pairs determined
         only together, conflicts, rotation budget.
+    options : SimOptions or None
+        The simulation options of the fitted model (None: the fit's default, RFT drag);
+        ``fit.json`` records its drag (``model``).
     """
 
     analysis: object
     result: object
+    options: object = None
 
     @property
     def params(self):
@@ -95,8 +99,11 @@ class Fit:
 
     def to_dict(self) -> dict:
         """The content of ``fit.json`` (without its ``files`` list)."""
+        from flagella.fitting.outputs import model_record
+
         d = self.result.to_dict()
         d["source"] = self.analysis.recording.source
+        d["model"] = model_record(self.options)
         return d
 
     def to_dataframe(self):
@@ -129,10 +136,11 @@ class Fit:
         ``analysis/``. Returns the ``fit.json`` dict."""
         from flagella.fitting.outputs import write_fit_outputs
 
-        return write_fit_outputs(self.analysis.result, self.result, out_dir)
+        return write_fit_outputs(self.analysis.result, self.result, out_dir,
+                                 model_options=self.options)
 
 
-def _analysis_for_fit(recording, *, tether_um, progress, frames, read_kw):
+def _analysis_for_fit(recording, *, tether_um, progress, frames, read_kw, warn=None):
     """The analysis ``flagella fit`` targets: :func:`flagella.analyze` with its defaults (the
     same summary ``flagella analyze`` writes for the input)."""
     from flagella.workflow.analysis import Analysis, analyze
@@ -140,7 +148,7 @@ def _analysis_for_fit(recording, *, tether_um, progress, frames, read_kw):
     if isinstance(recording, Analysis):
         return recording
     return analyze(recording, tether_um=tether_um, progress=progress, frames=frames,
-                   **read_kw)
+                   warn=warn, **read_kw)
 
 
 def fit(recording, *, tether_um=None, start_um: float | None = None,
@@ -149,7 +157,8 @@ def fit(recording, *, tether_um=None, start_um: float | None = None,
         extensions: Sequence[str] | None = None, time_resolved: bool = True,
         workers: int | None = 1, scheduler: str | None = None, client=None,
         progress: Callable[[str], None] | None = None, progress_bars: bool = False,
-        frames=None, options=None, **read_options) -> Fit:
+        frames=None, options=None, warn: Callable[[str], None] | None = None,
+        **read_options) -> Fit:
     """Fit the active-filament model to the beat and rotation of a recording.
 
     Parameters
@@ -193,6 +202,9 @@ def fit(recording, *, tether_um=None, start_um: float | None = None,
     options : SimOptions, optional
         Simulation options of the fitted model (e.g. ``hydrodynamics``); default the
         fit's own (no error companion, RFT).
+    warn : callable, optional
+        Called with each warning of the recording's analysis (as ``flagella analyze``
+        prints them).
     **read_options
         ``fps``, ``pixel_size_um``, ``invert``, ``y_axis``, ``flip_sign``,
         ``kymograph_ds_um`` (:func:`flagella.read`).
@@ -203,11 +215,11 @@ def fit(recording, *, tether_um=None, start_um: float | None = None,
     """
     from flagella.distributed import dask_client
     from flagella.fitting import fit_model
-    from flagella.workflow.inputs import parse_frames
+    from flagella.workflow.inputs import check_frames
 
-    if isinstance(frames, str):
-        frames = parse_frames(frames)
+    frames = check_frames(frames)
     exp = _analysis_for_fit(recording, tether_um=tether_um, progress=progress, frames=frames,
+                            warn=warn,
                             read_kw={k: v for k, v in read_options.items() if v is not None})
     use_dask = client is None and (scheduler is not None or workers != 1)
     ctx = dask_client(scheduler=scheduler, n_workers=workers) if use_dask else nullcontext(client)
@@ -218,30 +230,61 @@ def fit(recording, *, tether_um=None, start_um: float | None = None,
                         extensions=None if extensions is None else tuple(extensions),
                         time_resolved=time_resolved, client=cl,
                         progress=progress, progress_bars=progress_bars, options=options)
-    return Fit(analysis=exp, result=res)
+    return Fit(analysis=exp, result=res, options=options)
+
+
+#: What a fit's folder holds (removed when a batch member fails: no earlier run's results
+#: beside a failed row).
+FIT_FILES = ("fit.json", "fit_params.toml", "fit_report.html", "*.png", "analysis/*")
+
+
+def _fit_one(path, folder, *, client, say, warn, options):
+    """Fit one input into ``folder``: ``(Fit, fit.json dict)``."""
+    f = fit(path, client=client, progress=say, warn=warn, **options)
+    return f, f.save(folder)
+
+
+def _failure(path, exc: BaseException) -> str:
+    """The one-paragraph message of a batch member that failed."""
+    from flagella.errors import FlagellaError
+
+    if isinstance(exc, FlagellaError):
+        return str(exc)
+    if isinstance(exc, MemoryError):
+        return f"{path}: out of memory"
+    return f"{path}: unexpected {exc.__class__.__name__}: {exc}"
 
 
 def fit_many(inputs: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *,
              batch: bool | None = None, force: bool = False, workers: int | None = None,
              scheduler: str | None = None,
              on_done: Callable | None = None, on_kept: Callable | None = None,
-             progress_for: Callable[[str], Callable] | None = None, **options) -> dict:
+             on_failed: Callable | None = None,
+             progress_for: Callable[[str], Callable] | None = None,
+             warn_for: Callable[[str], Callable] | None = None, **options) -> dict:
     """Fit every input into ``out_dir`` (one input, unless ``batch``) or ``out_dir/<name>/``
     (several, names by :func:`~flagella.workflow.naming.output_names`), resuming: a folder
     whose ``fit.json`` lists only files that exist is kept unless ``force``. Several inputs also get
     ``population.csv``/``.json``/``.png``.
 
-    ``on_done(path, folder, Fit)`` and ``on_kept(path, folder)`` are called per input;
-    ``progress_for(path)`` gives the progress callable of one input. Other options: those of
-    :func:`fit`. Returns ``{"rows": [...], "population": paths or None}``.
+    A batch behaves as ``flagella analyze``'s: an input that cannot be read, analysed or
+    fitted is a ``failed`` row of the population table (``status``, ``error``), its folder
+    holds no earlier run's results, and the other inputs are finished. One input (not a
+    batch) raises its error.
+
+    ``on_done(path, folder, Fit)``, ``on_kept(path, folder)`` and ``on_failed(path, message)``
+    are called per input; ``progress_for(path)`` and ``warn_for(path)`` give the progress
+    and warning callables of one input. Other options: those of :func:`fit`. Returns
+    ``{"rows": [...], "population": paths or None, "failed": [(name, message), ...]}``.
     """
     from flagella.distributed import dask_client
     from flagella.fitting.outputs import is_complete, population_row, write_population
+    from flagella.io.outputs import remove_previous
     from flagella.workflow.naming import output_names
 
     out = Path(out_dir)
     batch = len(inputs) > 1 if batch is None else batch
-    rows = []
+    rows, failed = [], []
     use_dask = scheduler is not None or workers != 1
     ctx = dask_client(scheduler=scheduler, n_workers=workers) if use_dask else nullcontext(None)
     with ctx as client:
@@ -251,11 +294,26 @@ def fit_many(inputs: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *,
                 if on_kept:
                     on_kept(path, folder)
                 d = json.loads((folder / "fit.json").read_text())
-            else:
-                say = progress_for(path) if progress_for else None
-                f = fit(path, client=client, progress=say, **options)
-                d = f.save(folder)
-                if on_done:
-                    on_done(path, folder, f)
-            rows.append(population_row(name, d))
-    return {"rows": rows, "population": write_population(rows, out) if batch else None}
+                rows.append({**population_row(name, d), "status": "ok", "error": None})
+                continue
+            say = progress_for(path) if progress_for else None
+            warn = warn_for(path) if warn_for else None
+            try:
+                f, d = _fit_one(path, folder, client=client, say=say, warn=warn,
+                                options=options)
+            except Exception as exc:  # noqa: BLE001 - a batch must survive any one input
+                if not batch:
+                    raise
+                msg = _failure(path, exc)
+                remove_previous(folder, FIT_FILES)
+                failed.append((name, msg))
+                rows.append({"name": name, "source": str(path), "status": "failed",
+                             "error": msg})
+                if on_failed:
+                    on_failed(path, msg)
+                continue
+            if on_done:
+                on_done(path, folder, f)
+            rows.append({**population_row(name, d), "status": "ok", "error": None})
+    return {"rows": rows, "population": write_population(rows, out) if batch else None,
+            "failed": failed}

@@ -8,7 +8,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Simulation", "simulate", "run", "simulation_inputs", "SIM_FILES"]
+__all__ = ["Simulation", "simulate", "run", "simulation_inputs", "check_settings_apply",
+           "SIM_FILES"]
 
 #: Files of a run (an earlier run's are removed before a new one starts in the folder).
 SIM_FILES = ("summary.json", "midlines.csv", "beads.npz", "power.csv", "path.csv",
@@ -149,15 +150,67 @@ def simulation_inputs(*, preset: str | None = None, config: str | os.PathLike | 
     if hydrodynamics:
         options = options.replace(hydrodynamics=hydrodynamics)
     changes = dict(sets) if isinstance(sets, Mapping) else parse_set(list(sets))
-    return apply_overrides(params, options, changes)
+    params, options = apply_overrides(params, options, changes)
+    check_settings_apply(params, options)
+    return params, options
+
+
+#: Settings one model reads and the other ignores: (names of FilamentParams, of SimOptions,
+#: the model that reads them, whether it is the run's, what to add to use them).
+def _scopes(options) -> tuple:
+    paper = options.discretisation == "paper"
+    return (
+        (("bond_stiffness", "bead_mass_pg", "tether_stiffness"),
+         ("fast_stepper", "newton_tol_um", "newton_max", "max_step_s", "displacement_tol_um",
+          "max_strain"),
+         "the paper's bead chain", paper, "--discretisation paper"),
+        (("T0", "junction_angle_rad", "T1_ramp", "T2_ramp", "static_curvature_per_um",
+          "static_curvature_scale"), ("n_segments", "error_estimate"),
+         "the converged model", not paper, "--discretisation converged"),
+        ((), ("height_um",), "the wall hydrodynamics", options.hydrodynamics == "wall",
+         "--hydrodynamics wall"),
+        ((), ("filament_radius_um",), "the nonlocal hydrodynamics (stokeslet or wall)",
+         options.hydrodynamics != "rft", "--hydrodynamics stokeslet or wall"),
+    )
+
+
+def check_settings_apply(params, options) -> None:
+    """Refuse a parameter or option set away from its default that the chosen model does not
+    read (it would be ignored silently): a bead mass for the converged model, a junction
+    angle or an intrinsic-curvature profile for the paper's bead chain, ``height_um``
+    without the wall. Named are only the settings that were changed.
+
+    Raises
+    ------
+    ParameterError
+    """
+    from flagella.errors import ParameterError
+    from flagella.simulation.params import FilamentParams, SimOptions
+
+    p0, o0 = FilamentParams(), SimOptions()
+    for pnames, onames, model, used, fix in _scopes(options):
+        if used:
+            continue
+        set_ = [(n, getattr(params, n)) for n in pnames if getattr(params, n) != getattr(p0, n)]
+        set_ += [(n, getattr(options, n)) for n in onames
+                 if getattr(options, n) != getattr(o0, n)]
+        if set_:
+            shown = ", ".join(f"{n} = {v!r}" for n, v in set_)
+            run = ("the paper's bead chain" if options.discretisation == "paper"
+                   else f"the converged model with {options.hydrodynamics} drag")
+            raise ParameterError(
+                f"{shown}: read by {model} only, and this run is {run}; add {fix}, or leave "
+                f"{'it' if len(set_) == 1 else 'them'} out (ignored, "
+                f"{'it' if len(set_) == 1 else 'they'} would change nothing)")
 
 
 def run(params, options, *, duration_s: float = 1.0, fps: float = 500.0, free: bool = False,
         progress: bool = False, marker_dir: str | os.PathLike | None = None) -> Simulation:
     """Check the cost, then run; a failed integration is returned (``complete`` False).
 
-    ``marker_dir``: an output folder that holds a ``summary.json`` saying "running" (and
-    "interrupted" after Ctrl-C/SIGTERM) while the run lasts, an earlier run's files removed.
+    ``marker_dir``: an output folder that holds a ``summary.json`` saying "running" while
+    the run lasts ("interrupted" after Ctrl-C/SIGTERM, "failed" with the error after any
+    other exception), an earlier run's files removed.
     """
     from flagella.io.outputs import remove_previous
     from flagella.simulation.chunks import time_grids
@@ -165,6 +218,7 @@ def run(params, options, *, duration_s: float = 1.0, fps: float = 500.0, free: b
     from flagella.simulation.run import run_simulation
     from flagella.workflow.cost import check_simulation_cost
 
+    check_settings_apply(params, options)
     check_simulation_cost(params, duration_s, fps, options)
     time_grids(params, options, duration_s, fps)  # validate before writing
     if marker_dir is not None:
@@ -178,6 +232,12 @@ def run(params, options, *, duration_s: float = 1.0, fps: float = 500.0, free: b
     except KeyboardInterrupt:
         if marker_dir is not None:
             write_running_marker(marker_dir, {"status": "interrupted",
+                                              "params": params.to_dict()})
+        raise
+    except Exception as exc:  # never a marker saying "running" after the run has ended
+        if marker_dir is not None:
+            write_running_marker(marker_dir, {"status": "failed",
+                                              "error": f"{exc.__class__.__name__}: {exc}",
                                               "params": params.to_dict()})
         raise
     return Simulation(result)

@@ -7,7 +7,8 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-__all__ = ["flatten_summary", "cells_table", "write_cells", "CELLS_FILES"]
+__all__ = ["flatten_summary", "cells_table", "write_cells", "missing_excel_writer",
+           "CELLS_FILES"]
 
 #: Files :func:`write_cells` writes.
 CELLS_FILES = ("cells.csv", "cells.xlsx")
@@ -67,14 +68,37 @@ def cells_table(summaries: Sequence[Mapping], names: Sequence[str],
     return pd.DataFrame(rows)
 
 
-def write_cells(table, out_dir: str | os.PathLike) -> list[str]:
+def missing_excel_writer() -> str | None:
+    """None when ``cells.xlsx`` can be written; else what to install (openpyxl, the writer
+    pandas uses, is a dependency that an installation without its dependencies may lack)."""
+    import importlib.util
+
+    if importlib.util.find_spec("openpyxl") is None:
+        return ("cells.xlsx is not written: the package openpyxl is not installed (pip "
+                "install openpyxl); cells.csv holds the same table")
+    return None
+
+
+def write_cells(table, out_dir: str | os.PathLike, *, warn=None) -> list[str]:
     """Write ``cells.csv`` and ``cells.xlsx`` (sheet ``cells``) atomically; returns the
-    names written."""
+    names written.
+
+    Without openpyxl ``cells.xlsx`` is left out and ``warn`` (a callable) is told what to
+    install; ``cells.csv`` is written in any case."""
     from flagella.io.atomic import atomic_path
 
     out = Path(out_dir)
     with atomic_path(out / "cells.csv") as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g")
-    with atomic_path(out / "cells.xlsx") as tmp:
-        table.to_excel(tmp, index=False, sheet_name="cells", engine="openpyxl")
+    missing = missing_excel_writer()
+    if missing is None:
+        try:
+            with atomic_path(out / "cells.xlsx") as tmp:
+                table.to_excel(tmp, index=False, sheet_name="cells", engine="openpyxl")
+        except ImportError as exc:  # found but broken (a missing dependency of its own)
+            missing = (f"cells.xlsx is not written: openpyxl cannot be imported ({exc}); "
+                       "reinstall it (pip install --force-reinstall openpyxl)")
+    if missing is not None:
+        (warn or (lambda msg: None))(missing)
+        return ["cells.csv"]
     return list(CELLS_FILES)
