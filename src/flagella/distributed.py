@@ -72,6 +72,26 @@ def check_scheduler(address: str, *, flag: str = "--scheduler") -> str:
 
 
 @contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT blocked in this (main) thread while a local cluster starts: the threads it
+    starts, and the worker processes they spawn, inherit the mask, so that a Ctrl-C reaches
+    this process only, which closes the cluster (a worker unblocks it for a handler that
+    silences it: ``flagella.cli._quiet_worker``). A Ctrl-C during the start is delivered
+    right after it."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+@contextmanager
 def dask_client(
     *, scheduler: str | None = None, n_workers: int | None = None, max_workers: int | None = None
 ) -> Iterator[object]:
@@ -112,8 +132,9 @@ def dask_client(
             n = os.cpu_count() or 1
             if max_workers is not None:
                 n = max(1, min(n, int(max_workers)))
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", scheduler_port=0)
+        with _sigint_blocked():  # its threads and worker processes inherit the mask
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", scheduler_port=0)
         client = Client(cluster)
     try:
         yield client

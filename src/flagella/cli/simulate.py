@@ -30,7 +30,9 @@ def register(subparsers) -> None:
                    help="start from a parameter preset: fig4a (default), fig4b, suppfig7")
     p.add_argument("--config", type=Path, default=None, help="TOML file with parameters")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
-                   help="override one parameter or option (repeatable), e.g. --set T2=0.2")
+                   help="override one parameter or option (repeatable), e.g. --set T2=0.2; "
+                   "a profile as in a TOML file, e.g. "
+                   "--set 'static_curvature_per_um=[[0, 0.02], [40, 0]]'")
     p.add_argument("--duration-s", type=float, default=1.0,
                    help=f"simulated time in s (default 1.0; at most {MAX_BEATS} beats)")
     p.add_argument("--free", action="store_true", help="free swimmer (no tether)")

@@ -582,7 +582,8 @@ def _coerce(name: str, text: str, target: type | None) -> Any:
             return True
         if t.lower() in ("false", "0", "no"):
             return False
-        raise ParameterError(f"--set {name}={text!r}: {name} needs true or false")
+        raise ParameterError(f"--set {name}={text!r}: {name} needs true or false (e.g. "
+                             f"{name}=false)")
     kind = "an integer" if name in _INTEGER_FIELDS else "a number"
     try:
         v = float(t)
