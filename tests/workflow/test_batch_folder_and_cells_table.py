@@ -31,11 +31,13 @@ def test_a_folder_is_a_batch_of_its_inputs_then_recursive(folder, tmp_path, caps
             "--no-theory", "--quiet"]
     assert main(["analyze", str(folder), *opts]) == 2  # broken.csv is a failed row
     table = pd.read_csv(out / "population.csv")
-    assert list(table["recording"]) == ["broken", "cellA", "cellB"]  # sorted, no sub/, no .txt
-    assert list(table["status"]) == ["failed", "ok", "ok"]
+    # sorted, no sub/ (named on the console); notes.txt is read as XYZ text and fails (issue
+    # 24: every file found is a row, none dropped without a word)
+    assert list(table["recording"]) == ["broken", "cellA", "cellB", "notes"]
+    assert list(table["status"]) == ["failed", "ok", "ok", "failed"]
     # the merged table: one row per recording, flattened keys with their units, warnings
     cells = pd.read_csv(out / "cells.csv")
-    assert list(cells["recording"]) == ["broken", "cellA", "cellB"]
+    assert list(cells["recording"]) == ["broken", "cellA", "cellB", "notes"]
     for col in ("input", "status", "error", "n_warnings", "warnings", "fundamental_hz",
                 "second_harmonic.amplitude_per_um", "second_harmonic.ci95_per_um.low",
                 "rotation_hz.mean", "correlation.R"):
@@ -51,21 +53,21 @@ def test_a_folder_is_a_batch_of_its_inputs_then_recursive(folder, tmp_path, caps
     assert cells.loc[1, "second_harmonic.amplitude_per_um"] == pytest.approx(0.03, rel=0.1)
     assert cells.loc[2, "second_harmonic.amplitude_per_um"] == pytest.approx(0.02, rel=0.1)
     xlsx = pd.read_excel(out / "cells.xlsx", sheet_name="cells")
-    assert list(xlsx.columns) == list(cells.columns) and len(xlsx) == 3
-    assert xlsx["fundamental_hz"].iloc[1:].tolist() == pytest.approx(
-        cells["fundamental_hz"].iloc[1:].tolist(), rel=1e-5)
+    assert list(xlsx.columns) == list(cells.columns) and len(xlsx) == 4
+    assert xlsx["fundamental_hz"].iloc[1:3].tolist() == pytest.approx(
+        cells["fundamental_hz"].iloc[1:3].tolist(), rel=1e-5)
     capsys.readouterr()
     # --recursive adds sub/cellC.csv; the finished cells are kept (same input and options)
     assert main(["analyze", str(folder), "--recursive", *opts[:-1]]) == 2
     err = capsys.readouterr().err
     assert "cellA: finished in an earlier run, kept" in err and "cellC" in err
     cells = pd.read_csv(out / "cells.csv")
-    assert list(cells["recording"]) == ["broken", "cellA", "cellB", "cellC"]
+    assert list(cells["recording"]) == ["broken", "cellA", "cellB", "notes", "cellC"]
 
 
 def test_an_empty_folder_is_a_clear_error(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
-    (tmp_path / "empty" / "readme.txt").write_text("x")
+    (tmp_path / "empty" / "picture.svg").write_text("x")
     assert main(["analyze", str(tmp_path / "empty"), "--out", str(tmp_path / "o")]) == 2
     assert "without any recognised input" in capsys.readouterr().err
 
