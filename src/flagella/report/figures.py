@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["FIGURES", "FIGURE_FORMATS", "add_panel_letters", "save_figure"]
+__all__ = ["FIGURES", "FIGURE_FORMATS", "VECTOR_TEXT", "add_panel_letters", "save_figure"]
 
 #: Figure file formats: PNG for the report page; SVG and PDF (vector, with panel letters)
 #: for a paper.
@@ -58,10 +58,35 @@ def save_figure(fig, stem_path, *, figure_format: str = "png", dpi: int = 100) -
     if fmt != "png":
         add_panel_letters(fig)
         vec = stem.with_suffix(f".{fmt}")
-        with atomic_path(vec) as tmp:
+        with atomic_path(vec) as tmp, plt.rc_context(VECTOR_TEXT):
             fig.savefig(tmp, format=fmt)
         paths.append(vec)
     return paths
+
+
+#: Settings that keep the text of SVG and PDF files as text (editable in a drawing program,
+#: searchable), not as outlines: SVG ``<text>`` elements, PDF TrueType (Type 42) fonts.
+VECTOR_TEXT = {"svg.fonttype": "none", "pdf.fonttype": 42, "ps.fonttype": 42}
+
+
+def _few_ticks(axis, n: int = 5) -> None:
+    """At most about ``n`` major ticks on ``axis`` (long tick labels such as −0.035 do not
+    run into each other)."""
+    from matplotlib.ticker import MaxNLocator
+
+    axis.set_major_locator(MaxNLocator(nbins=n))
+
+
+def _legend_below(ax, **kw):
+    """The axes' legend under it, outside the data (constrained layout makes room)."""
+    return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), fontsize=7,
+                     frameon=False, **kw)
+
+
+def _legend_above(ax, **kw):
+    """The axes' legend over it, outside the data (in place of a title)."""
+    return ax.legend(loc="lower left", bbox_to_anchor=(0, 1.0), fontsize=7, frameon=False,
+                     borderaxespad=0.2, **kw)
 
 _BLUE, _RED, _GREEN, _GREY = "#1f77b4", "#d62728", "#2ca02c", "#7f7f7f"
 
@@ -88,10 +113,16 @@ def fig_kymograph(res):
         ax.set_xlabel("time (s)")
         ax.set_title(title, fontsize=10)
         for s0 in res.spectrograms:
-            ax.axhline(res.spectrograms[s0].s0_um, color="k", lw=0.6, ls="--")
+            ax.axhline(res.spectrograms[s0].s0_um, color="k", lw=0.6, ls="--",
+                       label=_S0_LINES)
     axes[0].set_ylabel("arclength s (µm)")
     fig.colorbar(im, ax=axes, label="curvature (1/µm)")
+    fig.legend(handles=axes[0].get_lines()[:1], loc="outside lower left", fontsize=7,
+               frameon=False)
     return fig
+
+
+_S0_LINES = "dashed: the arclengths s0 of the spectra and spectrograms"
 
 
 def fig_curvature_traces(res):
@@ -118,15 +149,23 @@ def fig_spectra(res):
         ax.semilogy(f, psd[:, i], color=col, lw=0.8, label=f"s = {s0:.1f} µm")
     f0 = res.fundamental_hz
     for n in (1, 2, 3):
-        ax.axvline(n * f0, color=_GREY, lw=0.6, ls=":")
+        ax.axvline(n * f0, color=_GREY, lw=0.6, ls=":",
+                   label="ω0/2π and its harmonics 2ω0, 3ω0")
     ax.set_xlim(0, min(f[-1], 4.5 * f0))
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("PSD ((1/µm)²/Hz)")
     beat = getattr(res, "beat", None)
     rate = (f"; beat rate {beat.beat_frequency_hz:.2f} Hz" if beat is not None else "")
     ax.set_title(f"Power spectrum (Fig. 1e): spectral peak {f0:.2f} Hz{rate}", fontsize=10)
-    ax.legend(fontsize=8)
+    _unique_legend(ax, fontsize=8)
     return fig
+
+
+def _unique_legend(ax, **kw):
+    """The axes' legend with one entry per label (lines that share a label share a key)."""
+    handles, labels = ax.get_legend_handles_labels()
+    first = dict(zip(labels, handles, strict=True))
+    return ax.legend(list(first.values()), list(first), **kw)
 
 
 def fig_spectrogram(res):
@@ -140,8 +179,11 @@ def fig_spectrogram(res):
                         extent=[sp.time_s[0], sp.time_s[-1], 0, sp.freq_hz[keep][-1]],
                         cmap="magma", vmin=-4, vmax=0)
     fig.colorbar(im, ax=axes[0], label="log10 power (normalised)")
-    axes[0].plot(sp.time_s, sp.fundamental_hz, color="w", lw=0.6)
-    axes[0].plot(sp.time_s, 2 * sp.fundamental_hz, color="w", lw=0.6, ls="--")
+    # cyan: seen on the dark background and on the bright bands alike
+    axes[0].plot(sp.time_s, sp.fundamental_hz, color="c", lw=0.8,
+                 label="fundamental ω0/2π of each window")
+    axes[0].plot(sp.time_s, 2 * sp.fundamental_hz, color="c", lw=0.8, ls="--",
+                 label="second harmonic 2ω0/2π")
     axes[0].set_ylabel("frequency (Hz)")
     axes[0].set_title(f"Spectrogram at s0 = {sp.s0_um:.1f} µm (Suppl. Fig. 3; log power, "
                       "normalised)", fontsize=10)
@@ -152,6 +194,8 @@ def fig_spectrogram(res):
         axes[1].plot(sp.time_s, sp.c2, color=_RED)
         axes[1].set_ylabel("C2 (1/µm)")
     axes[1].set_xlabel("time (s)")
+    fig.legend(handles=axes[0].get_lines(), loc="outside lower center", fontsize=7,
+               frameon=False, ncol=2)
     return fig
 
 
@@ -167,17 +211,18 @@ def fig_modes(res):
                      label=f"Γ{n + 1} ({100 * m.variance_fraction[n]:.1f} %)")
     axes[0].set_xlabel("arclength s (µm)")
     axes[0].set_ylabel("Γn(s)")
-    axes[0].legend(fontsize=8)
+    _legend_below(axes[0], ncol=3)
     axes[0].set_title("Principal shape modes (Fig. 2a)", fontsize=10)
     rank = np.arange(1, len(m.eigenvalues) + 1)
     axes[1].semilogy(rank, m.eigenvalues, "ko-", ms=3, label="data")
     axes[1].errorbar(rank, m.noise_mean, yerr=m.noise_std, color=_RED, fmt="s-", ms=3,
                      label="random curvature, same variance")
-    axes[1].axvline(m.n_significant + 0.5, color=_GREY, ls=":")
+    axes[1].axvline(m.n_significant + 0.5, color=_GREY, ls=":",
+                    label="last significant mode (above the noise)")
     axes[1].set_xlabel("mode rank n")
     axes[1].set_ylabel("eigenvalue σn ((1/µm)²)")
     axes[1].set_title(f"{m.n_significant} significant modes (Suppl. Fig. 2)", fontsize=10)
-    axes[1].legend(fontsize=8)
+    _legend_below(axes[1], ncol=2)
     return fig
 
 
@@ -220,25 +265,44 @@ def fig_limit_cycle(res):
     return fig
 
 
+def _visible_band(y: np.ndarray, half_width, *, shown_range: float) -> bool:
+    """True when a band of ``half_width`` about ``y`` is wide enough to be seen on an axis
+    spanning ``shown_range`` (wider than about a line's width: 0.5 % of the axis)."""
+    hw = np.broadcast_to(np.asarray(half_width, dtype=float), np.shape(y))
+    return bool(np.nanmedian(2 * hw) > 0.005 * max(shown_range, 1e-300))
+
+
 def fig_rotation(res):
-    """Fig. 1b and Fig. 3a: Ω(t), and Ω/ω0 with C2 sin(φ_eff) and C0."""
+    """Fig. 1b and Fig. 3a: Ω(t), and Ω/ω0 with C2 sin(φ_eff) and C0.
+
+    Every band drawn has a legend entry; a band too thin to be seen is not drawn, and the
+    line's entry says so (an entry for a band nobody can see would match nothing drawn)."""
     if res.rotation_hz is None:
         return None
     sp = res.spectrograms[res.reference_s0_um]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), constrained_layout=True)
-    axes[0].plot(res.time_s, res.rotation_hz, color=_BLUE)
-    if res.rotation_se_hz:
-        band = 1.96 * res.rotation_se_hz
-        axes[0].fill_between(res.time_s, res.rotation_hz - band, res.rotation_hz + band,
-                             color=_BLUE, alpha=0.25, lw=0, label="95 % band")
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), constrained_layout=True)
     rot = res.summary.get("rotation_hz") or {}
+    band = 1.96 * res.rotation_se_hz if res.rotation_se_hz else None
+    lo_hi = [np.nanmin(res.rotation_hz), np.nanmax(res.rotation_hz), 0.0]
+    if rot.get("n_beats"):
+        lo_hi += [rot["ci95"][0], rot["ci95"][1]]
+    shown = float(np.ptp(lo_hi))
+    thin = band is not None and not _visible_band(res.rotation_hz, band, shown_range=shown)
+    axes[0].plot(res.time_s, res.rotation_hz, color=_BLUE,
+                 label="Ω(t)" + (" (its 95 % band is thinner than the line)" if thin else ""))
+    if band is not None and not thin:
+        axes[0].fill_between(res.time_s, res.rotation_hz - band, res.rotation_hz + band,
+                             color=_BLUE, alpha=0.25, lw=0, label="95 % band of Ω(t)")
     if rot.get("n_beats"):
         w0, w1 = rot["window_s"]
+        lo, hi = rot["ci95"]
         axes[0].plot([w0, w1], [rot["mean"]] * 2, color="k", ls="--", lw=1,
-                     label=f"mean over {rot['n_beats']} whole beats: {rot['mean']:.3g} Hz")
-        axes[0].fill_between([w0, w1], rot["ci95"][0], rot["ci95"][1], color="k", alpha=0.1,
-                             lw=0)
-    axes[0].legend(fontsize=8)
+                     label=f"mean over {rot['n_beats']} whole beats: {rot['mean']:.3g} Hz "
+                           f"[{lo:.3g}, {hi:.3g}]")
+        if _visible_band(np.array([rot["mean"]]), 0.5 * (hi - lo), shown_range=shown):
+            axes[0].fill_between([w0, w1], lo, hi, color="k", alpha=0.1, lw=0,
+                                 label="95 % interval of the mean")
+    _legend_below(axes[0], ncol=2)
     axes[0].axhline(0, color=_GREY, lw=0.5)
     axes[0].set_xlabel("time (s)")
     axes[0].set_ylabel("Ω (Hz, CCW +)")
@@ -262,7 +326,7 @@ def fig_rotation(res):
                       + f", φ0 = {phi0:.2f} rad", fontsize=10)
     axes[1].set_xlabel("time (s)")
     axes[1].set_ylabel("normalised (by RMS)")
-    axes[1].legend(fontsize=8, ncol=3)
+    _legend_below(axes[1], ncol=3)
     return fig
 
 
@@ -279,7 +343,9 @@ def fig_correlation(res):
                      label=f"s0 = {sp.s0_um:.1f} µm: R = {r:.2f}")
     axes[0].set_xlabel("C2 sin(φ + φ0) (1/µm)")
     axes[0].set_ylabel("Ω/ω0")
-    axes[0].legend(fontsize=8)
+    _few_ticks(axes[0].xaxis)
+    _few_ticks(axes[0].yaxis)
+    _legend_below(axes[0], ncol=2)
     cor = res.summary.get("correlation") or {}
     rc = cor.get("R_centred")
     axes[0].set_title("R (eq. 6) at two arclengths, φ0 from the reference (Suppl. Fig. 4)"
@@ -287,7 +353,7 @@ def fig_correlation(res):
                          if rc is not None else ""), fontsize=9)
     axes[1].plot(res.correlation.curve_phi0_rad, res.correlation.curve_R, color="k",
                  label="R(φ0), data")
-    axes[1].axvline(phi0, color=_RED, ls=":")
+    axes[1].axvline(phi0, color=_RED, ls=":", label=f"chosen φ0 = {phi0:.2f} rad")
     r95, p = cor.get("R_surrogate_95"), cor.get("p_value")
     if r95 is not None:
         axes[1].axhline(r95, color=_GREY, ls="--",
@@ -295,10 +361,10 @@ def fig_correlation(res):
         note = "significant" if cor.get("significant") else "not significant"
     else:
         note = "significance not testable:\nrecording too short for shifted surrogates"
-    if cor.get("R_constant_rotation") is not None:
-        axes[1].axhline(cor["R_constant_rotation"], color=_BLUE, ls=":",
-                        label=f"a constant rotation: R = {cor['R_constant_rotation']:.2f}")
-    axes[1].legend(fontsize=7, loc="lower left")
+    if cor.get("R_constant_rotation") is not None:  # a point at φ0: never under the 95 % line
+        axes[1].plot([phi0], [cor["R_constant_rotation"]], "D", color=_BLUE, ms=5,
+                     label=f"a constant rotation, at φ0: R = {cor['R_constant_rotation']:.2f}")
+    _legend_below(axes[1], ncol=2)
     axes[1].set_xlabel("φ0 (rad)")
     axes[1].set_ylabel("R(φ0)")
     axes[1].set_title(f"Choice of φ0: R = {res.correlation.R:.2f}, {note}", fontsize=9)
@@ -325,13 +391,13 @@ def fig_power(res):
     if pw is None:
         return None
     fig, ax = plt.subplots(figsize=(7, 3.2), constrained_layout=True)
-    ax.plot(pw.s_um, pw.total_fw_per_um, color=_BLUE, label="total P_d")
+    ax.plot(pw.s_um, pw.total_fw_per_um, color=_BLUE, label=r"total $P_\mathrm{d}$")
     ax.plot(pw.s_um, pw.normal_fw_per_um, color=_GREEN, ls="--", label="normal velocity")
     ax.plot(pw.s_um, pw.tangential_fw_per_um, color=_RED, ls="--", label="tangential velocity")
     ax.plot(pw.s_um, pw.fit_p0_fw_per_um + pw.fit_p1_fw_per_um2 * pw.s_um, color="k", lw=0.8,
             label=f"fit {pw.fit_p0_fw_per_um:.2f} + {pw.fit_p1_fw_per_um2:.3f}·s (eq. S20)")
     ax.set_xlabel("arclength s (µm)")
-    ax.set_ylabel("P_d (fW/µm)")
+    ax.set_ylabel(r"$P_\mathrm{d}$ (fW/µm)")
     ax.set_title("Dissipated power per length (Suppl. Figs. 8, 9)", fontsize=10)
     ax.legend(fontsize=8)
     return fig
@@ -385,19 +451,26 @@ def fig_stimulus(res):
             ax.set_title(f"one beat {title} the stimulus (Fig. 3d)", fontsize=9)
             ax.set_xlabel("x (µm)")
     ax = axes[-1]
-    x = np.arange(len(qs))
+    y = np.arange(len(qs))[::-1]
     b = [st.before[q]["mean"] for q in qs]
     a = [st.after[q]["mean"] for q in qs]
     scale = np.array([max(abs(u), abs(v)) or 1.0 for u, v in zip(b, a, strict=True)])
-    ax.bar(x - 0.2, np.array(b) / scale, 0.4, label="before", color=_GREY)
-    ax.bar(x + 0.2, np.array(a) / scale, 0.4, label="after", color=_RED)
-    ax.set_xticks(x, [q.replace("_per_um", "").replace("_hz", " (Hz)").replace("_", " ")
-                      for q in qs], rotation=20, fontsize=7)
-    ax.set_ylabel("mean, scaled to the larger")
+    ax.barh(y + 0.2, np.array(b) / scale, 0.4, label="before", color=_GREY)
+    ax.barh(y - 0.2, np.array(a) / scale, 0.4, label="after", color=_RED)
+    ax.set_yticks(y, [_STIMULUS_LABELS.get(q, q) for q in qs], fontsize=8)
+    ax.set_xlabel("mean, scaled to the larger of the two")
     ax.set_title(f"{st.window_s:g} s before/after t = {st.stimulus_time_s:g} s (Fig. 3e–g)",
                  fontsize=9)
-    ax.legend(fontsize=8)
+    _legend_below(ax, ncol=2)
+    if pts is not None:
+        axes[0].set_ylabel("y (µm)")
     return fig
+
+
+#: The quantities compared before and after a stimulus, in words.
+_STIMULUS_LABELS = {"fundamental_hz": "beat frequency", "rotation_hz": "rotation Ω",
+                    "second_harmonic_intensity_per_um": "second harmonic\nC2 sin(φ + φ0)",
+                    "mean_curvature_per_um": "mean curvature C0"}
 
 
 _PRED_LABELS = {
@@ -483,9 +556,9 @@ def fig_second_harmonic_time(res):
     axes[0].axhspan(lo, hi, color="k", alpha=0.1, label="its 95 % interval")
     axes[0].axhline(sh["noise_floor_per_um"], color=_GREY, ls=":", label="noise floor")
     axes[0].set_ylabel("C2 (1/µm)")
-    axes[0].legend(fontsize=7, ncol=4)
-    axes[0].set_title(f"Second harmonic at s0 = {sp.s0_um:.1f} µm per window "
-                      f"(measured on: {sh['estimator']})", fontsize=10)
+    _legend_above(axes[0], ncol=4)
+    fig.suptitle(f"Second harmonic at s0 = {sp.s0_um:.1f} µm per window "
+                 f"(measured on: {sh['estimator']})", fontsize=10)
     axes[1].plot(sp.time_s, sp.phase_rad, ".", ms=3, color=_RED)
     if sp.phase_se_rad is not None:
         se = np.minimum(sp.phase_se_rad, np.pi)
@@ -494,12 +567,16 @@ def fig_second_harmonic_time(res):
     axes[1].set_ylim(-np.pi, np.pi)
     axes[1].set_ylabel("φ (rad)")
     if n == 3:
-        axes[2].plot(res.time_s, res.rotation_hz, color=_BLUE)
-        if res.rotation_se_hz:
-            b = 1.96 * res.rotation_se_hz
+        b = 1.96 * res.rotation_se_hz if res.rotation_se_hz else None
+        thin = b is not None and not _visible_band(res.rotation_hz, b,
+                                                   shown_range=np.ptp(res.rotation_hz))
+        axes[2].plot(res.time_s, res.rotation_hz, color=_BLUE, label="Ω(t)" + (
+            " (its 95 % band is thinner than the line)" if thin else ""))
+        if b is not None and not thin:
             axes[2].fill_between(res.time_s, res.rotation_hz - b, res.rotation_hz + b,
-                                 color=_BLUE, alpha=0.25, lw=0)
+                                 color=_BLUE, alpha=0.25, lw=0, label="95 % band of Ω(t)")
         axes[2].set_ylabel("Ω (Hz)")
+        _legend_above(axes[2], ncol=2)
     axes[-1].set_xlabel("time (s)")
     return fig
 
@@ -514,11 +591,12 @@ def fig_harmonics_along_s(res):
     for y, ci, col, lab in ((pr.c1_per_um, pr.c1_ci95_per_um, _BLUE, "C1"),
                             (pr.c2_per_um, pr.c2_ci95_per_um, _RED, "C2")):
         axes[0].plot(s, y, color=col, label=lab)
-        axes[0].fill_between(s, ci[:, 0], ci[:, 1], color=col, alpha=0.25, lw=0)
+        axes[0].fill_between(s, ci[:, 0], ci[:, 1], color=col, alpha=0.25, lw=0,
+                             label=f"{lab}, 95 % interval")
     axes[0].plot(s, pr.noise_floor_per_um, color=_GREY, ls=":", label="noise floor (C2)")
     axes[0].set_xlabel("s (µm)")
     axes[0].set_ylabel("amplitude (1/µm)")
-    axes[0].legend(fontsize=8)
+    _legend_below(axes[0], ncol=3)
 
     def lam(v, ci):
         if v is None:
@@ -535,31 +613,41 @@ def fig_harmonics_along_s(res):
     axes[1].errorbar(s, pr.phi_rad, yerr=hw, fmt="none", color=_RED, alpha=0.4, lw=0.7)
     axes[1].set_ylim(-np.pi, np.pi)
     axes[1].set_xlabel("s (µm)")
-    axes[1].set_ylabel("φ(s) = φ_local + k1 s (rad)")
+    axes[1].set_ylabel("φ(s) = local phase + k1·s (rad)")
     axes[1].set_title("Second-harmonic phase along s (eq. 5's single k: constant φ)",
                       fontsize=9)
-    axes[1].legend(fontsize=8)
+    _legend_below(axes[1], ncol=2)
     return fig
 
 
 def fig_estimator_stability(res):
-    """C2 at s0 against the number of modes of the reconstruction, raw and smoothed."""
+    """C2 at s0 against the number of modes of the reconstruction, raw and smoothed.
+
+    The raw and the smoothed estimates are points of a panel of their own, beside the
+    curve against the modes: as levels across it they lay on its points (and on each other
+    when they agree) and could not be seen."""
     st = res.stability
     if not st:
         return None
-    fig, ax = plt.subplots(figsize=(6.5, 3.4), constrained_layout=True)
-    ax.plot(st["n_modes"], st["c2_modes_per_um"], "o-", color=_RED,
+    fig, (ax, side) = plt.subplots(1, 2, figsize=(7.5, 3.6), sharey=True,
+                                   constrained_layout=True,
+                                   gridspec_kw={"width_ratios": [4, 1]})
+    ax.plot(st["n_modes"], st["c2_modes_per_um"], "o-", color=_RED, ms=4,
             label="from the first n modes")
-    ax.axhline(st["c2_raw_per_um"], color="k", ls="--", label="raw curvature")
-    ax.axhline(st["c2_smoothed_per_um"], color=_BLUE, label="smoothed along s (default)")
-    ax.axhline(st["noise_floor_raw_per_um"], color=_GREY, ls=":", label="noise floor (raw)")
     n_sig = res.modes.n_significant
-    ax.axvline(max(res.params.min_reconstruction_modes, n_sig), color=_GREY, lw=0.6)
-    ax.set_xlabel("modes in the reconstruction (| : the paper's max(3, n_significant))")
+    ax.axvline(max(res.params.min_reconstruction_modes, n_sig), color=_GREY, lw=0.6,
+               ls="--", label="the paper's choice: max(3, significant modes)")
+    ax.axhline(st["noise_floor_raw_per_um"], color=_GREY, ls=":", label="noise floor (raw)")
+    ax.set_xlabel("modes in the reconstruction")
     ax.set_ylabel("noise-corrected C2 (1/µm)")
     ax.set_title(f"Stability of C2 at s0 = {res.reference_s0_um:g} µm against the estimator",
                  fontsize=10)
-    ax.legend(fontsize=8)
+    _legend_below(ax, ncol=2)
+    side.plot([0], [st["c2_raw_per_um"]], "s", color="k", ms=6)
+    side.plot([1], [st["c2_smoothed_per_um"]], "o", color=_BLUE, ms=6)
+    side.set_xlim(-0.6, 1.6)
+    side.set_xticks([0, 1], ["raw", "smoothed\n(default)"], fontsize=8)
+    side.set_title("whole curvature", fontsize=9)
     return fig
 
 
