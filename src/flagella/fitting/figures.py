@@ -6,6 +6,7 @@ the population of fitted cells. Conflicts are written onto the panels they conce
 from __future__ import annotations
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -22,7 +23,12 @@ _C = ("#1f77b4", "#d62728", "#2ca02c")
 _PRETTY = {"kappa": "κ", "T1": "T1", "T1_over_kappa": "T1/κ",
            "wavelength_over_length": "λ/L", "tip_um": "untracked tip", "inactive_um":
            "inactive length", "T2_over_T1": "T2/T1", "psi": "ψ", "head_drag_ratio":
-           "head drag ratio", "second_harmonic_wavelength_um": "λ2"}
+           "head drag ratio", "second_harmonic_wavelength_um": "λ2", "T0_over_kappa": "T0/κ",
+           "junction_angle_rad": "junction angle", "T1_ramp": "ramp of T1",
+           "T2_ramp": "ramp of T2", "static_curvature_scale": "mean-shape factor",
+           "T2": "T2", "T0": "T0", "length_um": "L"}
+#: Unit suffixes of parameter names (a name without a label of its own loses them).
+_SUFFIXES = ("_per_um", "_rad", "_um", "_hz", "_nN")
 
 
 def _unit(u: str) -> str:
@@ -31,7 +37,15 @@ def _unit(u: str) -> str:
 
 
 def _pretty(name: str) -> str:
-    return _PRETTY.get(name, name)
+    """A parameter's name in words (a name added later: its words without the unit
+    suffix, underscores as spaces)."""
+    if name in _PRETTY:
+        return _PRETTY[name]
+    for suf in _SUFFIXES:
+        if name.endswith(suf):
+            name = name[: -len(suf)]
+            break
+    return name.replace("_over_", "/").replace("_", " ")
 
 
 def _bound_note(name: str, v: dict) -> str:
@@ -129,14 +143,22 @@ def fig_fit_profiles(exp, fit):
         ax.plot(s, y, "o-", color=_C[0], label="recording")
         if key in sd:
             e = 2 * np.asarray(sd[key])
-            ax.fill_between(s, y - e, y + e, color=_C[0], alpha=0.2, lw=0)
-        ax.plot(s, model, "s--", color=_C[2], label="model")
+            ax.fill_between(s, y - e, y + e, color=_C[0], alpha=0.2, lw=0,
+                            label="recording ± 2 s.d. (bootstrap)")
+        ax.plot(s, model, "s--", color=_C[2], label="fitted model")
         ax.set_xlabel("s (µm)")
         ax.set_ylabel(lab)
         txt = _conflict_text(fit, comp)
         if txt:
-            ax.set_title("conflict", color="#b00", fontsize=9)
-    axs[0].legend(fontsize=7)
+            ax.set_title("conflict (see the intervals figure)", color="#b00", fontsize=9)
+    handles, labels = axs[0].get_legend_handles_labels()
+    for ax in axs[1:]:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=7,
+               frameon=False)
     fig.suptitle("Harmonic profiles along the flagellum, recording vs fitted model",
                  fontsize=10)
     return fig
@@ -222,9 +244,20 @@ def fig_fit_intervals(exp, fit):
     iv = {k: v for k, v in fit.intervals.items() if isinstance(v, dict)}
     angles = [n for n in iv if iv[n].get("unit") == "rad"]
     ratios = [n for n in iv if n not in angles]
-    fig = plt.figure(figsize=(11, 3.6), constrained_layout=True)
-    gs = fig.add_gridspec(1, 3, width_ratios=[1.2, 0.7, 1.4])
-    ax = fig.add_subplot(gs[0])
+    lines = ["Determined only together:"] + [
+        f"  {_pretty(p['pair'][0])} and {_pretty(p['pair'][1])} (r = {p['correlation']:+.2f}):"
+        f" {_combination(p)}" for p in fit.identifiability] if fit.identifiability else [
+        "No pair of parameters with |r| ≥ 0.9."]
+    lines += ["", "Conflicts:"] + ([f"  {c['message']}" for c in fit.conflicts]
+                                   if fit.conflicts else ["  none"])
+    text = "\n".join(textwrap.fill(t, 150, subsequent_indent="    ") for t in lines)
+    n_text = text.count("\n") + 1
+    text_h = 0.13 * n_text + 0.2
+    fig = plt.figure(figsize=(11, 0.3 * max(len(ratios), len(angles), 3) + 1.2 + text_h),
+                     constrained_layout=True)
+    gs = fig.add_gridspec(2, 2, width_ratios=[1.5, 0.8],
+                          height_ratios=[0.3 * max(len(ratios), len(angles), 3) + 1.2, text_h])
+    ax = fig.add_subplot(gs[0, 0])
     for i, n in enumerate(ratios):
         v = iv[n]
         if v["log"]:
@@ -240,7 +273,7 @@ def fig_fit_intervals(exp, fit):
         for n in ratios], fontsize=7)
     ax.set_xlabel("95 % interval / value")
     ax.set_title("Fitted parameters, 95 % intervals", fontsize=9)
-    ax = fig.add_subplot(gs[1])
+    ax = fig.add_subplot(gs[0, 1])
     for i, n in enumerate(angles):
         v = iv[n]
         d_lo, d_hi = np.degrees(v["low"] - v["value"]), np.degrees(v["high"] - v["value"])
@@ -254,16 +287,9 @@ def fig_fit_intervals(exp, fit):
     ax.set_title("Angles", fontsize=9)
     if not angles:
         ax.axis("off")
-    ax = fig.add_subplot(gs[2])
+    ax = fig.add_subplot(gs[1, :])
     ax.axis("off")
-    lines = ["Determined only together:"] + [
-        f"  {_pretty(p['pair'][0])} and {_pretty(p['pair'][1])} (r = {p['correlation']:+.2f}):"
-        f" {_combination(p)}" for p in fit.identifiability] if fit.identifiability else [
-        "No pair of parameters with |r| ≥ 0.9."]
-    lines += ["", "Conflicts:"] + ([f"  {c['message']}" for c in fit.conflicts]
-                                   if fit.conflicts else ["  none"])
-    ax.text(0, 1, "\n".join(textwrap.fill(t, 62, subsequent_indent="    ") for t in lines),
-            va="top", fontsize=6.5, transform=ax.transAxes)
+    ax.text(0, 1, text, va="top", fontsize=7, transform=ax.transAxes)
     return fig
 
 
@@ -276,20 +302,35 @@ def fig_rotation_budget(exp, fit):
              ("balance, simulated shapes", b["balance_on_simulated_shapes_hz"]),
              ("balance, measured harmonics", b["balance_of_measured_harmonics_hz"]),
              ("balance, fitted harmonics", b["balance_of_fitted_harmonics_hz"])]
-    items += [(f"lost with model's {k}", v)
-              for k, v in b["lost_by_taking_the_model_component_hz"].items()]
+    lost = b["lost_by_taking_the_model_component_hz"]
+    items += [(f"lost with the model's {_COMPONENTS.get(k, k)}", v) for k, v in lost.items()]
     labels = [a for a, _ in items]
-    vals = [np.nan if v is None else v for _, v in items]
-    fig, ax = plt.subplots(figsize=(7, 0.35 * len(items) + 1.4), constrained_layout=True)
+    vals = np.array([np.nan if v is None else v for _, v in items], dtype=float)
+    import textwrap
+
+    statement = textwrap.fill(b.get("statement", ""), 110)
+    n_st = statement.count("\n") + 1 if statement else 0
+    fig, ax = plt.subplots(figsize=(7, 0.35 * len(items) + 1.5 + 0.12 * n_st),
+                           constrained_layout=True)
     y = np.arange(len(items))[::-1]
-    ax.barh(y, vals, color=["#1f77b4", "#2ca02c"] + ["#888"] * 4 + ["#d62728"] * 4)
+    ax.barh(y, np.nan_to_num(vals), color=["#1f77b4", "#2ca02c"] + ["#888"] * 4
+            + ["#d62728"] * len(lost))
+    for yi, v in zip(y, vals, strict=True):
+        if not np.isfinite(v):
+            ax.text(0, yi, " not available", va="center", fontsize=7, color="#555")
     ax.set_yticks(y, labels, fontsize=7)
     ax.axvline(0, color="k", lw=0.5)
-    ax.set_xlabel("Hz (counter-clockwise +)")
+    ax.set_xlabel("Ω (Hz, counter-clockwise +)")
     ax.set_title("Residual rotation budget (torque balance)", fontsize=9)
-    ax.text(0.0, -0.25 if len(items) < 8 else -0.18, b.get("statement", ""),
-            transform=ax.transAxes, fontsize=6, wrap=True)
+    if statement:  # below the axes, inside the page (constrained layout keeps room for it)
+        fig.supxlabel(statement, fontsize=6.5, ha="left", x=0.01)
     return fig
+
+
+#: The waveform components of the rotation budget, in words.
+_COMPONENTS = {"c0": "mean curvature C0", "c1": "first harmonic C1", "c2": "second harmonic C2",
+               "phi": "phase φ", "lambda1": "wavelength λ1", "lambda2": "second-harmonic "
+               "wavelength λ2", "k2": "second-harmonic wavenumber k2"}
 
 
 #: (file stem, caption, function) of one recording's fit.
@@ -309,18 +350,24 @@ def fig_population(rows: list[dict]):
     """Distribution across cells of κ, T1, T2/T1 and ψ − φ, each with its 95 % interval."""
     keys = (("kappa", "κ (nN·µm²)"), ("T1", "T1 (nN·µm)"), ("T2_over_T1", "T2/T1"),
             ("psi_minus_phi", "ψ − φ (rad)"))
-    fig, axs = plt.subplots(1, 4, figsize=(11, 3), constrained_layout=True)
+    n = max(len(rows), 1)
+    fig, axs = plt.subplots(1, 4, figsize=(11, 1.4 + 0.22 * n), sharey=True,
+                            constrained_layout=True)
+    y = np.arange(len(rows))[::-1]
     for ax, (k, lab) in zip(axs, keys, strict=True):
-        for i, r in enumerate(rows):
+        for yi, r in zip(y, rows, strict=True):
             v, lo, hi = r.get(k), r.get(f"{k}_low"), r.get(f"{k}_high")
-            if v is None:
+            if v is None or (isinstance(v, float) and not np.isfinite(v)):
                 continue
-            ax.errorbar([i], [v], yerr=[[v - lo if lo is not None else 0],
-                                        [hi - v if hi is not None else 0]],
+            ax.errorbar([v], [yi], xerr=[[v - lo if lo is not None else 0],
+                                         [hi - v if hi is not None else 0]],
                         fmt="o", color=_C[0] if not r.get("conflicts") else "#b00",
-                        capsize=3)
-        ax.set_xticks(range(len(rows)), [r["name"] for r in rows], rotation=45, fontsize=6)
-        ax.set_ylabel(lab)
+                        capsize=3, ms=4)
+        ax.set_xlabel(lab)
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(nbins=4))
+    axs[0].set_yticks(y, [r["name"] + (" (failed)" if r.get("status") == "failed" else "")
+                          for r in rows], fontsize=7)
+    axs[0].set_ylim(-0.7, len(rows) - 0.3)
     fig.suptitle("Fitted cells (95 % intervals; red: the fit reports a conflict)",
                  fontsize=10)
     return fig

@@ -50,20 +50,45 @@ def _fmt(v, nd=3):
     return html.escape(str(v))
 
 
+#: The targets of the report's table, in words, with their units (key of fit.json).
+_TARGET_WORDS = (("beat_hz", "beat frequency (Hz)"), ("wavelength_um", "wavelength λ (µm)"),
+                 ("c1_per_um", "first-harmonic amplitude C1 (1/µm)"),
+                 ("c2_over_c1", "second harmonic relative to the first, C2/C1"),
+                 ("phi_rad", "second-harmonic phase φ (rad)"),
+                 ("rotation_hz", "rotation velocity Ω (Hz, counter-clockwise +)"))
+
+
+def _drag_words(model: dict | None) -> str:
+    h = (model or {}).get("hydrodynamics", "rft")
+    words = {"rft": "resistive-force theory", "stokeslet": "regularised Stokeslets (free "
+             "space)", "wall": "regularised Stokeslets above a no-slip wall"}.get(h, h)
+    if h == "wall":
+        words += f", beat plane {model['height_um']:g} µm above it"
+    return words
+
+
 def _report_html(d: dict, figures: list[tuple[str, str]]) -> str:
+    """fit_report.html: every quantity and parameter in words with its unit (fit.json keeps
+    the keys)."""
+    from flagella.fitting.figures import _combination, _pretty
+
     t, a = d["targets"], d["achieved"]
     rows = "".join(
-        f"<tr><td>{k}</td><td>{_fmt(t.get(k))}</td><td>{_fmt(a.get(k))}</td></tr>"
-        for k in ("beat_hz", "wavelength_um", "c1_per_um", "c2_over_c1", "phi_rad",
-                  "rotation_hz"))
-    rows += f"<tr><td>mode_distance</td><td>0</td><td>{_fmt(a['mode_distance'])}</td></tr>"
+        f"<tr><td>{html.escape(words)}</td><td>{_fmt(t.get(k))}</td><td>{_fmt(a.get(k))}"
+        f"</td></tr>" for k, words in _TARGET_WORDS)
+    rows += ("<tr><td>distance between the principal modes of recording and model</td>"
+             f"<td>0</td><td>{_fmt(a['mode_distance'])}</td></tr>")
     iv = "".join(
-        f"<tr><td>{k}</td><td>{_fmt(v['value'])}</td><td>[{_fmt(v['low'])}, "
-        f"{_fmt(v['high'])}]</td><td>{html.escape(v['unit'])}</td></tr>"
+        f"<tr><td>{html.escape(_pretty(k))}</td><td>{_fmt(v['value'])}</td><td>"
+        f"[{_fmt(v['low'])}, {_fmt(v['high'])}]</td><td>"
+        f"{html.escape('' if v['unit'] in ('1', '') else v['unit'])}</td></tr>"
         for k, v in d["intervals"].items() if isinstance(v, dict))
-    pairs = "".join(f"<li>{html.escape(p['note'])}: <b>{html.escape(p['determined_combination'])}"
-                    f"</b> = {_fmt(p['value'])} [{_fmt(p['low'])}, {_fmt(p['high'])}]</li>"
-                    for p in d["identifiability"]) or "<li>none</li>"
+    pairs = "".join(
+        f"<li>{html.escape(_pretty(p['pair'][0]))} and {html.escape(_pretty(p['pair'][1]))} "
+        f"are determined only together (correlation {p['correlation']:+.2f}); their "
+        f"intervals alone are wide along the other direction: <b>"
+        f"{html.escape(_combination(p))}</b></li>"
+        for p in d["identifiability"]) or "<li>none</li>"
     conf = "".join(f"<li>{html.escape(c['message'])}</li>" for c in d["conflicts"]) \
         or "<li>none: every target is met within 2 s.d.</li>"
     figs = "".join(f'<figure><img src="{f}" style="max-width:100%"><figcaption>'
@@ -79,9 +104,10 @@ def _report_html(d: dict, figures: list[tuple[str, str]]) -> str:
 <style>body{{font-family:sans-serif;max-width:960px;margin:auto}}td,th{{padding:2px 8px}}
 table{{border-collapse:collapse}}tr:nth-child(even){{background:#f4f4f4}}</style></head><body>
 <h1>Fit of the active-filament model</h1>
-<p>Source: {html.escape(str(d.get('source', '')))} (its analysis:
+<p>Source: <code>{html.escape(str(d.get('source', '')))}</code> (its analysis:
 <a href="analysis/report.html">analysis/report.html</a>); parameters in
-<code>fit_params.toml</code> (<code>flagella simulate --config fit_params.toml</code>).</p>
+<code>fit_params.toml</code> (<code>flagella simulate --config fit_params.toml</code>).
+Drag of the fitted model: {html.escape(_drag_words(d.get('model')))}.</p>
 <h2>Targets and what the fitted model reaches</h2>
 <table><tr><th>quantity</th><th>recording</th><th>model</th></tr>{rows}</table>
 <h2>Fitted parameters (95 % intervals)</h2>

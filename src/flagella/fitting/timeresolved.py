@@ -260,27 +260,31 @@ def _statement(d: dict) -> str:
 
 def fig_time_resolved(exp, fit):
     """Measured Ω(t), the time-resolved model's Ω(t) and the unmodulated model's; T2(t)/T1
-    and ψ(t) below (None when the time-resolved fit did not run)."""
+    and ψ(t) below, on two axes sharing one legend (None when the time-resolved fit did not
+    run). Legends above the panels, never over the data."""
     import matplotlib.pyplot as plt
 
     d = getattr(fit, "time_resolved", None) or {}
     if "time_s" not in d:
         return None
     t = np.asarray(d["time_s"])
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, constrained_layout=True)
     a1.plot(t, d["rotation_measured_hz"], "k-", label="measured (window mean of dα/dt)")
     a1.plot(t, d["rotation_model_hz"], "C3--", label="model, T2(t), ψ(t) fitted")
     a1.plot(t, d["rotation_model_unmodulated_hz"], "C0:", label="model, T2, ψ frozen")
     a1.plot(t, d["rotation_model_static_slow_part_hz"], "C1-.", label="model, slow part frozen")
     a1.set_ylabel("Ω (Hz)")
-    a1.set_title(_fmt_corr(d["correlation_model_vs_measured"]) + " (model vs measured)",
-                 fontsize=10)
-    a1.legend(fontsize=8)
-    a2.plot(t, d["T2_over_T1"], "C3-", label="T2/T1")
-    a2.set_ylabel("T2/T1")
+    fig.suptitle("Time-resolved fit: " + _fmt_corr(d["correlation_model_vs_measured"])
+                 + " (model vs measured)", fontsize=10)
+    a1.legend(loc="lower left", bbox_to_anchor=(0, 1.0), ncol=2, fontsize=7, frameon=False,
+              borderaxespad=0.2)
+    (h1,) = a2.plot(t, d["T2_over_T1"], "C3-", label="T2/T1 (left axis)")
+    a2.set_ylabel("T2/T1", color="C3")
     a3 = a2.twinx()
-    a3.plot(t, d["psi_rad"], "C2.", label="ψ")
-    a3.set_ylabel("ψ (rad)")
+    (h2,) = a3.plot(t, d["psi_rad"], "C2.", label="ψ (right axis, rad)")
+    a3.set_ylabel("ψ (rad)", color="C2")
+    a3.tick_params(axis="x", which="both", bottom=False, labelbottom=False)
+    a2.legend(handles=[h1, h2], loc="lower left", bbox_to_anchor=(0, 1.0), ncol=2,
+              fontsize=7, frameon=False, borderaxespad=0.2)
     a2.set_xlabel("time (s)")
-    fig.tight_layout()
     return fig

@@ -10,7 +10,8 @@ from flagella.io.atomic import atomic_path
 from flagella.simulation.model import curvature
 from flagella.simulation.result import SimulationResult
 
-__all__ = ["write_figures", "plot_beat", "plot_power", "plot_trajectory", "plot_kymograph"]
+__all__ = ["write_figures", "plot_beat", "plot_power", "plot_trajectory", "plot_kymograph",
+           "SIM_FIGURES"]
 
 
 def _plt():
@@ -86,9 +87,11 @@ def plot_beat(result: SimulationResult):
 
 
 def _title(result: SimulationResult) -> str:
+    """The parameters with their units (dimensionless ones: λ/L and the ratio T2/T1)."""
     p = result.params
-    s = (f"κ={p.kappa:g} nN µm², T1={p.T1:g} nN µm, T2={p.T2:g}, ψ={p.psi:.3g}, "
-         f"f0={p.beat_hz:g} Hz, L={p.length_um:g} µm, λ/L={p.wavelength_over_length:g}")
+    s = (f"κ = {p.kappa:g} nN·µm², T1 = {p.T1:g} nN·µm, T2 = {p.T2:g} nN·µm, "
+         f"ψ = {p.psi:.3g} rad, f0 = {p.beat_hz:g} Hz, L = {p.length_um:g} µm, "
+         f"λ/L = {p.wavelength_over_length:g}")
     o = result.observables
     d = result.discretisation_info()
     s += f"\n{d['mode']} discretisation, {d['n_segments']} segments"
@@ -138,33 +141,102 @@ def plot_kymograph(result: SimulationResult, beats: float = 5.0):
     return fig
 
 
-def plot_trajectory(result: SimulationResult):
-    """Fig. 4e: head path of the free swimmer, beat-averaged path coloured by ψ(t)."""
+def _rotation_angle_deg(result: SimulationResult, frames: np.ndarray) -> np.ndarray:
+    """Orientation of the midpiece (tether to the end of the inactive part) per frame, deg,
+    unwrapped: the cell's rotation angle about its tether (counter-clockwise +)."""
+    model = result.model
+    k_mid = int(np.searchsorted(model.s_um, result.params.inactive_um))
+    k_mid = min(max(k_mid, 1), model.n - 1)
+    d = result.beads_um[frames, k_mid] - result.beads_um[frames, 0]
+    return np.degrees(np.unwrap(np.arctan2(d[:, 1], d[:, 0])))
+
+
+def _plot_tethered_trajectory(result: SimulationResult):
+    """A tethered cell's trajectory: its tip's path about the tether over the whole run
+    (coloured by time, within the circle of radius L the tip can reach) and the rotation
+    angle θ(t) of its midpiece, beat by beat and averaged over each beat, with the mean
+    rotation velocity Ω of the averaged beats."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, (ax, ang) = plt.subplots(1, 2, figsize=(11, 5.2), layout="constrained")
+    done = np.flatnonzero(np.isfinite(result.beads_um).all(axis=(1, 2)))
+    t = result.time_s[done]
+    tip = result.beads_um[done, -1, :]
+    sc = ax.scatter(tip[:, 0], tip[:, 1], c=t, cmap="viridis", s=2, label="tip, every frame")
+    anchor = np.asarray(result.model.anchor, dtype=float)
+    ax.plot(*anchor, "k+", ms=12, mew=2, label="tether")
+    reach = 1.08 * float(result.params.length_um)
+    ax.set_xlim(anchor[0] - reach, anchor[0] + reach)
+    ax.set_ylim(anchor[1] - reach, anchor[1] + reach)
+    fig.colorbar(sc, ax=ax, label="time (s)", shrink=0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (µm)")
+    ax.set_ylabel("y (µm)")
+    ax.set_title("path of the tip about the tether", fontsize=9)
+    theta = _rotation_angle_deg(result, done)
+    theta = theta - theta[0]
+    ang.plot(t, theta, color="tab:blue", lw=0.6, alpha=0.6,
+             label="midpiece orientation θ(t)")
+    per = max(1, int(round(result.fps / result.params.beat_hz)))
+    if len(theta) > per:
+        avg = np.convolve(theta, np.ones(per) / per, mode="valid")
+        t_avg = np.convolve(t, np.ones(per) / per, mode="valid")
+        ang.plot(t_avg, avg, color="tab:blue", lw=2, label="θ averaged over each beat")
+        o = result.observables
+        if o is not None:
+            w0, w1 = o.window_s
+            tw = np.array([max(w0, t_avg[0]), min(w1, t_avg[-1])])
+            if tw[1] > tw[0]:
+                th0 = float(np.interp(tw[0], t_avg, avg))
+                ang.plot(tw, th0 + 360.0 * o.rotation_hz * (tw - tw[0]), "k--", lw=1,
+                         label=f"mean rotation Ω = {o.rotation_hz:.4g} Hz")
+    ang.set_xlabel("time (s)")
+    ang.set_ylabel("rotation angle θ − θ(0) (deg, counter-clockwise +)")
+    ang.set_title("rotation about the tether", fontsize=9)
+    handles = [h for a in (ax, ang) for h in a.get_legend_handles_labels()[0]]
+    fig.legend(handles=handles, loc="outside lower center", ncol=5, fontsize=8,
+               frameon=False)
+    fig.suptitle(_title(result), fontsize=9)
+    return fig
+
+
+def plot_trajectory(result: SimulationResult):
+    """Fig. 4e: head path of the free swimmer, beat-averaged path coloured by ψ(t); for a
+    tethered cell its tip's path about the tether and its rotation angle θ(t)."""
+    if not result.free:
+        return _plot_tethered_trajectory(result)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 6), layout="constrained")
     done = np.isfinite(result.beads_um).all(axis=(1, 2))
     head = result.beads_um[done, 0, :]
-    ax.plot(head[:, 0], head[:, 1], "-", color="0.75", lw=0.5, label="head")
+    ax.plot(head[:, 0], head[:, 1], "-", color="0.75", lw=0.5, label="head, every frame")
     o = result.observables
     if o is not None and len(o.path_um) > 1:
         psi = (result.params.psi + result.params.psi_rate * o.path_time_s) % (2 * np.pi)
         sc = ax.scatter(o.path_um[:, 0], o.path_um[:, 1], c=psi, cmap="hsv", vmin=0,
-                        vmax=2 * np.pi, s=6)
+                        vmax=2 * np.pi, s=6, label="beat-averaged path")
         fig.colorbar(sc, ax=ax, label="ψ (rad)")
         ax.set_title(f"speed {o.speed_um_per_s:.3g} µm/s, path curvature "
                      f"{o.path_curvature_per_um:.3g} 1/µm", fontsize=9)
     ax.set_aspect("equal")
     ax.set_xlabel("x (µm)")
     ax.set_ylabel("y (µm)")
+    fig.legend(handles=ax.get_legend_handles_labels()[0], loc="outside lower center", ncol=2,
+               fontsize=8, frameon=False)
     return fig
 
 
+#: The figures of a run: (file stem, function, whether it applies to a result). Every one
+#: is written by :func:`write_figures` (and checked by tests/report/test_figures_journal.py).
+SIM_FIGURES = (
+    ("beat", plot_beat, lambda r: True),
+    ("kymograph", plot_kymograph, lambda r: True),
+    ("power", plot_power, lambda r: r.observables is not None),
+    ("trajectory", plot_trajectory, lambda r: True),
+)
+
+
 def write_figures(result: SimulationResult, out: Path) -> dict[str, Path]:
-    """Write the figures that apply to ``result``; returns their paths."""
-    files = {"fig_beat": _save(plot_beat(result), out / "beat.png"),
-             "fig_kymograph": _save(plot_kymograph(result), out / "kymograph.png")}
-    if result.observables is not None:
-        files["fig_power"] = _save(plot_power(result), out / "power.png")
-    if result.free:
-        files["fig_trajectory"] = _save(plot_trajectory(result), out / "trajectory.png")
-    return files
+    """Write the figures that apply to ``result`` (:data:`SIM_FIGURES`); returns their paths
+    (``fig_<stem>``)."""
+    return {f"fig_{stem}": _save(fn(result), out / f"{stem}.png")
+            for stem, fn, applies in SIM_FIGURES if applies(result)}
