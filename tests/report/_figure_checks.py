@@ -140,8 +140,7 @@ def _data_lines(ax) -> list[Line2D]:
     for ln in ax.get_lines():
         if not ln.get_visible() or ln.get_transform() != ax.transData:
             continue
-        x, y = ln.get_xdata(orig=False), ln.get_ydata(orig=False)
-        if np.size(x) > 1:
+        if np.size(ln.get_xdata(orig=False)) > 1:
             out.append(ln)
     return out
 
@@ -168,12 +167,11 @@ def _legend_over_data(ax) -> list[str]:
         xy = _display_xy(ln)
         if len(xy) < 2:
             continue
-        style = ln.get_linestyle()
-        path = MplPath(xy)
-        hit = (path.intersects_bbox(box, filled=False) if style not in ("None", "", " ")
-               else bool(box.contains_points(xy).any()) if hasattr(box, "contains_points")
-               else bool(((xy[:, 0] > box.x0) & (xy[:, 0] < box.x1) & (xy[:, 1] > box.y0)
-                          & (xy[:, 1] < box.y1)).any()))
+        if ln.get_linestyle() not in ("None", "", " "):  # a line: any segment under the box
+            hit = MplPath(xy).intersects_bbox(box, filled=False)
+        else:  # markers only: any marker under the box
+            hit = bool(((xy[:, 0] > box.x0) & (xy[:, 0] < box.x1) & (xy[:, 1] > box.y0)
+                        & (xy[:, 1] < box.y1)).any())
         if hit:
             out.append(f"the legend of {_axes_name(ax)} covers the data line "
                        f"{ln.get_label()!r}")
@@ -250,7 +248,7 @@ def _legend_labels(ax) -> set[str]:
 
 def _unexplained(ax) -> list[str]:
     """Dashed/dotted lines and shaded bands with no legend entry; legend entries with none."""
-    labels = _legend_labels(ax)
+    labels = _legend_labels_of(ax)
     out = []
     for ln in ax.get_lines():
         if not ln.get_visible():
@@ -269,14 +267,27 @@ def _unexplained(ax) -> list[str]:
             out.append(f"in {_axes_name(ax)} a shaded span has no legend entry")
     leg = ax.get_legend()
     if leg is not None:
-        drawn = {a.get_label() for a in [*ax.get_lines(), *ax.collections, *ax.patches,
-                                         *ax.containers]
+        drawn = {a.get_label() for tw in _twins(ax)
+                 for a in [*tw.get_lines(), *tw.collections, *tw.patches, *tw.containers]
                  if not hasattr(a, "get_visible") or a.get_visible()}
         for t in leg.get_texts():
             if t.get_text() not in drawn:
                 out.append(f"the legend entry {t.get_text()!r} of {_axes_name(ax)} matches "
                            "nothing drawn")
     return out
+
+
+def _twins(ax) -> list:
+    """``ax`` and the axes drawn in its place (``twinx``/``twiny``)."""
+    pos = ax.get_position().bounds
+    return [a for a in ax.get_figure().axes
+            if np.allclose(a.get_position().bounds, pos, atol=1e-6)]
+
+
+def _legend_labels_of(ax) -> set[str]:
+    """The legend texts that explain the artists of ``ax``: its own legend, its twins', the
+    figure's."""
+    return set().union(*(_legend_labels(a) for a in _twins(ax)))
 
 
 def _is_band(c) -> bool:
