@@ -172,6 +172,7 @@ def population_figure(table):  # -> matplotlib.figure.Figure
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     ok = table[table["status"] == "ok"]
     panels = [("R", "R (cosine similarity, eq. 6; Fig. 3b)"),
@@ -195,6 +196,7 @@ def population_figure(table):  # -> matplotlib.figure.Figure
                 half = max(1e-3 * abs(hi), 1e-6)
                 span = (lo - half, hi + half)
             ax.hist(v, bins=max(5, len(v) // 2), range=span, color="#888")
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=4))  # tick labels clear of each other
             ax.set_xlabel(xlabels[col], fontsize=8)
             ax.set_ylabel("recordings")
         else:
@@ -209,13 +211,23 @@ def population_figure(table):  # -> matplotlib.figure.Figure
                          strict=False):
             if f"{q}_before" in ok:
                 b, a = ok[f"{q}_before"].astype(float), ok[f"{q}_after"].astype(float)
-                ax.plot(b, a, "o")
+                ax.plot(b, a, "o", label="recordings")
                 lim = [min(b.min(), a.min()), max(b.max(), a.max())]
-                ax.plot(lim, lim, "k:")
+                ax.plot(lim, lim, "k:", label="no change")
+                for axis in (ax.xaxis, ax.yaxis):
+                    axis.set_major_locator(MaxNLocator(nbins=3))
+                ax.ticklabel_format(useOffset=False)
                 ax.set_xlabel("before")
                 ax.set_ylabel("after")
-                ax.set_title(f"{q} (Fig. 3e–g)", fontsize=9)
+                ax.set_title(f"{_STIMULUS_WORDS.get(q, q)} (Fig. 3e–g)", fontsize=9)
+                ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.25),
+                          frameon=False, ncol=2)
     return fig
+
+
+#: The quantities before and after a stimulus, in words (figure titles).
+_STIMULUS_WORDS = {"fundamental_hz": "beat frequency (Hz)", "rotation_hz": "rotation Ω (Hz)",
+                   "second_harmonic_intensity_per_um": "C2 sin(φ + φ0) (1/µm)"}
 
 
 def _mode_collapse_figure(paths: list[Path], summaries: list[dict], path: Path) -> None:

@@ -23,7 +23,8 @@ Files
 ``params.toml``
     The parameters and options used (``flagella simulate --config params.toml`` repeats the run).
 Figures: ``beat.png`` (Fig. 4a/4b), ``power.png`` (Fig. 4f, Suppl. Fig. 9), ``kymograph.png``,
-``trajectory.png`` (Fig. 4e, free swimming).
+``trajectory.png`` (the tip's path and rotation angle of a tethered cell; Fig. 4e, free
+swimming).
 """
 
 from __future__ import annotations
