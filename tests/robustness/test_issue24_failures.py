@@ -424,3 +424,36 @@ def test_the_real_cell_at_ten_times_its_frame_rate_is_flagged_on_the_console(sha
                  "--no-report", "--quiet"]) == 0
     err = _err(capsys)
     assert "lies outside the range of the species" in err and "--fps 5000" in err
+
+
+def test_a_video_whose_metadata_says_another_rate_is_warned_by_track(tmp_path, capsys,
+                                                                    monkeypatch):
+    """``track --fps`` overrides the video's own frame rate (documented) and now says so."""
+    import flagella.workflow.tracking as tracking
+    from flagella.synthetic.microscope import write_tiff
+
+    video = write_tiff(tmp_path / "v.tif", np.zeros((4, 16, 16), np.uint16),
+                       pixel_size_um=0.34, fps=500.0)
+    monkeypatch.setattr(tracking, "track", lambda *a, **k: _stop(None))
+    with pytest.raises(_Stopped):
+        main(["track", str(video), "--fps", "5000", "--pixel-size-um", "0.34", "--out",
+              str(tmp_path / "o")])
+    err = _err(capsys)
+    assert "--fps 5000 Hz overrides the frame rate of" in err and "500 Hz" in err
+    assert "pixel size" not in err  # the same pixel size: nothing to say
+
+
+def test_a_mixed_batch_gives_a_video_option_to_its_videos_only(tmp_path):
+    """--pixel-size-um in a folder of videos and CSVs applies to the videos; the CSVs are
+    analysed without it (each read would refuse it), and their resume key is theirs."""
+    from flagella.workflow.batch import options_for
+
+    opts = {"pixel_size_um": 0.34, "invert": True, "y_axis": "down", "flip_sign": True,
+            "kymograph_ds_um": 0.5, "fps": 500.0}
+    assert options_for(tmp_path / "cell.tif", opts) == opts
+    csv = options_for(tmp_path / "cell.csv", opts)
+    assert csv == {"pixel_size_um": None, "invert": False, "y_axis": "up", "flip_sign": False,
+                   "kymograph_ds_um": None, "fps": 500.0}
+    npy = options_for(tmp_path / "kymo.npy", opts)  # may be a kymograph: its options stay
+    assert npy["flip_sign"] is True and npy["kymograph_ds_um"] == 0.5
+    assert npy["pixel_size_um"] is None
