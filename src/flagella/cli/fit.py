@@ -65,7 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="stage 1 only: skip T2, ψ")
     p.add_argument("--flip-sign", action="store_true", help="negate a kymograph's curvature")
     p.add_argument("--kymograph-ds-um", type=float, default=None,
-                   help="point spacing of a kymograph file, µm (> 0; default 0.9)")
+                   help="point spacing of a kymograph file, µm (> 0) (default: 0.9)")
     p.add_argument("--pixel-size-um", type=float, default=None, help="video: µm per pixel")
     p.add_argument("--invert", action="store_true", help="video: dark flagellum on bright")
     p.add_argument("--scheduler", default=None,
