@@ -4,8 +4,8 @@ a Dask cluster.
 
 Decision for two runs into one folder: the second is refused (a lock held by the first,
 ``flagella.io.lock``), with a message naming the first; both "succeeding" meant files of
-one replacing files of the other. The lock is the operating system's (``flock``) on a file
-in the folder, so that it dies with its process and is never left stale.
+one replacing files of the other. The lock is the operating system's (``flock``) on the
+folder itself: it dies with its process, is never left stale, and puts no file there.
 """
 
 from __future__ import annotations
@@ -68,14 +68,13 @@ def _wait_for_file(path: Path, proc, timeout: float = 60.0) -> None:
 # ---------------------------------------------------------------- two runs into one folder
 def test_a_second_run_into_a_busy_folder_is_refused_and_the_first_finishes(small_cell_csv,
                                                                            tmp_path):
-    """Two real processes: the first holds OUT's lock (it is stopped with SIGSTOP while the
-    second starts, so that the overlap is certain); the second exits with 2 naming the
-    first and writes nothing; the first then finishes with all its results."""
+    """Two real processes: the first holds OUT's lock (it is stopped with SIGSTOP once it
+    works, so that the overlap is certain); the second exits with 2 naming the first and
+    writes nothing; the first then finishes with all its results."""
     out = tmp_path / "out"
-    first = _start(["analyze", small_cell_csv, "--out", out, "--no-report", "--quiet"],
-                   tmp_path)
-    lock = out / ".flagella.lock"
-    _wait_for_file(lock, first)
+    first = _start(["analyze", small_cell_csv, "--out", out, "--no-report"], tmp_path)
+    lines = _Lines(first.stderr)
+    lines.wait_for("cell.csv: curvature", first)  # its first progress line: the lock is held
     os.kill(first.pid, signal.SIGSTOP)
     try:
         second = subprocess.run([*FLAGELLA, "simulate", "--duration-s", "0.2", "--out",
@@ -85,24 +84,34 @@ def test_a_second_run_into_a_busy_folder_is_refused_and_the_first_finishes(small
         os.kill(first.pid, signal.SIGCONT)
     assert second.returncode == 2, second.stderr
     assert "is writing into this folder" in second.stderr
-    assert f"process {first.pid}" in second.stderr and "flagella analyze" in second.stderr
+    if Path("/proc/locks").exists():  # Linux: the holder named
+        assert f"process {first.pid}" in second.stderr
+        assert "flagella analyze" in second.stderr
     assert "Traceback" not in second.stderr
-    out_1, err_1 = first.communicate(timeout=300)
+    first.wait(timeout=300)
+    err_1 = lines.text()
+    first.stdout.close()
+    first.stderr.close()
     assert first.returncode == 0, err_1
     for f in ("summary.json", "timeseries.csv", "results.nc"):
         assert (out / f).is_file()
     assert not (out / "midlines.csv").exists()  # nothing of the refused simulation
-    assert not lock.exists()  # released and removed
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no lock file
 
 
 def test_a_lock_dies_with_its_process(small_cell_csv, tmp_path):
-    """A run killed with SIGKILL (no clean-up at all) leaves no lock that blocks the next."""
+    """A run killed with SIGKILL (no clean-up at all) leaves no lock, nor any file of one,
+    that blocks the next run."""
     out = tmp_path / "out"
-    first = _start(["analyze", small_cell_csv, "--out", out, "--no-report", "--quiet"],
-                   tmp_path)
-    _wait_for_file(out / ".flagella.lock", first)
+    first = _start(["analyze", small_cell_csv, "--out", out, "--no-report"], tmp_path)
+    lines = _Lines(first.stderr)
+    lines.wait_for("cell.csv: curvature", first)
     first.kill()
-    first.communicate(timeout=60)
+    first.wait(timeout=60)
+    lines.text()
+    first.stdout.close()
+    first.stderr.close()
+    assert not [p for p in out.iterdir() if p.name.startswith(".flagella")]
     again = subprocess.run([*FLAGELLA, "analyze", str(small_cell_csv), "--out", str(out),
                             "--no-report", "--quiet"], capture_output=True, text=True,
                            timeout=300, cwd=tmp_path)

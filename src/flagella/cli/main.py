@@ -126,11 +126,10 @@ def main(argv: list[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        from flagella.io.lock import command_line, output_lock
+        from flagella.io.lock import output_lock
 
         # one run at a time per output folder: a second run into it is refused (exit 2)
-        with (output_lock(getattr(args, "out", None), command=command_line(argv)),
-              _interrupts(args.command)):
+        with output_lock(getattr(args, "out", None)), _interrupts(args.command):
             if args.command in _STRICT_FLOATS:
                 import numpy as np
 
