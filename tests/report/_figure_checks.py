@@ -304,7 +304,8 @@ def _is_bar(ax, p) -> bool:
 
 
 def _invisible_legend_bands(ax) -> list[str]:
-    """A legend entry of a band that is too thin to be seen (under ~1 px everywhere)."""
+    """A legend entry of a band that is too thin to be seen beside its line (under about a
+    line's width, 2.5 px, almost everywhere)."""
     leg = ax.get_legend()
     if leg is None:
         return []
@@ -319,7 +320,7 @@ def _invisible_legend_bands(ax) -> list[str]:
             # a fill_between band: its height on the screen, column by column
             xs = np.round(xy[:, 0])
             heights = [np.ptp(xy[xs == x, 1]) for x in np.unique(xs)]
-            if heights and np.percentile(heights, 90) < 1.0:
+            if heights and np.percentile(heights, 90) < 2.5:  # under a line's width
                 out.append(f"the legend entry {c.get_label()!r} of {_axes_name(ax)} is a "
                            "band too thin to be seen")
     return out

@@ -27,7 +27,7 @@ from _figure_checks import figure_problems  # noqa: E402
 import flagella  # noqa: E402
 from flagella.fitting.figures import FIT_FIGURES, fig_population  # noqa: E402
 from flagella.fitting.timeresolved import fig_time_resolved  # noqa: E402
-from flagella.report.figures import FIGURES, save_figure  # noqa: E402
+from flagella.report.figures import FIGURES, add_panel_letters, save_figure  # noqa: E402
 from flagella.simulation.plots import SIM_FIGURES  # noqa: E402
 
 REAL_CELL = Path("human_tethered") / "Skeletonexpnt002Cell1_first_half" / "trajectory.xyz"
@@ -72,10 +72,15 @@ def runs():
 
 
 # ----------------------------------------------------------------------- the analyses
+@pytest.mark.parametrize("letters", [False, True], ids=["png", "vector"])
 @pytest.mark.parametrize("stem, fn", [(s, f) for s, _, f in FIGURES], ids=[s for s, *_ in FIGURES])
-def test_every_report_figure_of_the_demo(demo, stem, fn):
+def test_every_report_figure_of_the_demo(demo, stem, fn, letters):
+    """As the report shows it, and as ``--figure-format svg/pdf`` writes it (with panel
+    letters)."""
     fig = fn(demo.result)
     assert fig is not None, f"{stem}: the demo (positions, rotation, a stimulus) draws it"
+    if letters:
+        add_panel_letters(fig)
     _check(fig)
 
 

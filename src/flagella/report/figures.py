@@ -266,10 +266,11 @@ def fig_limit_cycle(res):
 
 
 def _visible_band(y: np.ndarray, half_width, *, shown_range: float) -> bool:
-    """True when a band of ``half_width`` about ``y`` is wide enough to be seen on an axis
-    spanning ``shown_range`` (wider than about a line's width: 0.5 % of the axis)."""
+    """True when a band of ``half_width`` about ``y`` is wide enough to be seen beside its
+    line on an axis spanning ``shown_range``: wider than 2 % of the axis (a few pixels, more
+    than a line's width on a panel 2 inches high)."""
     hw = np.broadcast_to(np.asarray(half_width, dtype=float), np.shape(y))
-    return bool(np.nanmedian(2 * hw) > 0.005 * max(shown_range, 1e-300))
+    return bool(np.nanmedian(2 * hw) > 0.02 * max(shown_range, 1e-300))
 
 
 def fig_rotation(res):
@@ -603,7 +604,7 @@ def fig_harmonics_along_s(res):
             return "—"
         return f"{v:.1f} µm" + (f" [{ci[0]:.1f}, {ci[1]:.1f}]" if ci else "")
 
-    axes[0].set_title(f"Harmonics along s: λ1 = {lam(pr.wavelength1_um, pr.wavelength1_ci95_um)}"
+    axes[0].set_title(f"Harmonics along s\nλ1 = {lam(pr.wavelength1_um, pr.wavelength1_ci95_um)}"
                       f", λ2 = {lam(pr.wavelength2_um, pr.wavelength2_ci95_um)}", fontsize=9)
     ok = pr.c2_resolved
     axes[1].plot(s[ok], pr.phi_rad[ok], "o", ms=3, color=_RED, label="C2 resolved")
