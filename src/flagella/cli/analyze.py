@@ -30,7 +30,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("inputs", nargs="+", metavar="INPUT",
                    help="input file(s), or a folder of them (a batch)")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--fps", type=float, help="frame rate in frames/s (Hz), if the file lacks it")
+    p.add_argument("--fps", type=float, help="frame rate in frames/s (Hz), if the file lacks it "
+                   "(beside a file that says another rate it is used, with a warning)")
     p.add_argument("--tether", help="tether point X,Y in µm (default: stored or estimated)")
     p.add_argument("--s0-um", type=float, nargs="+", help="arclengths for spectra (default 15 25)")
     p.add_argument("--reference-s0-um", type=float, help="arclength for φ0 and the summary (25)")

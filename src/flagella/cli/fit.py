@@ -36,7 +36,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True,
                    help="output folder (several inputs: one sub-folder each)")
     p.add_argument("--fps", type=float, default=None,
-                   help="frame rate (Hz), if the file lacks it")
+                   help="frame rate (Hz), if the file lacks it (beside a file that says "
+                   "another rate it is used, with a warning)")
     p.add_argument("--tether", default=None, help="tether point X,Y in µm (default: stored "
                    "or estimated by a circle fit)")
     p.add_argument("--start-um", type=float, default=None,

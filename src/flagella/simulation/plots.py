@@ -135,9 +135,10 @@ def plot_kymograph(result: SimulationResult, beats: float = 5.0):
     im = ax.imshow(c.T, aspect="auto", origin="lower", cmap="RdBu_r", vmin=-vmax, vmax=vmax,
                    extent=[result.time_s[sel[0]], result.time_s[sel[-1]],
                            result.model.joint_s_um[0], result.model.joint_s_um[-1]])
-    fig.colorbar(im, ax=ax, label="C (1/µm)")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("s (µm)")
+    fig.colorbar(im, ax=ax, label="curvature C (1/µm)")
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("arclength s (µm)")
+    ax.set_title(f"Curvature kymograph, last {beats:g} beats", fontsize=9)
     return fig
 
 
@@ -205,16 +206,19 @@ def plot_trajectory(result: SimulationResult):
     if not result.free:
         return _plot_tethered_trajectory(result)
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 6), layout="constrained")
     done = np.isfinite(result.beads_um).all(axis=(1, 2))
     head = result.beads_um[done, 0, :]
+    span = np.ptp(head, axis=0) if len(head) else np.ones(2)
+    aspect = float(span[1] / max(span[0], 1e-9))  # the path's own shape sets the height
+    fig, ax = plt.subplots(figsize=(7, float(np.clip(5.5 * aspect, 2.2, 6.0)) + 1.4),
+                           layout="constrained")
     ax.plot(head[:, 0], head[:, 1], "-", color="0.75", lw=0.5, label="head, every frame")
     o = result.observables
     if o is not None and len(o.path_um) > 1:
         psi = (result.params.psi + result.params.psi_rate * o.path_time_s) % (2 * np.pi)
         sc = ax.scatter(o.path_um[:, 0], o.path_um[:, 1], c=psi, cmap="hsv", vmin=0,
                         vmax=2 * np.pi, s=6, label="beat-averaged path")
-        fig.colorbar(sc, ax=ax, label="ψ (rad)")
+        fig.colorbar(sc, ax=ax, label="ψ (rad)", shrink=0.9)
         ax.set_title(f"speed {o.speed_um_per_s:.3g} µm/s, path curvature "
                      f"{o.path_curvature_per_um:.3g} 1/µm", fontsize=9)
     ax.set_aspect("equal")
