@@ -132,10 +132,17 @@ def dask_client(
             n = os.cpu_count() or 1
             if max_workers is not None:
                 n = max(1, min(n, int(max_workers)))
-        with _sigint_blocked():  # its threads and worker processes inherit the mask
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0", scheduler_port=0)
-        client = Client(cluster)
+        client = None
+        try:
+            with _sigint_blocked():  # its threads and worker processes inherit the mask
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=":0", scheduler_port=0)
+                client = Client(cluster)
+        except BaseException:  # a Ctrl-C held during the start arrives as it ends
+            for c in (client, cluster):
+                if c is not None:
+                    c.close()
+            raise
     try:
         yield client
     finally:
