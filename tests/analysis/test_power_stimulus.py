@@ -52,10 +52,10 @@ def test_stimulus_figure_is_drawn_only_with_a_stimulus():
         assert ax.get_xlabel() == "x (µm)"
     # the bars are the before/after means, each pair scaled by its larger value
     st = res.stimulus
-    qs = [t.get_text() for t in means.get_xticklabels()]
-    assert qs[:2] == ["beat rate (Hz)", "rotation (Hz)"]
-    b = np.array([p.get_height() for p in means.containers[0]])
-    a = np.array([p.get_height() for p in means.containers[1]])
+    qs = [t.get_text() for t in means.get_yticklabels()]  # horizontal bars
+    assert qs[:2] == ["beat rate", "rotation Ω"]
+    b = np.array([p.get_width() for p in means.containers[0]])
+    a = np.array([p.get_width() for p in means.containers[1]])
     c2b = st.before["second_harmonic_intensity_per_um"]["mean"]
     c2a = st.after["second_harmonic_intensity_per_um"]["mean"]
     assert b[2] == pytest.approx(c2b / max(abs(c2b), abs(c2a)))

@@ -43,7 +43,8 @@ def test_recommended_prediction_gives_the_simulators_rotation(name, sets, durati
     sim.save(tmp_path, figures=False)
     path = tmp_path / "midlines.csv"
     n = int(round(duration_s * 500)) + 1
-    steady = flagella.analyze(path, frames=(100, n)).summary
+    steady_analysis = flagella.analyze(path, frames=(100, n))
+    steady = steady_analysis.summary
     rec = steady["predicted_rotation_recommended"]
     assert rec["estimate"] == "balance_midlines"
     om = sim.rotation_hz
@@ -54,5 +55,4 @@ def test_recommended_prediction_gives_the_simulators_rotation(name, sets, durati
     measured = whole["rotation_hz"]["mean"]
     assert _close(whole["predicted_rotation_recommended"]["rotation_hz"], measured)
     # predict_rotation of the analysis is the analysis' own recommendation
-    assert flagella.predict_rotation(flagella.analyze(path, frames=(100, n))).rotation_hz \
-        == pytest.approx(rec["rotation_hz"], rel=1e-12)
+    assert flagella.predict_rotation(steady_analysis).rotation_hz == rec["rotation_hz"]

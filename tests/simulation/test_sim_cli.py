@@ -40,7 +40,8 @@ def test_simulate_writes_every_output(tmp_path, capsys):
     assert rec.fps == 500.0 and rec.midlines_um.shape == (101, 46, 2)
     np.testing.assert_allclose(rec.head_um, 0.0, atol=1e-12)
     steps = np.linalg.norm(np.diff(rec.midlines_um[0], axis=0), axis=1)
-    np.testing.assert_allclose(steps, 0.9, rtol=1e-6)
+    np.testing.assert_allclose(steps[:-1], 0.9, rtol=1e-6)
+    assert 0.045 < steps[-1] < 0.9  # the last, shorter segment ends at the tip
     np.testing.assert_allclose(rec.midlines_um[0, 0], [0.9, 0.0], atol=1e-12)
     # params.toml reproduces the run's parameters
     p, o = load_config(out / "params.toml")

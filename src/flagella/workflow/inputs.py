@@ -320,7 +320,9 @@ def load(path: str | os.PathLike, *, fps: float | None = None,
                                progress=progress_bars, y_axis=y_axis)
         rec = tracking.recording
     else:
-        if path.is_file() and not _recognised(path):
+        from flagella.io.spermq import is_spermq_path
+
+        if path.is_file() and not (_recognised(path) or is_spermq_path(path)):
             from flagella.io.video import VIDEO_SUFFIXES
 
             raise InputError(
