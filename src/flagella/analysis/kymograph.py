@@ -44,6 +44,9 @@ class Kymograph:
     empty_frames : ndarray of int
         Frames without any tracked point.
     warnings : list of str
+    resampled_um : ndarray, shape (T, M', 2) or None
+        Every frame resampled every Δs over all of its own tracked length (NaN beyond it and
+        in frames without points; not filled): what the analysed range leaves out.
     """
 
     curvature_per_um: np.ndarray
@@ -55,6 +58,7 @@ class Kymograph:
     filled_fraction: float = 0.0
     empty_frames: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     warnings: list = field(default_factory=list)
+    resampled_um: np.ndarray | None = field(default=None, repr=False)
 
 
 def fill_gaps_in_time(values: np.ndarray) -> tuple[np.ndarray, int]:
@@ -106,6 +110,7 @@ def kymograph_from_midlines(
         commonly tracked range is too short for a curvature (fewer than 3 points).
     """
     pts, s, lengths = resample_midlines(midlines_um, ds_um=ds_um)
+    resampled = pts
     n_t = pts.shape[0]
     empty = ~np.isfinite(lengths)
     warnings: list[str] = []
@@ -158,5 +163,5 @@ def kymograph_from_midlines(
         curvature_per_um=curv, s_um=s[1 : m - 1], points_um=pts, points_s_um=s_pts,
         lengths_um=lengths, tracked_length_um=float(s_pts[-1]),
         filled_fraction=n_fill / (2 * pts.shape[0] * pts.shape[1]),
-        empty_frames=np.flatnonzero(empty), warnings=warnings,
+        empty_frames=np.flatnonzero(empty), warnings=warnings, resampled_um=resampled,
     )

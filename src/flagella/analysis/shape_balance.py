@@ -97,12 +97,13 @@ def _mean(window: BeatWindows | None, om_inner: np.ndarray) -> float | None:
 
 
 def shape_balance(points_um: np.ndarray, *, tether_um: np.ndarray, fps: float, drag: Drag,
-                  window: BeatWindows | None, midlines_um: np.ndarray | None = None,
+                  window: BeatWindows | None, resampled_um: np.ndarray | None = None,
                   ds_um: float = 0.9, analysed_length_um: float | None = None
                   ) -> ShapeBalance:
     """The balance on ``points_um`` (T, N, 2) µm about ``tether_um``, its mean over
-    ``window`` and its sensitivities (module docstring); ``midlines_um`` (the tracked
-    midlines) for the one to the dropped points."""
+    ``window`` and its sensitivities (module docstring); ``resampled_um`` (every frame
+    resampled every ``ds_um`` over all of its own tracked length, NaN beyond:
+    ``Kymograph.resampled_um``) for the one to the dropped points."""
     parts, arm = _terms(points_um, tether_um, fps)
     om = _omega(parts, drag)
     full = np.concatenate([[np.nan], om, [np.nan]])
@@ -111,21 +112,21 @@ def shape_balance(points_um: np.ndarray, *, tether_um: np.ndarray, fps: float, d
     rod = drag.xi_perp_nNs_per_um2 * arm ** 3 / 3.0 if arm >= 1.0 else 0.0
     sens["with_untracked_base_hz"] = _mean(window, _omega(parts, drag, rod)) if rod else None
     sens["base_length_um"] = arm
-    sens.update(_all_points(midlines_um, tether_um, fps, drag, window, ds_um,
+    sens.update(_all_points(resampled_um, tether_um, fps, drag, window, ds_um,
                             analysed_length_um))
     return ShapeBalance(omega_t_hz=full, mean_hz=_mean(window, om), sensitivity=sens)
 
 
-def _all_points(midlines_um, tether_um, fps, drag, window, ds_um, analysed_um) -> dict:
+def _all_points(pts, tether_um, fps, drag, window, ds_um, analysed_um) -> dict:
     """The balance of every frame over all of its tracked points (module docstring)."""
-    from flagella.analysis.resample import resample_midlines
     from flagella.theory.balance import EDGE_FRAMES, central_difference_weights
 
     out = {"all_tracked_points_hz": None, "all_tracked_points_longest_um": None}
-    if midlines_um is None or analysed_um is None:
+    if pts is None or analysed_um is None:
         return out
-    pts, s, lengths = resample_midlines(midlines_um, ds_um=ds_um)
-    if not np.isfinite(lengths).any() or np.nanmax(lengths) <= analysed_um + 0.5 * ds_um:
+    counts = np.isfinite(pts[..., 0]).sum(axis=1)
+    longest = float((counts.max() - 1) * ds_um) if counts.max() > 0 else 0.0
+    if longest <= analysed_um + 0.5 * ds_um:
         return out
     r = pts - np.asarray(tether_um, dtype=float)
     arm = r[:, 0]
@@ -161,5 +162,5 @@ def _all_points(midlines_um, tether_um, fps, drag, window, ds_um, analysed_um) -
         om = _omega(parts, drag)
     om[~np.isfinite(om)] = np.nan
     out["all_tracked_points_hz"] = _mean(window, om[1:-1])
-    out["all_tracked_points_longest_um"] = float(np.nanmax(lengths))
+    out["all_tracked_points_longest_um"] = longest
     return out

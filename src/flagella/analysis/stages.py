@@ -491,7 +491,7 @@ def shape_balance_stage(recording: Recording, kymo: Kymograph, rot: RotationStag
     if rot.tether_um is None or kymo.points_um is None:
         return None
     return shape_balance(kymo.points_um, tether_um=rot.tether_um, fps=fps, drag=drag,
-                         window=rot.window, midlines_um=recording.midlines_um,
+                         window=rot.window, resampled_um=kymo.resampled_um,
                          ds_um=p.ds_um, analysed_length_um=kymo.tracked_length_um)
 
 
