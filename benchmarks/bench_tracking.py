@@ -1,23 +1,42 @@
-"""Benchmark of the tracker (issue "tracking").
+"""Benchmark of tracking a video end to end (issue 23, "Faster than the camera").
 
-Targets: ≥ 500 frames/s for 512×512 frames on one core (aim: 1,000 on two), and a
-10,000-frame 512×512 16-bit recording (5.2 GB) tracked with < 2 GB of memory.
+Targets, on the 2-core machine, in the same run: ``flagella track VIDEO`` of a 512 × 512,
+2,000-frame dark-field recording at >= 500 frames/s and at least the speed of a naive
+per-frame scikit-image skeletonizer (``benchmarks/naive_skeletonizer.py``; aim: twice
+it); ``flagella analyze VIDEO`` (tracking, analysis, report) at >= 300 frames/s; the
+accuracy unchanged; memory flat in the video's length.
 
-The recording is rendered on the fly (streaming, :func:`iter_render_frames`) into an
-ImageJ TIFF in a temporary folder, tracked in a fresh subprocess (so that its peak
-resident memory is the tracker's alone: ``ru_maxrss``) with 1 and 2 workers, and deleted.
-The midline
-error against the renderer's truth is reported on every 10th frame.
+The recording is rendered by :mod:`flagella.synthetic.microscope` (the tethered cell of
+:func:`flagella.synthetic.synthetic_recording`, SNR 10, uneven background) into an ImageJ
+TIFF, cached in ``$FLAGELLA_BENCH_CACHE`` (default: the system's temporary folder) by its
+frame count and the renderer's source, so that repeated runs and ``run.py --against``
+track the same file. Every command is run as a fresh process, timed from its start to its
+exit (wall; CPU of the process and its children; peak resident memory summed over the
+process and its children, sampled every 20 ms), one after the other in this run:
 
-Run: ``python benchmarks/bench_tracking.py`` (``FLAGELLA_BENCH_FRAMES=2000`` for a quick
-run). The CPU may be shared with other work: wall-clock numbers are then noisy, CPU
-times less so.
+* ``naive``: ``python benchmarks/naive_skeletonizer.py VIDEO --out D``;
+* ``track``: ``python -m flagella track VIDEO --out D --quiet`` (its defaults);
+* ``analyze``: ``python -m flagella analyze VIDEO --out D --quiet``.
+
+Accuracy of ``track`` (and of the naive baseline) against the renderer's truth: the r.m.s.
+distance of the tracked points to the true midline (every 10th frame), the mean tracked
+length and the frames tracked. ``profile_tracking.py`` then gives the stages (one worker,
+in one process) and ``flagella track --help`` the process start-up.
+
+Environment: ``FLAGELLA_BENCH_FRAMES`` (2000), ``FLAGELLA_BENCH_REPEAT`` (1: runs of each
+command, the fastest reported), ``FLAGELLA_BENCH_LONG=20000``: also track a recording of
+that many frames and print its peak memory beside the 2,000-frame one's (10 GB of TIFF
+for 20,000 frames; rendering takes minutes). The machine may be shared: compare the ratios
+of one run, and CPU times, rather than wall times of different runs.
 """
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -28,39 +47,14 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
+HERE = Path(__file__).resolve().parent
 PIXEL_UM = 0.34
 FPS = 500.0
 SHAPE = (512, 512)
 
-_CHILD = r"""
-import json, resource, sys, time
-import numpy as np
-from flagella.tracking import TrackingParams, track_video
-path, workers, out = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-# compile the numba kernels (cached on disk) on a few frames before timing
-from flagella.io.video import open_video
-src = open_video(path)
-from flagella.tracking import track_frames
-track_frames(src.read_range(0, 40), pixel_size_um=src.pixel_size_um, fps=src.fps,
-             progress=False)
-src.close()
-# (no tracemalloc while timing: it slows every allocation down severalfold)
-t0, c0 = time.perf_counter(), time.process_time()
-res = track_video(path, params=TrackingParams(n_workers=workers), progress=False)
-wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-ch = resource.getrusage(resource.RUSAGE_CHILDREN)
-child_kb = ch.ru_maxrss
-child_cpu = ch.ru_utime + ch.ru_stime
-np.savez(out + ".npz", midlines_um=res.recording.midlines_um, head_um=res.recording.head_um)
-json.dump({"wall_s": wall, "cpu_s": cpu + child_cpu, "n_frames": res.recording.n_frames,
-           "n_tracked": res.n_tracked, "peak_rss_mb": self_kb / 1024,
-           "peak_rss_worker_mb": child_kb / 1024},
-          open(out, "w"))
-"""
 
-
-def _make_recording(path: Path, n_frames: int):
+# --------------------------------------------------------------------------- the video
+def _render(path: Path, n_frames: int) -> None:
     import numpy as np
 
     from flagella.synthetic import synthetic_recording
@@ -74,10 +68,73 @@ def _make_recording(path: Path, n_frames: int):
                                 chunk_frames=64)
     write_tiff(path, frames, pixel_size_um=PIXEL_UM, fps=FPS, shape=(n_frames, *SHAPE),
                dtype=np.uint16)
-    return syn, origin
+    np.savez(str(path) + ".truth.npz", midlines_um=syn.midlines_true_um, origin_um=origin)
 
 
-def _rms_error(mid_um, syn, origin, step=10):
+def _renderer_key() -> str:
+    import flagella.synthetic.microscope as mic
+    import flagella.synthetic.waveforms as wav
+
+    src = inspect.getsource(mic) + inspect.getsource(wav)
+    return hashlib.sha1(src.encode()).hexdigest()[:10]
+
+
+def recording(n_frames: int) -> Path:
+    """The cached rendered recording of ``n_frames`` frames (rendered when missing)."""
+    cache = Path(os.environ.get("FLAGELLA_BENCH_CACHE", tempfile.gettempdir()))
+    cache.mkdir(parents=True, exist_ok=True)
+    path = cache / f"flagella-bench-{n_frames}-{_renderer_key()}.tif"
+    if not (path.exists() and Path(str(path) + ".truth.npz").exists()):
+        t0 = time.perf_counter()
+        _render(path, n_frames)
+        print(f"rendered {n_frames} frames {SHAPE[0]}x{SHAPE[1]} 16-bit in "
+              f"{time.perf_counter() - t0:.0f} s: {path}", flush=True)
+    return path
+
+
+# --------------------------------------------------------------------------- measuring
+def _tree_rss(proc) -> int:
+    import psutil
+
+    try:
+        procs = [proc, *proc.children(recursive=True)]
+    except psutil.Error:
+        return 0
+    total = 0
+    for p in procs:
+        try:
+            total += p.memory_info().rss
+        except psutil.Error:
+            pass
+    return total
+
+
+def run_timed(cmd: list[str], *, env: dict | None = None) -> dict:
+    """Run ``cmd``; wall s, CPU s (it and its children), peak summed RSS (MB), stdout."""
+    import psutil
+
+    t0 = time.perf_counter()
+    before = os.times()
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    ps = psutil.Process(p.pid)
+    peak = 0
+    while p.poll() is None:
+        peak = max(peak, _tree_rss(ps))
+        time.sleep(0.02)
+    wall = time.perf_counter() - t0
+    after = os.times()
+    out, err = p.communicate()
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}):\n{err.decode()[-3000:]}")
+    cpu = (after.children_user - before.children_user
+           + after.children_system - before.children_system)
+    return {"wall_s": wall, "cpu_s": cpu, "peak_rss_mb": peak / 2**20,
+            "stdout": out.decode()}
+
+
+def _rms_error(mid_um, truth_um, origin, step=10) -> float:
+    """r.m.s. distance (µm) of tracked points to the true midline, every ``step`` frames
+    (the truth extended straight 3 µm before its first point, where the neck is)."""
     import numpy as np
     from scipy.interpolate import CubicSpline
     from scipy.spatial import cKDTree
@@ -87,7 +144,7 @@ def _rms_error(mid_um, syn, origin, step=10):
         m = mid_um[t][np.isfinite(mid_um[t]).all(axis=1)] + origin
         if len(m) == 0:
             continue
-        true = syn.midlines_true_um[t]
+        true = truth_um[t]
         u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(true, axis=0).T))])
         cs = CubicSpline(u, true)
         uu = np.arange(-3.0, u[-1], 0.005)
@@ -99,40 +156,127 @@ def _rms_error(mid_um, syn, origin, step=10):
     return float(np.sqrt(np.mean(d**2)))
 
 
-def main() -> dict:
-    n_frames = int(os.environ.get("FLAGELLA_BENCH_FRAMES", "10000"))
-    out: dict = {"n_frames": n_frames, "shape": SHAPE}
-    with tempfile.TemporaryDirectory(prefix="flagella-bench-") as tmp:
-        path = Path(tmp) / "recording.tif"
-        t0 = time.perf_counter()
-        syn, origin = _make_recording(path, n_frames)
-        t_make = time.perf_counter() - t0
-        size_gb = path.stat().st_size / 1e9
-        print(f"render+write {n_frames} frames {SHAPE[0]}x{SHAPE[1]} 16-bit: {t_make:.1f} s "
-              f"({size_gb:.2f} GB)")
-        out["file_gb"] = size_gb
-        for workers in (1, 2):
-            res_path = Path(tmp) / f"res{workers}.json"
-            subprocess.run([sys.executable, "-c", _CHILD, str(path), str(workers),
-                            str(res_path)], check=True)
-            r = json.loads(res_path.read_text())
-            import numpy as np
+def _read_midline_csv(path: Path):
+    import numpy as np
+    import pandas as pd
 
-            mid = np.load(str(res_path) + ".npz")["midlines_um"]
-            fps = r["n_frames"] / r["wall_s"]
-            target = 500 if workers == 1 else 1000
-            total_rss = r["peak_rss_mb"] + (workers * r["peak_rss_worker_mb"]
-                                            if workers > 1 else 0.0)
-            print(f"tracking {workers} worker(s): {fps:.0f} frames/s wall (target {target}), "
-                  f"{r['n_frames'] / r['cpu_s']:.0f} frames/s per CPU-second (all processes)")
-            print(f"peak memory {workers} worker(s): {total_rss:.0f} MB resident "
-                  f"(main {r['peak_rss_mb']:.0f} MB + workers {r['peak_rss_worker_mb']:.0f} MB"
-                  " each; target < 2048 MB)")
-            rms = _rms_error(mid, syn, origin)
-            print(f"tracked {workers} worker(s): {r['n_tracked']}/{r['n_frames']} frames, "
-                  f"midline RMS error {rms:.3f} um (target <= 0.1)")
-            out[f"workers{workers}"] = {**r, "fps": fps, "rms_um": rms,
-                                        "total_rss_mb": total_rss}
+    df = pd.read_csv(path, comment="#")
+    n_t = int(df["frame"].max()) + 1
+    n_p = int(df["point"].max()) + 1
+    mid = np.full((n_t, n_p, 2), np.nan)
+    mid[df["frame"].to_numpy(), df["point"].to_numpy()] = df[["x_um", "y_um"]].to_numpy()
+    return mid
+
+
+def accuracy(mid_um, video: Path) -> dict:
+    """r.m.s. error (µm), frames tracked, mean tracked length (µm) of midlines."""
+    import numpy as np
+
+    truth = np.load(str(video) + ".truth.npz")
+    ok = np.isfinite(mid_um).all(axis=2)
+    seg = np.hypot(*np.diff(mid_um, axis=1).transpose(2, 0, 1))
+    length = np.nansum(np.where(ok[:, 1:] & ok[:, :-1], seg, np.nan), axis=1)
+    tracked = ok.sum(axis=1) >= 2
+    n = min(len(mid_um), len(truth["midlines_um"]))
+    return {"rms_um": _rms_error(mid_um[:n], truth["midlines_um"][:n], truth["origin_um"]),
+            "frames_tracked": int(tracked.sum()),
+            "mean_length_um": float(np.mean(length[tracked])) if tracked.any() else 0.0}
+
+
+# --------------------------------------------------------------------------- the runs
+def _commands(video: Path, out: Path) -> dict[str, list[str]]:
+    py = sys.executable
+    return {
+        "naive": [py, str(HERE / "naive_skeletonizer.py"), str(video), "--out",
+                  str(out / "naive")],
+        "track": [py, "-m", "flagella", "track", str(video), "--out", str(out / "track"),
+                  "--quiet"],
+        "analyze": [py, "-m", "flagella", "analyze", str(video), "--out",
+                    str(out / "analyze"), "--quiet"],
+    }
+
+
+def _line(name: str, r: dict, n: int) -> str:
+    return (f"{name:8s} {r['wall_s']:6.2f} s wall = {n / r['wall_s']:6.0f} frames/s, "
+            f"{r['cpu_s']:6.2f} CPU-s = {n / max(r['cpu_s'], 1e-9):6.0f} frames per CPU-s, "
+            f"peak RSS {r['peak_rss_mb']:5.0f} MB")
+
+
+def _warm_up(tmp: Path) -> None:
+    """Compile (and cache) the numba kernels of the code under test on a short video."""
+    short = recording(200)
+    subprocess.run(_commands(short, tmp / "warm")["track"], check=True,
+                   stdout=subprocess.DEVNULL)
+
+
+def end_to_end(video: Path, n: int, tmp: Path, repeat: int) -> dict:
+    import numpy as np
+
+    cmds = _commands(video, tmp)
+    best: dict[str, dict] = {}
+    for _ in range(repeat):
+        for name, cmd in cmds.items():
+            shutil.rmtree(tmp / name, ignore_errors=True)
+            r = run_timed(cmd)
+            if name not in best or r["wall_s"] < best[name]["wall_s"]:
+                best[name] = r
+    out: dict = {}
+    for name, r in best.items():
+        print(_line(name, r, n), flush=True)
+        out[name] = {"wall_s": r["wall_s"], "cpu_s": r["cpu_s"], "fps": n / r["wall_s"],
+                     "fps_per_cpu_s": n / max(r["cpu_s"], 1e-9),
+                     "peak_rss_mb": r["peak_rss_mb"]}
+    acc_t = accuracy(_read_midline_csv(tmp / "track" / "midlines.csv"), video)
+    acc_n = accuracy(np.load(tmp / "naive" / "midlines.npz")["midlines_um"], video)
+    out["track"].update(acc_t)
+    out["naive"].update(acc_n)
+    for name, a in (("track", acc_t), ("naive", acc_n)):
+        print(f"accuracy {name:6s} midline r.m.s. error {a['rms_um']:.4f} um (target <= 0.1), "
+              f"{a['frames_tracked']}/{n} frames tracked, mean tracked length "
+              f"{a['mean_length_um']:.2f} um", flush=True)
+    ratio = out["track"]["fps"] / out["naive"]["fps"]
+    out["track_over_naive"] = ratio
+    out["track_over_naive_cpu"] = out["track"]["fps_per_cpu_s"] / out["naive"]["fps_per_cpu_s"]
+    print(f"track / naive: {ratio:.2f}x wall (target >= 1, aim 2), "
+          f"{out['track_over_naive_cpu']:.2f}x per CPU-second; track "
+          f"{out['track']['fps']:.0f} frames/s (target >= 500), analyze "
+          f"{out['analyze']['fps']:.0f} frames/s (target >= 300)", flush=True)
+    return out
+
+
+def stages(video: Path) -> dict:
+    py = sys.executable
+    r = run_timed([py, str(HERE / "profile_tracking.py"), str(video)])
+    prof = json.loads(r["stdout"].strip().splitlines()[-1])
+    start = run_timed([py, "-m", "flagella", "track", "--help"])
+    st = {"startup": {"wall_s": start["wall_s"], "cpu_s": start["cpu_s"]}, **prof["stages"]}
+    total = sum(v["cpu_s"] for v in st.values())
+    print("stages (one worker, one process; CPU-s, wall s):", flush=True)
+    for k, v in st.items():
+        print(f"  {k:12s} {v['cpu_s']:6.2f} CPU-s {v['wall_s']:6.2f} s "
+              f"({100 * v['cpu_s'] / total:4.1f} %)", flush=True)
+    return st
+
+
+def main() -> dict:
+    n = int(os.environ.get("FLAGELLA_BENCH_FRAMES", "2000"))
+    repeat = int(os.environ.get("FLAGELLA_BENCH_REPEAT", "1"))
+    video = recording(n)
+    out: dict = {"n_frames": n, "shape": list(SHAPE)}
+    with tempfile.TemporaryDirectory(prefix="flagella-bench-") as d:
+        tmp = Path(d)
+        _warm_up(tmp)
+        out.update(end_to_end(video, n, tmp, repeat))
+        out["stages"] = stages(video)
+        long_n = int(os.environ.get("FLAGELLA_BENCH_LONG", "0"))
+        if long_n:
+            long_video = recording(long_n)
+            r = run_timed(_commands(long_video, tmp)["track"])
+            print(_line(f"track {long_n}", r, long_n), flush=True)
+            print(f"peak RSS: {out['track']['peak_rss_mb']:.0f} MB for {n} frames, "
+                  f"{r['peak_rss_mb']:.0f} MB for {long_n} frames", flush=True)
+            out["long"] = {"n_frames": long_n, "wall_s": r["wall_s"], "cpu_s": r["cpu_s"],
+                           "fps": long_n / r["wall_s"], "peak_rss_mb": r["peak_rss_mb"]}
     return out
 
 
