@@ -17,8 +17,24 @@ simulations"; Suppl. Fig. 6; docs/fitting.md).
 * :mod:`~flagella.fitting.simulated` — simulate and analyse a filament like a recording.
 """
 
-from flagella.fitting.fit import FitResult, fit_model, mode_distance
-from flagella.fitting.simulated import analyse_simulation, crop_from_arclength
+from __future__ import annotations
+
+import importlib
 
 __all__ = ["FitResult", "analyse_simulation", "crop_from_arclength", "fit_model",
            "mode_distance"]
+
+# imported when first used (PEP 562), so that ``flagella.fitting.parameters`` (which the
+# command-line parser reads) does not load the whole fit and analysis at start-up
+_WHERE = {"FitResult": "fit", "fit_model": "fit", "mode_distance": "fit",
+          "analyse_simulation": "simulated", "crop_from_arclength": "simulated"}
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"flagella.fitting.{_WHERE[name]}"), name)
+    raise AttributeError(f"module 'flagella.fitting' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])
