@@ -54,3 +54,33 @@ def test_median_axis0_equals_numpy():
     g = rng.normal(size=(6, 5, 4))
     g[2, 1, 1] = np.nan
     np.testing.assert_array_equal(_median_axis0(g), np.median(g.astype(np.float32), axis=0))
+
+
+@pytest.mark.parametrize("dtype", [np.uint16, np.float64])
+def test_median_outside_the_cell_equals_the_sorting_reference(dtype):
+    from flagella.tracking.background import _median_outside, _median_outside_reference
+
+    rng = np.random.default_rng(11)
+    for k in (1, 2, 3, 8, 9, 64):
+        f = rng.integers(0, 30, (k, 7, 13)).astype(dtype)  # many ties
+        spatial = rng.normal(size=(7, 13)).astype(np.float32)
+        for frac in (0.0, 0.1, 0.5, 0.95):
+            masks = rng.random(f.shape) < frac
+            np.testing.assert_array_equal(_median_outside(f, masks, spatial),
+                                          _median_outside_reference(f, masks, spatial))
+
+
+def test_robust_sigma_equals_numpy():
+    from flagella.tracking.background import robust_sigma
+
+    rng = np.random.default_rng(13)
+    for n in (1, 2, 3, 10, 1001, 4096):
+        x = rng.normal(size=n).astype(np.float32)
+        x[::5] = np.round(x[::5])  # ties
+        x64 = x.astype(np.float64)
+        assert robust_sigma(x) == 1.4826 * np.median(np.abs(x64 - np.median(x64)))
+    y = rng.normal(size=(30, 20))
+    y[1, 2], y[3, 4] = np.nan, np.inf
+    z = y[np.isfinite(y)]
+    assert robust_sigma(y) == 1.4826 * np.median(np.abs(z - np.median(z)))
+    assert np.isnan(robust_sigma(np.array([np.nan])))

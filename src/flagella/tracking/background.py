@@ -29,14 +29,80 @@ from flagella.tracking.threshold import label_regions
 __all__ = ["Background", "estimate_background", "robust_sigma", "sample_indices"]
 
 
+@numba.njit(cache=True, nogil=True)
+def _select_nb(a, n, k):  # pragma: no cover - compiled
+    """Reorder ``a[:n]`` so that ``a[k]`` is its k-th smallest value, with nothing larger
+    before it and nothing smaller after it (Hoare's quickselect, median-of-three pivot)."""
+    lo = 0
+    hi = n - 1
+    while hi > lo:
+        mid = (lo + hi) // 2
+        # median of three into a[mid]; a[lo] <= a[mid] <= a[hi]
+        if a[mid] < a[lo]:
+            a[mid], a[lo] = a[lo], a[mid]
+        if a[hi] < a[lo]:
+            a[hi], a[lo] = a[lo], a[hi]
+        if a[hi] < a[mid]:
+            a[hi], a[mid] = a[mid], a[hi]
+        pivot = a[mid]
+        i = lo
+        j = hi
+        while i <= j:
+            while a[i] < pivot:
+                i += 1
+            while pivot < a[j]:
+                j -= 1
+            if i <= j:
+                a[i], a[j] = a[j], a[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:
+            return
+
+
+@numba.njit(cache=True, nogil=True)
+def _median_nb(a, n):  # pragma: no cover - compiled
+    """Median of ``a[:n]`` (reordered in place) as ``np.median`` computes it: the middle
+    value, or the mean of the two middle ones in ``a``'s own precision."""
+    k = n // 2
+    _select_nb(a, n, k)
+    if n % 2:
+        return a[k]
+    low = a[0]
+    for i in range(1, k):
+        if a[i] > low:
+            low = a[i]
+    return (low + a[k]) / 2
+
+
+@numba.njit(cache=True, nogil=True)
+def _robust_sigma_nb(x):  # pragma: no cover - compiled
+    buf = np.empty(x.size)
+    n = 0
+    for v in x.ravel():
+        if np.isfinite(v):
+            buf[n] = v
+            n += 1
+    if n == 0:
+        return np.nan
+    med = _median_nb(buf, n)
+    for i in range(n):
+        buf[i] = abs(buf[i] - med)
+    return 1.4826 * _median_nb(buf, n)
+
+
 def robust_sigma(x: np.ndarray) -> float:
-    """Standard deviation from the median absolute deviation (1.4826 · MAD)."""
-    x = np.asarray(x, dtype=np.float64).ravel()
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return float("nan")
-    med = np.median(x)
-    return float(1.4826 * np.median(np.abs(x - med)))
+    """Standard deviation from the median absolute deviation (1.4826 · MAD) of the finite
+    values of ``x`` (compiled; equal to ``1.4826 * np.median(np.abs(x - np.median(x)))``
+    in float64)."""
+    x = np.asarray(x)
+    if not (np.issubdtype(x.dtype, np.floating) or np.issubdtype(x.dtype, np.integer)):
+        x = x.astype(np.float64)
+    return float(_robust_sigma_nb(x))
 
 
 def sample_indices(n_frames: int, k: int) -> np.ndarray:
@@ -192,16 +258,106 @@ class Background:
                                    truncate=3.0)
 
 
-def _median_axis0(f: np.ndarray) -> np.ndarray:
-    """``np.median(f.astype(np.float32), axis=0)`` by one sort (faster than its partition
-    along a strided axis; the same values)."""
-    a = np.sort(f, axis=0)  # in the frames' type: float32 conversion keeps the order
-    if np.issubdtype(a.dtype, np.floating) and np.isnan(a[-1]).any():
-        return np.median(a.astype(np.float32), axis=0)  # NaN propagation
-    k = a.shape[0]
-    if k % 2:
-        return a[k // 2].astype(np.float32)
-    return (a[k // 2 - 1].astype(np.float32) + a[k // 2].astype(np.float32)) / np.float32(2.0)
+@numba.njit(cache=True, nogil=True)
+def _pixel_rows_nb(f):  # pragma: no cover - compiled
+    """(K, H, W) frames → (H·W, K) float32: each pixel's values over the frames."""
+    k_fr, h, w = f.shape
+    out = np.empty((h * w, k_fr), np.float32)
+    for r in range(h):  # one image row of every frame at a time (stays in cache)
+        base = r * w
+        for k in range(k_fr):
+            row = f[k, r]
+            for c in range(w):
+                out[base + c, k] = np.float32(row[c])
+    return out
+
+
+def _sorted_pixels(f: np.ndarray) -> np.ndarray:
+    """Each pixel's values over the frames, sorted: (H·W, K) float32 (NumPy's vectorised
+    sort of contiguous rows is many times faster than a sort along the frames' axis)."""
+    a = _pixel_rows_nb(np.ascontiguousarray(f))
+    a.sort(axis=1)
+    return a
+
+
+@numba.njit(cache=True, nogil=True)
+def _middle_nb(s, n):  # pragma: no cover - compiled
+    """Median of the sorted ``s[:n]`` as ``np.median`` computes it in float32."""
+    if n % 2:
+        return s[n // 2]
+    return (s[n // 2 - 1] + s[n // 2]) / np.float32(2.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _median_rows_nb(srt, h, w):  # pragma: no cover - compiled
+    out = np.empty((h, w), np.float32)
+    n = srt.shape[1]
+    for p in range(h * w):
+        out[p // w, p % w] = _middle_nb(srt[p], n)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _median_outside_nb(f, masks, srt, spatial, min_clean):  # pragma: no cover - compiled
+    """Each pixel's median over its unmasked frames, from its sorted values ``srt`` with
+    one copy of each masked value skipped (the masked values sorted and merged)."""
+    k_fr, h, w = f.shape
+    out = np.empty((h, w), np.float32)
+    m = np.empty((w, k_fr), np.float32)  # each pixel's masked values, sorted
+    cnt = np.empty(w, np.int64)
+    for r in range(h):  # one image row of every frame at a time (stays in cache)
+        cnt[:] = 0
+        for k in range(k_fr):
+            mrow = masks[k, r]
+            frow = f[k, r]
+            for c in range(w):
+                if mrow[c]:
+                    v = np.float32(frow[c])
+                    mc = m[c]
+                    i = cnt[c]  # insertion into the sorted mc[:cnt[c]]
+                    while i > 0 and mc[i - 1] > v:
+                        mc[i] = mc[i - 1]
+                        i -= 1
+                    mc[i] = v
+                    cnt[c] += 1
+        for c in range(w):
+            s = srt[r * w + c]
+            j = cnt[c]
+            mc = m[c]
+            n = k_fr - j
+            if n < min_clean:
+                out[r, c] = spatial[r, c]
+                continue
+            if j == 0:
+                out[r, c] = _middle_nb(s, n)
+                continue
+            lo = (n - 1) // 2
+            hi = n // 2
+            a = np.float32(0.0)
+            b = np.float32(0.0)
+            p = 0
+            rank = 0
+            for i in range(k_fr):
+                if p < j and s[i] == mc[p]:
+                    p += 1
+                    continue
+                if rank == lo:
+                    a = s[i]
+                if rank == hi:
+                    b = s[i]
+                    break
+                rank += 1
+            out[r, c] = np.float32(0.5) * (a + b)
+    return out
+
+
+def _median_axis0(f: np.ndarray, sorted_pixels: np.ndarray | None = None) -> np.ndarray:
+    """``np.median(f.astype(np.float32), axis=0)`` (the same values), from
+    :func:`_sorted_pixels` of ``f`` when given."""
+    if np.issubdtype(f.dtype, np.floating) and not np.isfinite(f).all():
+        return np.median(f.astype(np.float32), axis=0)  # NaN propagation
+    srt = _sorted_pixels(f) if sorted_pixels is None else sorted_pixels
+    return _median_rows_nb(srt, f.shape[1], f.shape[2])
 
 
 def _spatial_background(med: np.ndarray, size_px: int, invert: bool) -> np.ndarray:
@@ -245,9 +401,23 @@ def _cell_masks(f: np.ndarray, raw_bg: Background, *, grow_px: int):
     return masks, sigmas
 
 
-def _median_outside(f: np.ndarray, masks: np.ndarray, spatial: np.ndarray) -> np.ndarray:
+def _median_outside(f: np.ndarray, masks: np.ndarray, spatial: np.ndarray,
+                    sorted_pixels: np.ndarray | None = None) -> np.ndarray:
     """Each pixel's median over the frames where it is outside the cell's mask; the spatial
-    estimate where fewer than max(8, 15 %) frames are clean. (H, W) float32."""
+    estimate where fewer than max(8, 15 %) frames are clean. (H, W) float32 (compiled,
+    from :func:`_sorted_pixels` of ``f`` when given; equal to
+    :func:`_median_outside_reference`)."""
+    if np.issubdtype(f.dtype, np.floating) and not np.isfinite(f).all():
+        return _median_outside_reference(f, masks, spatial)
+    srt = _sorted_pixels(f) if sorted_pixels is None else sorted_pixels
+    return _median_outside_nb(np.ascontiguousarray(f), np.ascontiguousarray(masks, np.bool_),
+                              srt, np.ascontiguousarray(spatial, dtype=np.float32),
+                              max(8, int(0.15 * len(f))))
+
+
+def _median_outside_reference(f: np.ndarray, masks: np.ndarray,
+                              spatial: np.ndarray) -> np.ndarray:
+    """Readable reference of :func:`_median_outside` (one sort, NaN where masked)."""
     stack = f.astype(np.float32)
     n_clean = (~masks).sum(axis=0)
     stack[masks] = np.nan
@@ -315,7 +485,9 @@ def estimate_background(
             f"{name}: every sampled frame is constant (value {float(f.flat[0]):g}); the "
             "recording is empty or the camera was not exposed"
         )
-    med = _median_axis0(f)
+    finite = not np.issubdtype(f.dtype, np.floating) or bool(np.isfinite(f).all())
+    srt = _sorted_pixels(f) if finite else None  # both medians below read it
+    med = _median_axis0(f, srt)
     size_px = int(round(object_size_um / pixel_size_um))
     spatial = _spatial_background(med, size_px, invert)
     sig_px = smooth_sigma_um / pixel_size_um
@@ -327,7 +499,8 @@ def estimate_background(
     raw_bg = Background(image=spatial, inv_flat=None, noise_sigma=1.0, smooth_sigma_px=sig_px,
                         invert=invert, saturation_level=0.0)
     masks, sigmas = _cell_masks(f, raw_bg, grow_px=max(1, int(round(1.5 / pixel_size_um))))
-    image = _median_outside(f, masks, spatial)
+    image = _median_outside(f, masks, spatial, srt)
+    del srt
     zone = masks.any(axis=0)  # excluded from the noise estimate
     del masks
 
