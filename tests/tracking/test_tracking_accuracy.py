@@ -125,15 +125,17 @@ def test_video_formats_and_workers_give_the_same_midlines(default_movie, default
     ref20 = track_frames(frames[:20], pixel_size_um=PIXEL_UM, fps=FPS).recording
     np.testing.assert_allclose(folder.midlines_um, ref20.midlines_um, atol=1e-9,
                                equal_nan=True)
-    # two worker processes over segments of the file
-    res2 = track_video(default_movie.path, progress=False,
-                       params=TrackingParams(n_workers=2, chunk_frames=32))
-    one = default_tracked[0].recording
-    # a segment's first frame is searched in the whole frame, not in the previous frame's
-    # region: the same answer to within rounding of the smoothing at the region's edge
-    np.testing.assert_allclose(res2.recording.midlines_um, one.midlines_um, atol=0.01,
-                               equal_nan=True)
-    np.testing.assert_allclose(res2.recording.tether_um, one.tether_um, atol=0.01)
+    # one process, and two (and three) worker processes over segments of the file: each
+    # segment starts in the state the frames before it leave, so the answer is the same
+    one = track_video(default_movie.path, progress=False,
+                      params=TrackingParams(n_workers=1, chunk_frames=32)).recording
+    for workers in (2, 3):
+        res = track_video(default_movie.path, progress=False,
+                          params=TrackingParams(n_workers=workers, chunk_frames=32))
+        np.testing.assert_array_equal(res.recording.midlines_um, one.midlines_um)
+        np.testing.assert_array_equal(res.recording.tether_um, one.tether_um)
+        np.testing.assert_array_equal(res.quality["tracked"], default_tracked[0].quality[
+            "tracked"])
 
 
 @pytest.mark.slow

@@ -37,7 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "(default: least squares)")
     p.add_argument("--threshold", choices=("adaptive", "search"),
                    help="binarisation: noise-based hysteresis (default) or the paper's search")
-    p.add_argument("--workers", type=int, help="worker processes (default 1)")
+    p.add_argument("--workers", type=int, help="worker processes (default: one per core, at "
+                   "most 4; the midlines do not depend on it)")
     p.add_argument("--y-axis", choices=("up", "down"), default="up",
                    help="direction of y on the displayed image: up (default; rotation and "
                    "curvature as seen on the screen, y = (height − 1 − row) · pixel size) "

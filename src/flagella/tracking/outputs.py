@@ -99,13 +99,16 @@ def tracking_dataset(result):
     return ds
 
 
-def _display(frame: np.ndarray, invert: bool) -> np.ndarray:
+def _display(frame: np.ndarray, invert: bool, *, crop=None) -> np.ndarray:
     """Frame scaled to [0, 1] for display (square-root stretch: the flagellum is much
-    dimmer than the head)."""
+    dimmer than the head); the levels are the whole frame's, the result only the
+    ``crop`` (r0, r1, c0, c1) when given."""
     f = frame.astype(np.float32)
     if invert:
         f = -f
     lo, hi = np.percentile(f[::2, ::2], [1, 99.9])
+    if crop is not None:
+        f = f[crop[0]:crop[1], crop[2]:crop[3]]
     return np.sqrt(np.clip((f - lo) / max(hi - lo, 1e-9), 0, 1))
 
 
@@ -159,8 +162,10 @@ def contact_sheet_figure(result):
                  and np.isfinite(rec.tether_um).all() else None)
     for k, t in enumerate(idx):
         ax = fig.add_subplot(rows, cols, k + 1)
-        ax.imshow(_display(result.snapshots[t], invert), cmap="gray", vmin=0, vmax=1,
-                  interpolation="nearest")
+        # only the panel's crop is drawn, placed at its frame pixel coordinates
+        ax.imshow(_display(result.snapshots[t], invert, crop=(r0, r1, c0, c1)), cmap="gray",
+                  vmin=0, vmax=1, interpolation="nearest",
+                  extent=(c0 - 0.5, c1 - 0.5, r1 - 0.5, r0 - 0.5))
         ax.set_xlim(c0 - 0.5, c1 - 0.5)
         ax.set_ylim(r1 - 0.5, r0 - 0.5)
         m = rec.midlines_um[t]
@@ -194,14 +199,22 @@ def contact_sheet_figure(result):
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False,
                title=f"image as displayed (row 0 at the top); {frame}", title_fontsize=7)
     fig.suptitle(result.summary(), fontsize=8)
-    fig.tight_layout(rect=(0, 0.07, 1, 0.97))
+    # fixed margins (what tight_layout found for these panels, without its extra draw)
+    top = 1.0 - 0.55 / (3.0 * rows + 0.5)
+    bottom = 0.75 / (3.0 * rows + 0.5)
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=bottom, top=top, wspace=0.04,
+                        hspace=0.12)
     return fig
 
 
 def _contact_sheet(result, path: Path) -> None:
     fig = contact_sheet_figure(result)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
+        # zlib level 1: the noisy frames hardly compress, level 6 took 5x as long
+        fig.savefig(tmp, format="png", pil_kwargs={"compress_level": 1})
+
+
+_GREYS = 254  # grey levels of the overlay GIF's palette (then red and cyan)
 
 
 def _overlay_gif(result, path: Path) -> None:
@@ -220,10 +233,15 @@ def _overlay_gif(result, path: Path) -> None:
                            shape=(h, w))
     scale = max(1, int(np.ceil(240 / max(r1 - r0, c1 - c0, 1))))
     scale = min(scale, 4)
+    # one fixed palette (grey ramp, then the midline's red and the head's cyan): no
+    # per-frame colour quantisation
+    palette = [v for g in np.linspace(0, 255, _GREYS).round().astype(int) for v in (g, g, g)]
+    palette += [255, 40, 40, 0, 220, 255]
     images = []
     for t in idx:
-        img = (_display(result.snapshots[t][r0:r1, c0:c1], invert) * 255).astype(np.uint8)
-        im = Image.fromarray(img).convert("RGB")
+        grey = _display(result.snapshots[t][r0:r1, c0:c1], invert)
+        im = Image.fromarray(np.rint(grey * (_GREYS - 1)).astype(np.uint8), mode="P")
+        im.putpalette(palette)
         if scale > 1:
             im = im.resize((im.width * scale, im.height * scale), Image.NEAREST)
         draw = ImageDraw.Draw(im)
@@ -232,14 +250,14 @@ def _overlay_gif(result, path: Path) -> None:
         if ok.sum() >= 2:
             xy = [((x - c0 + 0.5) * scale, (y - r0 + 0.5) * scale)
                   for x, y in to_px(m[ok])]
-            draw.line(xy, fill=(255, 40, 40), width=1)
+            draw.line(xy, fill=_GREYS, width=1)
             hx, hy = to_px(rec.head_um[t])
             hx, hy = (hx - c0 + 0.5) * scale, (hy - r0 + 0.5) * scale
-            draw.ellipse([hx - 2, hy - 2, hx + 2, hy + 2], outline=(0, 220, 255))
-        images.append(im.convert("P", palette=Image.ADAPTIVE))
+            draw.ellipse([hx - 2, hy - 2, hx + 2, hy + 2], outline=_GREYS + 1)
+        images.append(im)
     with atomic_path(path) as tmp:
         images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=20, loop=0)
+                       duration=20, loop=0, optimize=False)
 
 
 def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:

@@ -85,8 +85,11 @@ class TrackingParams:
         :func:`flagella.tracking.head.estimate_tether`).
     chunk_frames : int
         Frames read per chunk (64: 32 MB of 512×512 16-bit frames).
-    n_workers : int
-        Worker processes (1: in this process).
+    n_workers : int, optional
+        Worker processes. None (default): one per core this process may use, at most 4
+        (1 inside a daemonic worker process, which cannot start its own); 1: in this
+        process. The result does not depend on it (each worker's segment starts from the
+        state the frames before it leave, see :mod:`flagella.tracking.tracker`).
     """
 
     threshold_method: ThresholdMethod = "adaptive"
@@ -114,7 +117,7 @@ class TrackingParams:
     saturation_fraction: float = 0.2
     tether_um: tuple[float, float] | None = None
     chunk_frames: int = 64
-    n_workers: int = 1
+    n_workers: int | None = None
 
     def __post_init__(self) -> None:
         if self.threshold_method not in ("adaptive", "search"):
@@ -154,6 +157,8 @@ class TrackingParams:
             )
         for name in ("background_frames", "chunk_frames", "n_workers"):
             v = getattr(self, name)
+            if v is None and name == "n_workers":
+                continue
             if not (isinstance(v, int | np.integer) and v >= 1):
                 raise ParameterError(f"TrackingParams.{name} must be an integer >= 1, got {v!r}")
         if self.tether_um is not None:
@@ -163,6 +168,20 @@ class TrackingParams:
                     f"TrackingParams.tether_um must be (x, y) in µm, got {self.tether_um!r}"
                 )
             object.__setattr__(self, "tether_um", t)
+
+    def resolved_workers(self) -> int:
+        """The worker processes ``n_workers`` asks for (None: see ``n_workers``)."""
+        if self.n_workers is not None:
+            return int(self.n_workers)
+        import multiprocessing as mp
+
+        if mp.current_process().daemon:
+            return 1
+        try:
+            cores = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):  # pragma: no cover - not Linux
+            cores = os.cpu_count() or 1
+        return max(1, min(cores, 4))
 
     def to_dict(self) -> dict:
         """Plain dict of all fields (for metadata and TOML)."""

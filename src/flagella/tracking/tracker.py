@@ -46,6 +46,8 @@ __all__ = ["TrackingResult", "track_video", "track_frames"]
 _INIT_FRAMES = 24
 _SHEET_FRAMES = 12
 _GIF_FRAMES = 50
+# frames a worker tracks before its segment, to start it in the state a single pass has
+_WARM_FRAMES = 4
 
 
 @dataclass
@@ -132,18 +134,23 @@ def _open_spec(spec) -> VideoSource:
 
 def _track_segment(spec, start, stop, bg, params, p, shape, head_side, neck_px, exp_area,
                    exp_len, axes_px, keep):
+    """Track frames ``start..stop-1``: first the ``_WARM_FRAMES`` before ``start`` (results
+    discarded), so that the tracker's state at ``start`` — the previous head and box —
+    is the one the frames before leave, as in one pass over the recording."""
     src = _open_spec(spec)
     try:
         tracker = FrameTracker(bg, params, p, shape, head_side=head_side,
                                neck_radius_px=neck_px, expected_area_px=exp_area,
                                expected_length_px=exp_len, head_axes_px=axes_px)
         out, snaps = [], {}
-        i = start
-        for chunk in _prefetch(src.iter_chunks(params.chunk_frames, start=start, stop=stop)):
+        i = max(0, start - _WARM_FRAMES)
+        for chunk in _prefetch(src.iter_chunks(params.chunk_frames, start=i, stop=stop)):
             for fr in chunk:
-                out.append(tracker.track(fr, i))
-                if i in keep:
-                    snaps[i] = np.array(fr)
+                res = tracker.track(fr, i)
+                if i >= start:
+                    out.append(res)
+                    if i in keep:
+                        snaps[i] = np.array(fr)
                 i += 1
         return start, out, snaps
     finally:
@@ -334,7 +341,10 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     results: list[FrameResult] = []
     snaps: dict[int, np.ndarray] = {}
     bar = _progress_bar(n, progress, name)
-    workers = int(params.n_workers)
+    workers = params.resolved_workers()
+    if (params.n_workers is None and workers > 1 and "fork" not in mp.get_all_start_methods()
+            and (source.path is None or isinstance(source, ArraySource))):
+        workers = 1  # pragma: no cover - in-memory frames reach workers only by fork
     try:
         if workers <= 1 or n < 2 * params.chunk_frames:
             tracker = FrameTracker(bg, params, p, shape, head_side=head_side,

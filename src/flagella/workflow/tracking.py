@@ -99,7 +99,8 @@ def track(video: str | os.PathLike, *, pixel_size_um: float | None = None,
     threshold : {"adaptive", "search"}, optional
         Binarisation (default adaptive; ``search``: the paper's).
     workers : int, optional
-        Worker processes.
+        Worker processes (default: one per core, at most 4; the midlines do not depend
+        on it).
     y_axis : {"up", "down"}
         y up the displayed image (signs as on the screen) or the image array's frame.
     params : TrackingParams, optional
