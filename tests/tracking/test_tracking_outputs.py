@@ -64,3 +64,19 @@ def test_contact_sheet_has_a_legend_a_scale_bar_and_lines_on_the_cell(default_tr
         rows = np.round(mid.get_ydata()).astype(int)
         # (measured 22–26 noise σ; the mirror image of the line, 0.5–8)
         assert img[rows, cols].mean() - np.median(img) > 12 * result.background.noise_sigma
+
+
+def test_a_failure_drawing_the_figures_is_raised_not_lost(default_tracked, tmp_path,
+                                                          monkeypatch):
+    """The figures are drawn in a second process while the data files are written: an
+    error there reaches the caller (and no half-written image is left)."""
+    import flagella.tracking.outputs as outputs
+
+    def broken(result, path):
+        raise ValueError("no figure today")
+
+    monkeypatch.setattr(outputs, "_contact_sheet", broken)
+    with pytest.raises(ValueError, match="no figure today"):
+        write_tracking_outputs(default_tracked[0], tmp_path / "out")
+    assert not (tmp_path / "out" / "tracking_contact_sheet.png").exists()
+    assert not [f for f in (tmp_path / "out").iterdir() if f.name.startswith(".")]

@@ -331,16 +331,76 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path
         "contact_sheet": out / "tracking_contact_sheet.png",
         "overlay": out / "tracking_overlay.gif",
     }
-    write_midline_csv(paths["midlines"], rec.midlines_um, fps=rec.fps, head_um=rec.head_um)
-    ds = tracking_dataset(result)
-    with atomic_path(paths["netcdf"]) as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-    write_text(paths["quality"], result.quality.to_csv(index=False, float_format="%.6g"))
     if result.snapshots:
-        _contact_sheet(result, paths["contact_sheet"])
-        _overlay_gif(result, paths["overlay"])
+        # the images are drawn in a second process meanwhile (where fork is available)
+        figures = _Figures(result, paths["contact_sheet"], paths["overlay"])
     else:
+        figures = None
         paths.pop("contact_sheet")
         paths.pop("overlay")
+    try:
+        write_midline_csv(paths["midlines"], rec.midlines_um, fps=rec.fps,
+                          head_um=rec.head_um)
+        ds = tracking_dataset(result)
+        with atomic_path(paths["netcdf"]) as tmp:
+            ds.to_netcdf(tmp, engine="h5netcdf")
+        write_text(paths["quality"], result.quality.to_csv(index=False, float_format="%.6g"))
+    finally:
+        if figures is not None:
+            figures.wait()
     write_json(paths["summary"], tracking_summary(result, paths))
     return paths
+
+
+def _draw_figures(result, sheet: Path, gif: Path) -> None:
+    _contact_sheet(result, sheet)
+    _overlay_gif(result, gif)
+
+
+def _figures_child(result, sheet: Path, gif: Path, conn) -> None:  # pragma: no cover
+    """Body of the forked process of :class:`_Figures` (coverage does not follow forks)."""
+    try:
+        _draw_figures(result, sheet, gif)
+        conn.send(None)
+    except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
+        try:
+            conn.send(exc)
+        except Exception:  # noqa: BLE001 - an exception that does not pickle
+            conn.send(RuntimeError(f"{type(exc).__name__}: {exc}"))
+    finally:
+        conn.close()
+
+
+class _Figures:
+    """The contact sheet and the overlay GIF, drawn in a forked process (the data files
+    are written meanwhile; matplotlib is imported there only), or here when this process
+    cannot fork (no 'fork' start method, or a daemonic worker process)."""
+
+    def __init__(self, result, sheet: Path, gif: Path) -> None:
+        import multiprocessing as mp
+
+        self.proc = None
+        if "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
+            _draw_figures(result, sheet, gif)
+            return
+        ctx = mp.get_context("fork")
+        self.conn, child = ctx.Pipe(duplex=False)
+        self.proc = ctx.Process(target=_figures_child, args=(result, sheet, gif, child),
+                                daemon=True)
+        self.proc.start()
+        child.close()
+
+    def wait(self) -> None:
+        """Wait for the drawing; raise what it raised."""
+        if self.proc is None:
+            return
+        try:
+            err = self.conn.recv()
+        except EOFError:
+            err = RuntimeError(f"the process drawing the tracking figures died (exit code "
+                               f"{self.proc.exitcode})")
+        self.proc.join()
+        self.conn.close()
+        self.proc = None
+        if err is not None:
+            raise err
