@@ -84,3 +84,47 @@ def test_robust_sigma_equals_numpy():
     z = y[np.isfinite(y)]
     assert robust_sigma(y) == 1.4826 * np.median(np.abs(z - np.median(z)))
     assert np.isnan(robust_sigma(np.array([np.nan])))
+
+
+def test_compiled_refinement_equals_the_reference_on_rendered_frames():
+    """The one-call compiled refinement gives the step-by-step reference's midline to the
+    bit, on the paths the tracker hands it for rendered frames (and the same None)."""
+    import flagella.tracking.frame as frame_mod
+    from flagella.synthetic import synthetic_recording
+    from flagella.synthetic.microscope import render_frames
+    from flagella.tracking import TrackingParams, track_frames
+    from flagella.tracking.refine import refine_midline, refine_midline_reference
+
+    syn = synthetic_recording(duration_s=0.06, point_spacing_um=0.3, seed=2)
+    frames = render_frames(syn.midlines_true_um, syn.head_um, shape=(260, 300), seed=4)
+    calls = []
+
+    def capture(g, path, **kw):
+        calls.append((np.array(g), np.array(path), kw))
+        return refine_midline(g, path, **kw)
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(frame_mod, "refine_midline", capture)
+    try:
+        track_frames(frames, pixel_size_um=0.34, fps=500.0,
+                     params=TrackingParams(n_workers=1))
+    finally:
+        mp.undo()
+    assert len(calls) >= 30
+    short = []
+    for g, path, kw in calls:
+        for k in (4, 6):  # short paths: None from both
+            short.append((g, path[:k], kw))
+    n_none = 0
+    for g, path, kw in calls + short:
+        got = refine_midline(g, path, **kw)
+        ref = refine_midline_reference(g, path, **kw)
+        assert (got is None) == (ref is None)
+        if got is None:
+            n_none += 1
+            continue
+        np.testing.assert_array_equal(got.points_xy, ref.points_xy)
+        np.testing.assert_array_equal(got.amplitude, ref.amplitude)
+        assert got.length_px == ref.length_px
+        assert got.tip_extended_px == ref.tip_extended_px
+    assert n_none >= len(short) // 2
