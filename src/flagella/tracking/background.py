@@ -371,18 +371,18 @@ def _spatial_background(med: np.ndarray, size_px: int, invert: bool) -> np.ndarr
     return up[: med.shape[0], : med.shape[1]].astype(np.float32)
 
 
-def _cell_masks(f: np.ndarray, raw_bg: Background, *, grow_px: int):
+def _cell_masks(f: np.ndarray, raw_bg: Background, *, grow_px: int, n_threads: int = 1):
     """The cell's mask in each frame (K, H, W) bool, grown by ``grow_px`` px, and each
-    frame's noise σ of the foreground against ``raw_bg``."""
+    frame's noise σ of the foreground against ``raw_bg``; the frames shared by
+    ``n_threads`` threads (the compiled kernels release the GIL)."""
     masks = np.zeros(f.shape, bool)
-    sigmas = []
     cross = ndi.generate_binary_structure(2, 1)
     h, w = f.shape[1:]
-    for k, fr in enumerate(f):
+
+    def one(k: int) -> float:
         # ±(frame − spatial) in float32, smoothed (compiled; equal to the scipy reference)
-        g = raw_bg.smoothed_foreground(fr)
+        g = raw_bg.smoothed_foreground(f[k])
         s = robust_sigma(g[::2, ::2])
-        sigmas.append(s)
         if s > 0:
             # a low threshold (2σ) and a wide margin (1.5 µm): the dim tip must not leak
             # into the median where it often passes (4-connected regions)
@@ -398,6 +398,15 @@ def _cell_masks(f: np.ndarray, raw_bg: Background, *, grow_px: int):
                 masks[k, r0:r1, c0:c1] = ndi.binary_dilation(lab[r0:r1, c0:c1] == big,
                                                               structure=cross,
                                                               iterations=grow_px)
+        return s
+
+    if n_threads > 1 and len(f) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=int(n_threads)) as ex:
+            sigmas = list(ex.map(one, range(len(f))))
+    else:
+        sigmas = [one(k) for k in range(len(f))]
     return masks, sigmas
 
 
@@ -441,6 +450,7 @@ def estimate_background(
     threshold_sigma: float = 3.0,
     saturation_level: float | None = None,
     name: str = "<frames>",
+    n_threads: int = 1,
 ) -> Background:
     """Estimate the background model from frames sampled across a recording.
 
@@ -464,6 +474,9 @@ def estimate_background(
         Threshold (in noise σ) that outlines the cell in the sampled frames.
     saturation_level : float, optional
         Largest pixel value (default: the dtype's maximum).
+    n_threads : int
+        Threads that outline the cell in the sampled frames (the result does not depend
+        on it).
 
     Returns
     -------
@@ -498,7 +511,8 @@ def estimate_background(
     # (a head that hardly rotates) the spatial estimate is used instead.
     raw_bg = Background(image=spatial, inv_flat=None, noise_sigma=1.0, smooth_sigma_px=sig_px,
                         invert=invert, saturation_level=0.0)
-    masks, sigmas = _cell_masks(f, raw_bg, grow_px=max(1, int(round(1.5 / pixel_size_um))))
+    masks, sigmas = _cell_masks(f, raw_bg, grow_px=max(1, int(round(1.5 / pixel_size_um))),
+                                n_threads=n_threads)
     image = _median_outside(f, masks, spatial, srt)
     del srt
     zone = masks.any(axis=0)  # excluded from the noise estimate

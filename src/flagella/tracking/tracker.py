@@ -303,7 +303,8 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     bg = estimate_background(samples, pixel_size_um=p, invert=invert,
                              flat_field=params.flat_field,
                              smooth_sigma_um=params.smooth_sigma_um,
-                             threshold_sigma=params.threshold_low_sigma, name=name)
+                             threshold_sigma=params.threshold_low_sigma, name=name,
+                             n_threads=params.resolved_workers())
     del samples
 
     # initialisation: neck radius and (for the paper's search) the expected size
