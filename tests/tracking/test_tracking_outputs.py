@@ -80,3 +80,18 @@ def test_a_failure_drawing_the_figures_is_raised_not_lost(default_tracked, tmp_p
         write_tracking_outputs(default_tracked[0], tmp_path / "out")
     assert not (tmp_path / "out" / "tracking_contact_sheet.png").exists()
     assert not [f for f in (tmp_path / "out").iterdir() if f.name.startswith(".")]
+
+
+def test_netcdf_written_directly_equals_xarrays_file(default_tracked, tmp_path):
+    """tracking.nc is written through h5netcdf (no xarray import): read back it is the
+    dataset xarray's own to_netcdf writes, variables, coordinates, attributes and all."""
+    from flagella.tracking.outputs import tracking_dataset, write_tracking_netcdf
+
+    result, _ = default_tracked
+    write_tracking_netcdf(result, tmp_path / "direct.nc")
+    tracking_dataset(result).to_netcdf(tmp_path / "xarray.nc", engine="h5netcdf")
+    with xr.open_dataset(tmp_path / "direct.nc", engine="h5netcdf") as a, \
+            xr.open_dataset(tmp_path / "xarray.nc", engine="h5netcdf") as b:
+        xr.testing.assert_identical(a.load(), b.load())
+        assert a["reason"].dtype == b["reason"].dtype
+        assert list(a.coords) == list(b.coords)

@@ -32,7 +32,7 @@ from flagella.io.midlines import write_midline_csv
 from flagella.tracking.coordinates import coordinates_text, signs_text, um_to_pixel
 
 __all__ = ["contact_sheet_figure", "write_tracking_outputs", "tracking_dataset",
-           "tracking_summary"]
+           "tracking_summary", "write_tracking_netcdf"]
 
 
 
@@ -48,55 +48,95 @@ def _crop(points_px: np.ndarray, *, pad: int, shape: tuple[int, int]):
     r1 = int(min(np.ceil(points_px[:, 1].max()) + pad, h))
     return r0, r1, c0, c1
 
-def tracking_dataset(result):
-    """The tracking result as an :class:`xarray.Dataset` (dims frame, point, xy)."""
-    import xarray as xr
-
+def _dataset_parts(result):
+    """What ``tracking.nc`` holds, once: ``(data_vars, coords, attrs)`` with each variable
+    as xarray's ``(dims, values, attrs)`` tuple."""
     rec = result.recording
     q = result.quality
     n_t, n_p, _ = rec.midlines_um.shape
     fps = float(rec.fps)
     y_axis = str(rec.meta.get("y_axis", "up"))
-    ds = xr.Dataset(
-        {
-            "midline_um": (("frame", "point", "xy"), rec.midlines_um,
-                           {"units": "um", "long_name": "midline, neck (point 0) to tip"}),
-            "head_um": (("frame", "xy"), rec.head_um, {"units": "um",
-                                                       "long_name": "head centre"}),
-            "tether_um": (("xy",), np.asarray(rec.tether_um, float),
-                          {"units": "um", "long_name": "tether point",
-                           "method": rec.meta.get("tether_method", "")}),
-            "tracked": (("frame",), q["tracked"].to_numpy().astype(np.int8),
-                        {"long_name": "1 if the frame was tracked"}),
-            "reason": (("frame",), q["reason"].astype(str).to_numpy().astype(object),
-                       {"long_name": "why a frame was not tracked"}),
-            "tracked_length_um": (("frame",), q["tracked_length_um"].to_numpy(float),
-                                  {"units": "um"}),
-            "threshold": (("frame",), q["threshold"].to_numpy(float),
-                          {"units": "camera counts above background"}),
-            "snr": (("frame",), q["snr"].to_numpy(float),
-                    {"long_name": "median ridge brightness / noise sigma"}),
-        },
-        coords={
-            "frame": np.arange(n_t),
-            "time_s": (("frame",), np.arange(n_t) / fps, {"units": "s"}),
-            "point": np.arange(n_p),
-            "xy": np.array(["x", "y"], dtype=object),
-        },
-        attrs={
-            "fps": fps,
-            "pixel_size_um": float(rec.meta.get("pixel_size_um", np.nan)),
-            "n_tracked": int(rec.meta.get("n_tracked", 0)),
-            "source": str(rec.source),
-            "y_axis": y_axis,
-            "coordinates": str(rec.meta.get("coordinates", coordinates_text(y_axis))),
-            "signs": str(rec.meta.get("signs", signs_text(y_axis))),
-            "image_height_px": int(rec.meta.get("image_shape", (0, 0))[0]),
-            "image_width_px": int(rec.meta.get("image_shape", (0, 0))[1]),
-            "software": "flagella.tracking",
-        },
-    )
-    return ds
+    data_vars = {
+        "midline_um": (("frame", "point", "xy"), rec.midlines_um,
+                       {"units": "um", "long_name": "midline, neck (point 0) to tip"}),
+        "head_um": (("frame", "xy"), rec.head_um, {"units": "um",
+                                                   "long_name": "head centre"}),
+        "tether_um": (("xy",), np.asarray(rec.tether_um, float),
+                      {"units": "um", "long_name": "tether point",
+                       "method": rec.meta.get("tether_method", "")}),
+        "tracked": (("frame",), q["tracked"].to_numpy().astype(np.int8),
+                    {"long_name": "1 if the frame was tracked"}),
+        "reason": (("frame",), q["reason"].astype(str).to_numpy().astype(object),
+                   {"long_name": "why a frame was not tracked"}),
+        "tracked_length_um": (("frame",), q["tracked_length_um"].to_numpy(float),
+                              {"units": "um"}),
+        "threshold": (("frame",), q["threshold"].to_numpy(float),
+                      {"units": "camera counts above background"}),
+        "snr": (("frame",), q["snr"].to_numpy(float),
+                {"long_name": "median ridge brightness / noise sigma"}),
+    }
+    coords = {
+        "frame": (("frame",), np.arange(n_t), {}),
+        "time_s": (("frame",), np.arange(n_t) / fps, {"units": "s"}),
+        "point": (("point",), np.arange(n_p), {}),
+        "xy": (("xy",), np.array(["x", "y"], dtype=object), {}),
+    }
+    attrs = {
+        "fps": fps,
+        "pixel_size_um": float(rec.meta.get("pixel_size_um", np.nan)),
+        "n_tracked": int(rec.meta.get("n_tracked", 0)),
+        "source": str(rec.source),
+        "y_axis": y_axis,
+        "coordinates": str(rec.meta.get("coordinates", coordinates_text(y_axis))),
+        "signs": str(rec.meta.get("signs", signs_text(y_axis))),
+        "image_height_px": int(rec.meta.get("image_shape", (0, 0))[0]),
+        "image_width_px": int(rec.meta.get("image_shape", (0, 0))[1]),
+        "software": "flagella.tracking",
+    }
+    return data_vars, coords, attrs
+
+
+def tracking_dataset(result):
+    """The tracking result as an :class:`xarray.Dataset` (dims frame, point, xy): what
+    ``tracking.nc`` holds."""
+    import xarray as xr
+
+    data_vars, coords, attrs = _dataset_parts(result)
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+
+
+def write_tracking_netcdf(result, path: str | os.PathLike) -> Path:
+    """Write :func:`tracking_dataset` as NetCDF-4 through h5netcdf directly (atomically).
+
+    The file is what ``tracking_dataset(result).to_netcdf(path, engine="h5netcdf")``
+    writes — dimension coordinates, ``time_s`` named in each frame variable's
+    ``coordinates``, NaN as the ``_FillValue`` of floats — without importing xarray (and
+    the dask it loads), which took longer than the tracking of a short recording.
+    """
+    import h5netcdf
+    import h5py
+
+    data_vars, coords, attrs = _dataset_parts(result)
+    path = Path(path)
+    with atomic_path(path) as tmp, h5netcdf.File(tmp, "w") as f:
+        f.dimensions = {name: len(v[1]) for name, v in coords.items() if v[0] == (name,)}
+        for group, is_coord in ((coords, True), (data_vars, False)):
+            for name, (dims, values, vattrs) in group.items():
+                values = np.asarray(values)
+                if values.dtype == object:
+                    var = f.create_variable(name, dims, dtype=h5py.string_dtype())
+                    var[...] = values.astype(str).astype(object)
+                else:
+                    fill = np.nan if np.issubdtype(values.dtype, np.floating) else None
+                    var = f.create_variable(name, dims, dtype=values.dtype, data=values,
+                                            fillvalue=fill)
+                for k, v in vattrs.items():
+                    var.attrs[k] = v
+                if not is_coord and "frame" in dims:
+                    var.attrs["coordinates"] = "time_s"
+        for k, v in attrs.items():
+            f.attrs[k] = v
+    return path
 
 
 def _display(frame: np.ndarray, invert: bool, *, crop=None) -> np.ndarray:
@@ -341,9 +381,7 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path
     try:
         write_midline_csv(paths["midlines"], rec.midlines_um, fps=rec.fps,
                           head_um=rec.head_um)
-        ds = tracking_dataset(result)
-        with atomic_path(paths["netcdf"]) as tmp:
-            ds.to_netcdf(tmp, engine="h5netcdf")
+        write_tracking_netcdf(result, paths["netcdf"])
         write_text(paths["quality"], result.quality.to_csv(index=False, float_format="%.6g"))
     finally:
         if figures is not None:
