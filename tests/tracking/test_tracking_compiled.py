@@ -93,7 +93,8 @@ def test_compiled_refinement_equals_the_reference_on_rendered_frames():
     from flagella.synthetic import synthetic_recording
     from flagella.synthetic.microscope import render_frames
     from flagella.tracking import TrackingParams, track_frames
-    from flagella.tracking.refine import refine_midline, refine_midline_reference
+    from flagella.tracking.refine import refine_midline_reference
+    from flagella.tracking.refine_compiled import refine_midline
 
     syn = synthetic_recording(duration_s=0.06, point_spacing_um=0.3, seed=2)
     frames = render_frames(syn.midlines_true_um, syn.head_um, shape=(260, 300), seed=4)

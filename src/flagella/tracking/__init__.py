@@ -7,38 +7,38 @@ Pipeline (each step a function of its own module):
 * :mod:`~flagella.tracking.skeleton` — skeleton and its longest path (head → tip);
 * :mod:`~flagella.tracking.head` — head ellipse and tether point;
 * :mod:`~flagella.tracking.refine` — sub-pixel ridge fits and the smoothing spline;
+  :mod:`~flagella.tracking.refine_compiled` — the same refinement in one compiled call;
 * :mod:`~flagella.tracking.frame` — one frame, with checks and flags;
 * :mod:`~flagella.tracking.tracker` — :func:`track_video`, :func:`track_frames`;
 * :mod:`~flagella.tracking.outputs` — :func:`write_tracking_outputs`.
 """
 
-from flagella.tracking.background import Background, estimate_background
-from flagella.tracking.frame import FrameResult, FrameTracker
-from flagella.tracking.head import HeadEllipse, estimate_tether, fit_head
-from flagella.tracking.outputs import write_tracking_outputs
-from flagella.tracking.params import TrackingParams
-from flagella.tracking.refine import refine_midline, ridge_offsets
-from flagella.tracking.skeleton import longest_path, skeleton
-from flagella.tracking.threshold import hysteresis_mask, threshold_search
-from flagella.tracking.tracker import TrackingResult, track_frames, track_video
+from __future__ import annotations
 
-__all__ = [
-    "Background",
-    "FrameResult",
-    "FrameTracker",
-    "HeadEllipse",
-    "TrackingParams",
-    "TrackingResult",
-    "estimate_background",
-    "estimate_tether",
-    "fit_head",
-    "hysteresis_mask",
-    "longest_path",
-    "refine_midline",
-    "ridge_offsets",
-    "skeleton",
-    "threshold_search",
-    "track_frames",
-    "track_video",
-    "write_tracking_outputs",
-]
+import importlib
+
+# imported when first used (PEP 562): a process that only writes or draws the outputs
+# (:mod:`~flagella.tracking.figure_process`) does not load the tracker and numba
+_WHERE = {
+    "Background": "background", "estimate_background": "background",
+    "FrameResult": "frame", "FrameTracker": "frame",
+    "HeadEllipse": "head", "estimate_tether": "head", "fit_head": "head",
+    "write_tracking_outputs": "outputs",
+    "TrackingParams": "params",
+    "refine_midline": "refine_compiled", "ridge_offsets": "refine",
+    "longest_path": "skeleton", "skeleton": "skeleton",
+    "hysteresis_mask": "threshold", "threshold_search": "threshold",
+    "TrackingResult": "tracker", "track_frames": "tracker", "track_video": "tracker",
+}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"flagella.tracking.{_WHERE[name]}"), name)
+    raise AttributeError(f"module 'flagella.tracking' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])

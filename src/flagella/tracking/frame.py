@@ -17,7 +17,8 @@ from scipy import ndimage as ndi
 from flagella.tracking.background import Background
 from flagella.tracking.head import HeadEllipse, distance_transform, fit_head
 from flagella.tracking.params import TrackingParams
-from flagella.tracking.refine import _chord, _median, refine_midline
+from flagella.tracking.refine import _chord, _median
+from flagella.tracking.refine_compiled import refine_midline
 from flagella.tracking.skeleton import fill_small_holes, longest_path, path_length, skeleton
 from flagella.tracking.threshold import label_regions, threshold_search
 

@@ -33,7 +33,6 @@ __all__ = [
     "fit_pspline",
     "ridge_offsets",
     "ridge_offsets_numpy",
-    "refine_midline",
     "refine_midline_reference",
     "RefinedMidline",
 ]
@@ -604,42 +603,6 @@ def _walk_tip(g32, spl, q, *, knot_spacing_px, halfwidth_px, threshold):
     return fit_pspline(_chord(q), q, knot_spacing=knot_spacing_px), q, extended
 
 
-def refine_midline(
-    g: np.ndarray,
-    path_xy: np.ndarray,
-    *,
-    head_xy: np.ndarray,
-    neck_radius_px: float,
-    knot_spacing_px: float,
-    halfwidth_px: float,
-    noise_sigma: float,
-    spacing_px: float,
-    extend_tip: bool = True,
-    tip_snr: float = 2.5,
-    n_passes: int = 2,
-    end_cap_px: float = 2.0,
-) -> RefinedMidline | None:
-    """Refine an ordered pixel path (head → tip) into a sub-pixel midline (compiled).
-
-    One compiled call (:mod:`flagella.tracking.refine_compiled`) that computes what
-    :func:`refine_midline_reference` computes step by step (tested equal); the parameters
-    and the result are that function's.
-    """
-    from flagella.tracking.refine_compiled import refine_compiled
-
-    out = refine_compiled(np.ascontiguousarray(g, dtype=np.float32), path_xy,
-                          head_xy=np.asarray(head_xy, dtype=np.float64),
-                          neck_radius_px=neck_radius_px, knot_spacing_px=knot_spacing_px,
-                          halfwidth_px=halfwidth_px, noise_sigma=noise_sigma,
-                          spacing_px=spacing_px, extend_tip=extend_tip, tip_snr=tip_snr,
-                          n_passes=n_passes, end_cap_px=end_cap_px)
-    if out is None:
-        return None
-    pts, length, amp, extended = out
-    return RefinedMidline(points_xy=pts, length_px=length, amplitude=amp,
-                          tip_extended_px=extended)
-
-
 def refine_midline_reference(
     g: np.ndarray,
     path_xy: np.ndarray,
@@ -656,7 +619,8 @@ def refine_midline_reference(
     end_cap_px: float = 2.0,
 ) -> RefinedMidline | None:
     """Refine an ordered pixel path (head → tip) into a sub-pixel midline (the readable
-    reference of :func:`refine_midline`: NumPy between the compiled kernels).
+    reference of :func:`flagella.tracking.refine_compiled.refine_midline`: NumPy between
+    the compiled kernels).
 
     Parameters
     ----------

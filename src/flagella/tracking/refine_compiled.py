@@ -1,13 +1,13 @@
 """The sub-pixel refinement of :mod:`flagella.tracking.refine` as one compiled call.
 
-:func:`refine_compiled` does, step for step and in the same floating-point order, what
-:func:`flagella.tracking.refine.refine_midline_reference` does with NumPy between its
-compiled kernels: the points past the neck, the ridge passes with their robust last fit,
-the tip walk, the dense curve and its neck crossing, the half-brightness tip, the refit
-without the walk's points past it, and the output points every ``spacing_px``. In one
-call the ~40 small array operations per frame cost no interpreter overhead (the frame's
-largest cost before). ``np.linspace``, ``np.arange`` and ``np.interp`` are spelled out as
-NumPy computes them, so that the result equals the reference's (``tests/tracking``).
+:func:`refine_midline` (the tracker's) does, step for step and in the same floating-point
+order, what :func:`flagella.tracking.refine.refine_midline_reference` does with NumPy
+between its compiled kernels: the points past the neck, the ridge passes with their robust
+last fit, the tip walk, the dense curve and its neck crossing, the half-brightness tip, the
+refit without the walk's points past it, and the output points every ``spacing_px``. In
+one call the ~40 small array operations per frame cost no interpreter overhead (the
+frame's largest cost before). ``np.linspace``, ``np.arange`` and ``np.interp`` are spelled
+out as NumPy computes them, so that the result equals the reference's (``tests/tracking``).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 
 from flagella.tracking.background import _median_nb
 from flagella.tracking.refine import (
+    RefinedMidline,
     _chord_nb,
     _eval_nb,
     _half_end_nb,
@@ -26,7 +27,7 @@ from flagella.tracking.refine import (
     _walk_nb,
 )
 
-__all__ = ["refine_compiled"]
+__all__ = ["refine_midline"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -267,17 +268,51 @@ def _refine_nb(g, path, hx, hy, neck, knot, halfwidth, noise, spacing, extend_ti
     return True, pts_out, s_out[s_out.shape[0] - 1] - s_out[0], amp_out, extended
 
 
-def refine_compiled(g32: np.ndarray, path_xy: np.ndarray, *, head_xy, neck_radius_px: float,
-                    knot_spacing_px: float, halfwidth_px: float, noise_sigma: float,
-                    spacing_px: float, extend_tip: bool, tip_snr: float, n_passes: int,
-                    end_cap_px: float):
-    """The compiled refinement: ``(points (M, 2) px, length px, amplitude (M,), tip walked
-    px)`` or None (see :func:`flagella.tracking.refine.refine_midline`)."""
+def refine_midline(
+    g: np.ndarray,
+    path_xy: np.ndarray,
+    *,
+    head_xy: np.ndarray,
+    neck_radius_px: float,
+    knot_spacing_px: float,
+    halfwidth_px: float,
+    noise_sigma: float,
+    spacing_px: float,
+    extend_tip: bool = True,
+    tip_snr: float = 2.5,
+    n_passes: int = 2,
+    end_cap_px: float = 2.0,
+) -> RefinedMidline | None:
+    """Refine an ordered pixel path (head → tip) into a sub-pixel midline, in one compiled
+    call: what :func:`flagella.tracking.refine.refine_midline_reference` computes step by
+    step (tested equal to the bit); its parameters and result.
+
+    Parameters
+    ----------
+    g : ndarray, shape (h, w), float
+        Smoothed foreground (cell positive) in which ``path_xy`` lies.
+    path_xy : ndarray, shape (K, 2), px
+        Skeleton path (x = column, y = row), head end first.
+    head_xy : ndarray, shape (2,), px
+        Head centre.
+    neck_radius_px : float
+        The midline starts where it leaves this circle around the head centre.
+    knot_spacing_px, halfwidth_px, noise_sigma, spacing_px, extend_tip, tip_snr,
+    n_passes, end_cap_px
+        See :func:`~flagella.tracking.refine.refine_midline_reference`.
+
+    Returns
+    -------
+    RefinedMidline or None
+        None when the path is too short to refine.
+    """
     ok, pts, length, amp, ext = _refine_nb(
-        g32, np.ascontiguousarray(path_xy, dtype=np.float64), float(head_xy[0]),
+        np.ascontiguousarray(g, dtype=np.float32),
+        np.ascontiguousarray(path_xy, dtype=np.float64), float(head_xy[0]),
         float(head_xy[1]), float(neck_radius_px), float(knot_spacing_px),
         float(halfwidth_px), float(noise_sigma), float(spacing_px), bool(extend_tip),
         float(tip_snr), int(n_passes), float(end_cap_px))
     if not ok:
         return None
-    return pts, float(length), amp, float(ext)
+    return RefinedMidline(points_xy=pts, length_px=float(length), amplitude=amp,
+                          tip_extended_px=float(ext))
