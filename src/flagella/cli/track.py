@@ -64,13 +64,19 @@ def run(args) -> int:
     if not Path(args.video).exists():
         raise InputError(f"{args.video}: no such file or folder")
     params = read_tracking_params(args.params) if args.params else None
+    tether = parse_xy(args.tether, flag="--tether")
     bars = bars_wanted(quiet=args.quiet)
     printer("track", quiet=args.quiet or bars)(f"tracking {args.video}")
-    result = track(args.video, pixel_size_um=args.pixel_size_um, fps=args.fps,
-                   invert=args.invert, head_side=args.head_side,
-                   tether_um=parse_xy(args.tether, flag="--tether"), threshold=args.threshold,
-                   workers=args.workers, y_axis=args.y_axis, params=params, progress=bars)
-    paths = result.save(out)
+    # the process that draws the figures starts now: it imports its libraries on the other
+    # core while this one starts the tracker
+    from flagella.tracking.figure_process import start_figure_process
+
+    with start_figure_process() as figures:
+        result = track(args.video, pixel_size_um=args.pixel_size_um, fps=args.fps,
+                       invert=args.invert, head_side=args.head_side, tether_um=tether,
+                       threshold=args.threshold, workers=args.workers, y_axis=args.y_axis,
+                       params=params, progress=bars)
+        paths = result.save(out, figure_process=figures)
     print(result.result.summary())
     print(f"outputs in {out}/ ({', '.join(p.name for p in paths.values())})")
     return 0

@@ -346,13 +346,19 @@ def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
     }
 
 
-def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path]:
+def write_tracking_outputs(result, out_dir: str | os.PathLike, *,
+                           figure_process=None) -> dict[str, Path]:
     """Write every tracking output into ``out_dir`` (created if needed).
 
     Parameters
     ----------
     result : TrackingResult
     out_dir : path-like
+    figure_process : flagella.tracking.figure_process.FigureProcess, optional
+        A drawing process started earlier (:func:`~flagella.tracking.figure_process.
+        start_figure_process`, before tracking, as ``flagella track`` does); default: one
+        is started here. The contact sheet and the GIF are drawn there while the data
+        files are written here.
 
     Returns
     -------
@@ -360,6 +366,8 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path
         Keys ``midlines``, ``netcdf``, ``quality``, ``summary``, ``contact_sheet``,
         ``overlay``.
     """
+    from flagella.tracking.figure_process import FigureProcess
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rec = result.recording
@@ -371,9 +379,12 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path
         "contact_sheet": out / "tracking_contact_sheet.png",
         "overlay": out / "tracking_overlay.gif",
     }
+    own = None
     if result.snapshots:
-        # the images are drawn in a second process meanwhile (where fork is available)
-        figures = _Figures(result, paths["contact_sheet"], paths["overlay"])
+        figures = figure_process
+        if figures is None:
+            figures = own = FigureProcess()
+        figures.draw(result, paths["contact_sheet"], paths["overlay"])
     else:
         figures = None
         paths.pop("contact_sheet")
@@ -384,61 +395,11 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path
         write_tracking_netcdf(result, paths["netcdf"])
         write_text(paths["quality"], result.quality.to_csv(index=False, float_format="%.6g"))
     finally:
-        if figures is not None:
-            figures.wait()
+        try:
+            if figures is not None:
+                figures.wait()
+        finally:
+            if own is not None:
+                own.close()
     write_json(paths["summary"], tracking_summary(result, paths))
     return paths
-
-
-def _draw_figures(result, sheet: Path, gif: Path) -> None:
-    _contact_sheet(result, sheet)
-    _overlay_gif(result, gif)
-
-
-def _figures_child(result, sheet: Path, gif: Path, conn) -> None:  # pragma: no cover
-    """Body of the forked process of :class:`_Figures` (coverage does not follow forks)."""
-    try:
-        _draw_figures(result, sheet, gif)
-        conn.send(None)
-    except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
-        try:
-            conn.send(exc)
-        except Exception:  # noqa: BLE001 - an exception that does not pickle
-            conn.send(RuntimeError(f"{type(exc).__name__}: {exc}"))
-    finally:
-        conn.close()
-
-
-class _Figures:
-    """The contact sheet and the overlay GIF, drawn in a forked process (the data files
-    are written meanwhile; matplotlib is imported there only), or here when this process
-    cannot fork (no 'fork' start method, or a daemonic worker process)."""
-
-    def __init__(self, result, sheet: Path, gif: Path) -> None:
-        import multiprocessing as mp
-
-        self.proc = None
-        if "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
-            _draw_figures(result, sheet, gif)
-            return
-        ctx = mp.get_context("fork")
-        self.conn, child = ctx.Pipe(duplex=False)
-        self.proc = ctx.Process(target=_figures_child, args=(result, sheet, gif, child),
-                                daemon=True)
-        self.proc.start()
-        child.close()
-
-    def wait(self) -> None:
-        """Wait for the drawing; raise what it raised."""
-        if self.proc is None:
-            return
-        try:
-            err = self.conn.recv()
-        except EOFError:
-            err = RuntimeError(f"the process drawing the tracking figures died (exit code "
-                               f"{self.proc.exitcode})")
-        self.proc.join()
-        self.conn.close()
-        self.proc = None
-        if err is not None:
-            raise err

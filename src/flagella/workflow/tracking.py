@@ -63,15 +63,18 @@ class Tracking:
         length µm, threshold, head position µm, ..."""
         return self.result.quality.copy()
 
-    def save(self, out_dir: str | os.PathLike) -> dict:
+    def save(self, out_dir: str | os.PathLike, *, figure_process=None) -> dict:
         """Write exactly what ``flagella track VIDEO --out out_dir`` writes (staged; an
-        earlier run's other files removed). Returns name → Path."""
+        earlier run's other files removed). Returns name → Path. ``figure_process``: a
+        drawing process started before tracking
+        (:func:`flagella.tracking.figure_process.start_figure_process`)."""
         from flagella.io.outputs import staged_output_dir
         from flagella.tracking import write_tracking_outputs
 
         out = Path(out_dir)
         with staged_output_dir(out, replaces=TRACK_FILES) as stage:
-            paths = write_tracking_outputs(self.result, stage)
+            paths = write_tracking_outputs(self.result, stage,
+                                           figure_process=figure_process)
         return {k: out / p.relative_to(stage) for k, p in paths.items()}
 
 
