@@ -65,6 +65,9 @@ _UNIT_UM = {
     "micrometre": 1.0, "\\u00b5m": 1.0, "nm": 1e-3, "nanometer": 1e-3, "mm": 1e3,
     "millimeter": 1e3, "cm": 1e4, "m": 1e6, "meter": 1e6,
 }
+#: Reads of at least this many bytes of an uncompressed TIFF are mapped, not copied.
+_MAP_BYTES = 4 << 20
+
 _UNIT_S = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "ms": 1e-3, "msec": 1e-3,
            "µs": 1e-6, "us": 1e-6, "μs": 1e-6, "min": 60.0, "h": 3600.0}
 
@@ -407,6 +410,8 @@ class TiffSource(VideoSource):
         k = stop - start
         if self._offset is not None:
             nbytes = k * self._frame_bytes
+            if nbytes >= _MAP_BYTES:
+                return self._decode(self._map(start, nbytes), k)
             buf = np.empty(nbytes, dtype=np.uint8)
             got = os.preadv(self._fd, [buf], self._offset + start * self._frame_bytes)
             if got != nbytes:
@@ -431,6 +436,22 @@ class TiffSource(VideoSource):
                 )
             out[j] = a
         return out
+
+    def _map(self, start: int, nbytes: int) -> np.ndarray:
+        """The bytes of frames ``start…`` mapped from the file (copy-on-write): no copy
+        from the page cache, and the mapping goes with the last array that uses it, so
+        memory stays bounded by the chunks alive however long the file."""
+        import mmap
+
+        begin = self._offset + start * self._frame_bytes
+        base = begin - begin % mmap.ALLOCATIONGRANULARITY
+        try:
+            m = mmap.mmap(self._fd, begin - base + nbytes, offset=base,
+                          access=mmap.ACCESS_COPY)
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{self.path}: frames from {start} cannot be read ({exc})") \
+                from None
+        return np.frombuffer(m, dtype=np.uint8, count=nbytes, offset=begin - base)
 
     def close(self) -> None:
         if getattr(self, "_fd", None) is not None:
