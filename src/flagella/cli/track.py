@@ -16,8 +16,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``track`` parser."""
     p = sub.add_parser(
         "track",
-        help="track a tethered cell in a video: midlines, head, tether, quality flags",
-        description="Track the flagellum and head of a tethered cell through a recording "
+        help="track a tethered (or free-swimming) cell in a video: midlines, head, tether, "
+        "quality flags",
+        description="Track the flagellum and head of a tethered cell (or, with "
+        "--free-swimmer, a freely swimming one) through a recording "
         "(TIFF/OME-TIFF stack, AVI/MP4/..., folder of numbered images, ND2) and write "
         "midlines.csv, tracking.nc, quality.csv, tracking_contact_sheet.png and "
         "tracking_overlay.gif into --out. Pixel size and frame rate come from the file's "
@@ -43,6 +45,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="direction of y on the displayed image: up (default; rotation and "
                    "curvature as seen on the screen, y = (height − 1 − row) · pixel size) "
                    "or down (the image array's frame, y = row · pixel size: signs mirrored)")
+    p.add_argument("--free-swimmer", action="store_true",
+                   help="the cell swims freely: follow it across the field (frames where "
+                   "another cell touches it are flagged), end its track where it leaves "
+                   "the field (the reason in quality.csv and tracking_summary.json), no "
+                   "tether")
+    p.add_argument("--start", metavar="X,Y",
+                   help="free swimmer: follow the cell whose head is nearest X,Y µm (in "
+                   "the --y-axis frame) in the first frame (default: the only cell)")
     p.add_argument("--params", metavar="TOML",
                    help="TOML file with tracking parameters (top level or a [tracking] table)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -65,6 +75,12 @@ def run(args) -> int:
         raise InputError(f"{args.video}: no such file or folder")
     params = read_tracking_params(args.params) if args.params else None
     tether = parse_xy(args.tether, flag="--tether")
+    start = parse_xy(args.start, flag="--start")
+    if start is not None and not args.free_swimmer:
+        from flagella.errors import ParameterError
+
+        raise ParameterError("--start picks the free swimmer to follow: it needs "
+                             "--free-swimmer")
     bars = bars_wanted(quiet=args.quiet)
     printer("track", quiet=args.quiet or bars)(f"tracking {args.video}")
     # the process that draws the figures starts now: it imports its libraries on the other
@@ -75,7 +91,8 @@ def run(args) -> int:
         result = track(args.video, pixel_size_um=args.pixel_size_um, fps=args.fps,
                        invert=args.invert, head_side=args.head_side, tether_um=tether,
                        threshold=args.threshold, workers=args.workers, y_axis=args.y_axis,
-                       params=params, progress=bars)
+                       params=params, progress=bars, free_swimmer=args.free_swimmer,
+                       start_um=start)
         paths = result.save(out, figure_process=figures)
     print(result.result.summary())
     print(f"outputs in {out}/ ({', '.join(p.name for p in paths.values())})")

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -421,11 +421,45 @@ def _expose(sig: np.ndarray, cam: _Camera, prm: RenderParams, rng) -> np.ndarray
     return np.clip(np.rint(noisy * cam.full), 0, cam.full).astype(prm.dtype)
 
 
+def _check_cell(mid: np.ndarray, head: np.ndarray, what: str) -> None:
+    if mid.ndim != 3 or mid.shape[2] != 2:
+        raise InputError(f"render_frames: {what}midlines must have shape (T, N, 2), got "
+                         f"{mid.shape}")
+    if head.shape != (mid.shape[0], 2):
+        raise InputError(
+            f"render_frames: {what}head_um must have shape ({mid.shape[0]}, 2), got "
+            f"{head.shape}"
+        )
+
+
+def _cell_samples(mid_t, head_t, origin, prm: RenderParams, opt: _Optics):
+    """Sample points of one cell in one frame (None where its head is NaN: absent)."""
+    if not np.isfinite(head_t).all():
+        return None
+    h = prm.shape[0]
+    p = float(prm.pixel_size_um)
+    curve = mid_t[np.isfinite(mid_t).all(axis=1)]
+    pts_px = (curve - origin) / p  # (x, y) in px: (column, row) below
+    hc = (head_t - origin) / p
+    if prm.y_axis == "up":  # y up the screen: row = H - 1 - y
+        pts_px[:, 1] = (h - 1) - pts_px[:, 1]
+        hc[1] = (h - 1) - hc[1]
+    parts = []
+    if len(pts_px) >= 2:
+        parts.append(_flagellum_samples(pts_px, opt, p))
+        axis = pts_px[0] - hc
+    else:
+        axis = np.array([1.0, 0.0])
+    parts.append(_head_samples(hc, axis, opt))
+    return parts
+
+
 def iter_render_frames(
     midlines_um: np.ndarray,
     head_um: np.ndarray,
     *,
     params: RenderParams | None = None,
+    other_cells: Sequence[tuple[np.ndarray, np.ndarray]] = (),
     **options,
 ) -> Iterator[np.ndarray]:
     """Render frames chunk by chunk (bounded memory); see :func:`render_frames`.
@@ -437,12 +471,14 @@ def iter_render_frames(
     """
     mid = np.asarray(midlines_um, dtype=float)
     head = np.asarray(head_um, dtype=float)
-    if mid.ndim != 3 or mid.shape[2] != 2:
-        raise InputError(f"render_frames: midlines must have shape (T, N, 2), got {mid.shape}")
-    if head.shape != (mid.shape[0], 2):
-        raise InputError(
-            f"render_frames: head_um must have shape ({mid.shape[0]}, 2), got {head.shape}"
-        )
+    _check_cell(mid, head, "")
+    others = [(np.asarray(m, dtype=float), np.asarray(hh, dtype=float))
+              for m, hh in other_cells]
+    for j, (m, hh) in enumerate(others):
+        _check_cell(m, hh, f"other cell {j}: ")
+        if m.shape[0] != mid.shape[0]:
+            raise InputError(f"render_frames: other cell {j} has {m.shape[0]} frames, the "
+                             f"cell {mid.shape[0]}")
     prm = _render_params(params, options)
     h, w = prm.shape
     p = float(prm.pixel_size_um)
@@ -456,20 +492,13 @@ def iter_render_frames(
         b = min(n_t, a + prm.chunk_frames)
         out = np.empty((b - a, h, w), dtype=prm.dtype)
         for k, t in enumerate(range(a, b)):
-            curve = mid[t][np.isfinite(mid[t]).all(axis=1)]
-            pts_px = (curve - origin) / p  # (x, y) in px: (column, row) below
-            hc = (head[t] - origin) / p
-            if prm.y_axis == "up":  # y up the screen: row = H - 1 - y
-                pts_px[:, 1] = (h - 1) - pts_px[:, 1]
-                hc[1] = (h - 1) - hc[1]
             parts = []
-            if len(pts_px) >= 2:
-                parts.append(_flagellum_samples(pts_px, opt, p))
-                axis = pts_px[0] - hc
+            for m, hh in [(mid, head), *others]:
+                parts += _cell_samples(m[t], hh[t], origin, prm, opt) or []
+            if parts:
+                rows, cols, wts = (np.concatenate(x) for x in zip(*parts, strict=True))
             else:
-                axis = np.array([1.0, 0.0])
-            parts.append(_head_samples(hc, axis, opt))
-            rows, cols, wts = (np.concatenate(x) for x in zip(*parts, strict=True))
+                rows = cols = wts = np.empty(0)
             out[k] = _expose(_blurred_signal(rows, cols, wts, prm.shape, opt), cam, prm, rng)
         yield out
 
@@ -479,6 +508,7 @@ def render_frames(
     head_um: np.ndarray,
     *,
     params: RenderParams | None = None,
+    other_cells: Sequence[tuple[np.ndarray, np.ndarray]] = (),
     **options,
 ) -> np.ndarray:
     """Render a tethered cell into dark-field camera frames with known ground truth.
@@ -489,9 +519,13 @@ def render_frames(
         Flagellar midlines, head (neck) first; NaN points are skipped. Spacing ≤ 1 µm; the
         curve is densified with a cubic spline.
     head_um : ndarray, shape (T, 2), µm
-        Head centres. The head's long axis points from here to ``midlines_um[t, 0]``.
+        Head centres. The head's long axis points from here to ``midlines_um[t, 0]``. A
+        NaN head: the cell is not drawn in that frame.
     params : RenderParams, optional
         The microscope and camera (default ``RenderParams()``).
+    other_cells : sequence of (midlines_um, head_um), optional
+        More cells drawn into the same frames (each (T, N', 2) and (T, 2) µm, NaN head:
+        absent), e.g. a cell that crosses the first one.
     **options
         Fields of :class:`RenderParams` (``pixel_size_um``, ``shape``, ``snr``, ``seed``,
         ...) that replace those of ``params``.
@@ -508,7 +542,8 @@ def render_frames(
     (5, 300, 320)
     """
     prm = _render_params(params, options)
-    chunks = list(iter_render_frames(np.asarray(midlines_um), head_um, params=prm))
+    chunks = list(iter_render_frames(np.asarray(midlines_um), head_um, params=prm,
+                                     other_cells=other_cells))
     if not chunks:
         return np.empty((0, *prm.shape), prm.dtype)
     return np.concatenate(chunks, axis=0)

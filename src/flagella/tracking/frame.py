@@ -15,6 +15,7 @@ import numpy as np
 from scipy import ndimage as ndi
 
 from flagella.tracking.background import Background
+from flagella.tracking.free_swim import MAX_LOST_FRAMES, SwimState
 from flagella.tracking.head import HeadEllipse, distance_transform, fit_head
 from flagella.tracking.params import TrackingParams
 from flagella.tracking.refine import _chord, _median
@@ -70,6 +71,8 @@ class FrameResult:
     bbox : (int, int, int, int) or None
         The cell's box (row0, row1, col0, col1) in the frame, which bounds the next
         frame's region of interest.
+    track_end : bool
+        A free swimmer's track ends at this frame (see :mod:`flagella.tracking.free_swim`).
     """
 
     index: int
@@ -85,6 +88,7 @@ class FrameResult:
     tip_extension_px: float = 0.0
     area_px: int = 0
     bbox: tuple[int, int, int, int] | None = None
+    track_end: bool = False
 
 
 class FrameTracker:
@@ -105,13 +109,16 @@ class FrameTracker:
         Targets of the paper's threshold search.
     head_axes_px : (float, float), optional
         Known head semi-axes (median of the first frames); None: fitted per frame.
+    start_px : (float, float), optional
+        Free swimmer: the first frame's cell is the one nearest this (x, y) px.
     """
 
     def __init__(self, background: Background, params: TrackingParams, pixel_size_um: float,
                  frame_shape: tuple[int, int], *, head_side: str | None = None,
                  neck_radius_px: float | None = None, expected_area_px: float | None = None,
                  expected_length_px: float | None = None,
-                 head_axes_px: tuple[float, float] | None = None) -> None:
+                 head_axes_px: tuple[float, float] | None = None,
+                 start_px: tuple[float, float] | None = None) -> None:
         self.bg = background
         self.params = params
         self.p = float(pixel_size_um)
@@ -138,6 +145,15 @@ class FrameTracker:
         self.prev_head: np.ndarray | None = None
         self.fails = 0
         self._box: np.ndarray | None = None  # the selected component's box (_select)
+        self.swim: SwimState | None = None
+        if params.free_swimmer:
+            half = head_axes_px[0] if head_axes_px is not None else 2.25 * px
+            self.swim = SwimState(crossing_area_ratio=params.crossing_area_ratio,
+                                  shape=self.shape, edge_px=half + 3.0 * px, step_px=px)
+            if start_px is not None:
+                self.prev_head = np.asarray(start_px, dtype=float)
+        # the head's jump is measured from a tracked head, not from the given start point
+        self._from_start = self.prev_head is not None
 
     # ------------------------------------------------------------------ helpers
     def reset(self) -> None:
@@ -163,6 +179,9 @@ class FrameTracker:
     # ------------------------------------------------------------------ main
     def track(self, frame: np.ndarray, index: int) -> FrameResult:
         """Track one frame (shape (H, W)); updates the state when it succeeds."""
+        swim = self.swim
+        if swim is not None and swim.ended:
+            return FrameResult(index, False, swim.after_end())
         if frame.shape != self.shape:
             return FrameResult(index, False, f"frame shape {frame.shape} != {self.shape}")
         sub = frame[::4, ::4]
@@ -179,16 +198,32 @@ class FrameTracker:
         if res.reason == "_roi":
             res.reason = "flagellum leaves the frame"
             res.tracked = False
+            if swim is not None and swim.near_edge(self.prev_head):
+                res.reason = swim.end(index, "the cell left the field of view")
+                res.track_end = True
+        elif (swim is not None and res.reason.startswith("cell lost")
+              and swim.near_edge(self.prev_head)):
+            res.reason = swim.end(index, "the cell left the field of view")
+            res.track_end = True
         return self._after(res)
 
     def _after(self, res: FrameResult) -> FrameResult:
         if res.tracked:
             self.fails = 0
+            self._from_start = False
             self.prev_head = res.head_px
             self.prev_bbox = res.bbox
+            if self.swim is not None:
+                self.swim.areas.append(res.area_px)
         else:
             self.fails += 1
-            if self.fails >= 3:
+            if self.swim is not None:
+                # a free swimmer keeps its identity: its last head still picks the cell
+                if self.fails >= MAX_LOST_FRAMES and not self.swim.ended:
+                    res.reason += "; " + self.swim.end(
+                        res.index, f"lost (not found for {MAX_LOST_FRAMES} frames)")
+                    res.track_end = True
+            elif self.fails >= 3:
                 self.reset()
         return res
 
@@ -234,7 +269,10 @@ class FrameTracker:
                     d = np.hypot(dr, dc)
                     if d < best:
                         best, comp = d, int(i)
-                if best > self.jump_px + self.margin_px:
+                allowed = self.jump_px + self.margin_px
+                if self.swim is not None:
+                    allowed += self.swim.allowance_px(self.fails)
+                if best > allowed:
                     comp = 0
                     return low, lab, 0, "cell lost (no object near the previous head)"
         else:
@@ -265,10 +303,15 @@ class FrameTracker:
             sl = ndi.find_objects(lab, max_label=comp)[comp - 1]
         sr, sc = sl[0].start, sl[1].start
         cmask = lab[sl] == comp
+        area = int(cmask.sum())
+        if self.swim is not None:
+            why = self.swim.crossing(area)
+            if why:  # another object touches the free swimmer: flagged, identity kept
+                return FrameResult(index, False, why, threshold=float(thr), area_px=area)
         hh, ww = g.shape
         if sl[0].start == 0 or sl[1].start == 0 or sl[0].stop == hh or sl[1].stop == ww:
             return FrameResult(index, False, "_roi", threshold=float(thr))
-        res = FrameResult(index, False, "", threshold=float(thr), area_px=int(cmask.sum()))
+        res = FrameResult(index, False, "", threshold=float(thr), area_px=area)
         sat_frac = np.count_nonzero(raw[sl][cmask] >= self.bg.saturation_level) / cmask.sum()
         if sat_frac > self.params.saturation_fraction:
             res.reason = f"saturated cell ({100 * sat_frac:.0f} % of its pixels)"
@@ -351,7 +394,9 @@ class FrameTracker:
                 res.reason = (f"kink ({turns.max():.0f}° between neighbouring points: crossing "
                               "or spur)")
                 return res
-        if self.prev_head is not None and np.hypot(*(hc - self.prev_head)) > self.jump_px:
+        jump = self.jump_px + (self.swim.allowance_px(self.fails) if self.swim else 0.0)
+        if (self.prev_head is not None and not self._from_start
+                and np.hypot(*(hc - self.prev_head)) > jump):
             res.reason = (f"head jump ({np.hypot(*(hc - self.prev_head)) * self.p:.1f} µm "
                           "from the previous frame)")
             return res

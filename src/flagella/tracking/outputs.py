@@ -92,8 +92,17 @@ def _dataset_parts(result):
         "image_height_px": int(rec.meta.get("image_shape", (0, 0))[0]),
         "image_width_px": int(rec.meta.get("image_shape", (0, 0))[1]),
         "software": "flagella.tracking",
+        "free_swimmer": int(bool(rec.meta.get("free_swimmer", False))),
+        "track_end_frame": int(_end_frame(rec)),
+        "track_end_reason": str(rec.meta.get("track_end_reason", "")),
     }
     return data_vars, coords, attrs
+
+
+def _end_frame(rec) -> int:
+    """The frame a free swimmer's track ended at (−1: it did not end)."""
+    end = rec.meta.get("track_end_frame")
+    return -1 if end is None else int(end)
 
 
 def tracking_dataset(result):
@@ -313,8 +322,9 @@ def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
     -------
     dict
         ``source, n_frames, n_tracked, fps, pixel_size_um, image_shape_px, invert, y_axis,
-        coordinates, signs, tether_um, tether_method, mean_tracked_length_um, columns,
-        files``.
+        coordinates, signs, tether_um, tether_method, mean_tracked_length_um, free_swimmer,
+        track_end`` (a free swimmer's: ``{frame, reason}`` where its track ended, e.g. it
+        left the field of view; None otherwise), ``columns, files``.
     """
     rec = result.recording
     q = result.quality
@@ -332,9 +342,14 @@ def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
         "y_axis": y_axis,
         "coordinates": coordinates_text(y_axis),
         "signs": signs_text(y_axis),
-        "tether_um": [float(v) for v in np.asarray(rec.tether_um, float)],
+        "tether_um": ([float(v) for v in np.asarray(rec.tether_um, float)]
+                      if np.isfinite(np.asarray(rec.tether_um, float)).all() else None),
         "tether_method": str(rec.meta.get("tether_method", "")),
         "mean_tracked_length_um": float(lengths.mean()) if len(lengths) else None,
+        "free_swimmer": bool(rec.meta.get("free_swimmer", False)),
+        "track_end": (None if rec.meta.get("track_end_frame") is None else
+                      {"frame": int(rec.meta["track_end_frame"]),
+                       "reason": str(rec.meta.get("track_end_reason", ""))}),
         "columns": {
             "midlines.csv frame, point": "frame index (0 first), point index (0 at the neck)",
             "midlines.csv x_um, y_um": f"midline point, {frame}",

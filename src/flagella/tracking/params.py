@@ -83,13 +83,28 @@ class TrackingParams:
     tether_um : (float, float), optional
         The tether point if known; default: least squares over frames (see
         :func:`flagella.tracking.head.estimate_tether`).
+    free_swimmer : bool
+        The cell swims freely (False: tethered). The track follows its head across the
+        field (the previous head picks the cell in every frame, however long ago it was
+        last tracked), a frame whose cell touches another object (area beyond
+        ``crossing_area_ratio`` times the recent median) is flagged, the track ends where
+        the cell leaves the field of view (the reason and frame recorded; the frames after
+        are no failures), and no tether is estimated. Tracked in one process.
+    start_um : (float, float), optional
+        Free swimmer: the cell to follow, the one nearest this point (x, y) µm (in the
+        ``y_axis`` frame) in the first frame; default: the one cell in the field (two large
+        objects are refused).
+    crossing_area_ratio : float
+        Free swimmer: a cell's mask larger than this times the median of the last tracked
+        frames' touches another object (1.5; a whole second cell doubles it).
     chunk_frames : int
         Frames read per chunk (64: 32 MB of 512×512 16-bit frames).
     n_workers : int, optional
         Worker processes. None (default): one per core this process may use, at most 4
         (1 inside a daemonic worker process, which cannot start its own); 1: in this
         process. The result does not depend on it (each worker's segment starts from the
-        state the frames before it leave, see :mod:`flagella.tracking.tracker`).
+        state the frames before it leave, see :mod:`flagella.tracking.tracker`). A free
+        swimmer is tracked in one process.
     """
 
     threshold_method: ThresholdMethod = "adaptive"
@@ -116,6 +131,9 @@ class TrackingParams:
     max_turn_deg: float = 45.0
     saturation_fraction: float = 0.2
     tether_um: tuple[float, float] | None = None
+    free_swimmer: bool = False
+    start_um: tuple[float, float] | None = None
+    crossing_area_ratio: float = 1.5
     chunk_frames: int = 64
     n_workers: int | None = None
 
@@ -161,13 +179,26 @@ class TrackingParams:
                 continue
             if not (isinstance(v, int | np.integer) and v >= 1):
                 raise ParameterError(f"TrackingParams.{name} must be an integer >= 1, got {v!r}")
-        if self.tether_um is not None:
-            t = tuple(float(x) for x in self.tether_um)
+        for name in ("tether_um", "start_um"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            try:
+                t = tuple(float(x) for x in v)
+            except (TypeError, ValueError):
+                t = ()
             if len(t) != 2 or not np.isfinite(t).all():
-                raise ParameterError(
-                    f"TrackingParams.tether_um must be (x, y) in µm, got {self.tether_um!r}"
-                )
-            object.__setattr__(self, "tether_um", t)
+                raise ParameterError(f"TrackingParams.{name} must be (x, y) in µm, got {v!r}")
+            object.__setattr__(self, name, t)
+        if not isinstance(self.free_swimmer, bool | np.bool_):
+            raise ParameterError(
+                f"TrackingParams.free_swimmer must be true or false, got {self.free_swimmer!r}")
+        if self.start_um is not None and not self.free_swimmer:
+            raise ParameterError("TrackingParams.start_um picks the free swimmer to follow; "
+                                 "it needs free_swimmer=True")
+        if not (np.isfinite(self.crossing_area_ratio) and self.crossing_area_ratio > 1):
+            raise ParameterError("TrackingParams.crossing_area_ratio must be > 1, got "
+                                 f"{self.crossing_area_ratio!r}")
 
     def resolved_workers(self) -> int:
         """The worker processes ``n_workers`` asks for (None: see ``n_workers``)."""

@@ -36,6 +36,7 @@ from flagella.tracking.coordinates import (
     direction_to_um,
     pixel_to_um,
     signs_text,
+    um_to_pixel,
 )
 from flagella.tracking.frame import FrameResult, FrameTracker
 from flagella.tracking.head import estimate_tether
@@ -308,10 +309,14 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     del samples
 
     # initialisation: neck radius and (for the paper's search) the expected size
+    start_px = None
+    if params.start_um is not None:
+        start_px = tuple(um_to_pixel(np.asarray(params.start_um), pixel_size_um=p,
+                                     height_px=shape[0], y_axis=y_axis))
     n_init = min(n, _INIT_FRAMES)
     init = FrameTracker(bg, TrackingParams(**{**params.to_dict(),
                                               "threshold_method": "adaptive"}),
-                        p, shape, head_side=head_side)
+                        p, shape, head_side=head_side, start_px=start_px)
     first = source.read_range(0, n_init)
     init_res = [init.track(fr, i) for i, fr in enumerate(first)]
     del first
@@ -342,7 +347,8 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     results: list[FrameResult] = []
     snaps: dict[int, np.ndarray] = {}
     bar = _progress_bar(n, progress, name)
-    workers = params.resolved_workers()
+    # a free swimmer's identity runs through the frames in order: one process
+    workers = 1 if params.free_swimmer else params.resolved_workers()
     if (params.n_workers is None and workers > 1 and "fork" not in mp.get_all_start_methods()
             and (source.path is None or isinstance(source, ArraySource))):
         workers = 1  # pragma: no cover - in-memory frames reach workers only by fork
@@ -350,7 +356,8 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
         if workers <= 1 or n < 2 * params.chunk_frames:
             tracker = FrameTracker(bg, params, p, shape, head_side=head_side,
                                    neck_radius_px=neck_px, expected_area_px=exp_area,
-                                   expected_length_px=exp_len, head_axes_px=axes_px)
+                                   expected_length_px=exp_len, head_axes_px=axes_px,
+                                   start_px=start_px)
             i = 0
             for chunk in _prefetch(source.iter_chunks(params.chunk_frames)):
                 for fr in chunk:
@@ -428,10 +435,19 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
                             f"median {med:.1f} µm)")
     tracked = np.array([r.tracked for r in results])
     n_tracked = int(tracked.sum())
-    if n_tracked < params.min_tracked_fraction * n or n_tracked == 0:
+    # a free swimmer's track may end (it left the field): the frames before count, but
+    # not those where another cell touched it (flagged "crossing": no image tells the two
+    # flagella apart there)
+    end = next((r for r in results if r.track_end), None)
+    n_in = end.index if end is not None else n
+    if params.free_swimmer:
+        n_in -= sum(1 for r in results[:n_in] if r.reason.startswith("crossing"))
+    if n_tracked < params.min_tracked_fraction * n_in or n_tracked == 0:
+        within = (f" of the {n_in} before the track's end, crossings left out"
+                  if params.free_swimmer else "")
         raise TrackingError(
-            f"{name}: only {n_tracked} of {n} frames could be tracked "
-            f"({100 * n_tracked / max(n, 1):.1f} %, at least "
+            f"{name}: only {n_tracked} of {n} frames{within} could be tracked "
+            f"({100 * n_tracked / max(n_in, 1):.1f} %, at least "
             f"{100 * params.min_tracked_fraction:.0f} % needed). {_reason_summary(results)}"
         )
     n_pts = max(len(r.midline_px) for r in results if r.tracked)
@@ -445,7 +461,10 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
             mid[r.index, : len(m)] = m
             head[r.index] = pixel_to_um(r.head_px, **to_um)
             axis[r.index] = direction_to_um(r.axis, y_axis=y_axis)
-    if params.tether_um is not None:
+    if params.free_swimmer:
+        tether = np.full(2, np.nan)
+        tether_method = "none (free swimmer)"
+    elif params.tether_um is not None:
         tether = np.asarray(params.tether_um, float)
         tether_method = "given"
     else:
@@ -481,6 +500,9 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
         "y_axis": y_axis,
         "coordinates": coordinates_text(y_axis),
         "signs": signs_text(y_axis),
+        "free_swimmer": bool(params.free_swimmer),
+        "track_end_frame": None if end is None else int(end.index),
+        "track_end_reason": "" if end is None else end.reason.split("track ends: ")[-1],
     }
     rec = Recording(fps=f, midlines_um=mid, head_um=head, tether_um=tether, source=name,
                     meta=meta)

@@ -296,7 +296,8 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
     else:
         read_kw = {k: options[k] for k in _READ_FIELDS if options.get(k) is not None}
         read_kw["frames"] = frames
-        rec, tracking = load(recording, progress=say, progress_bars=progress_bars, **read_kw)
+        rec, tracking = load(recording, progress=say, progress_bars=progress_bars,
+                             free_swimmer=free_swimmer, **read_kw)
     p = analysis_params(params=params, **options)
     s0, ref = options.get("s0_um"), options.get("reference_s0_um")
     s0 = None if s0 is None else list(_as_number("s0_um", s0))

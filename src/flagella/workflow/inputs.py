@@ -113,10 +113,12 @@ def load(path: str | os.PathLike, *, fps: float | None = None,
          pixel_size_um: float | None = None, invert: bool = False, y_axis: str = "up",
          flip_sign: bool = False, kymograph_ds_um: float | None = 0.9,
          frames: tuple[int | None, int | None] | None = None,
-         progress: Callable[[str], None] | None = None, progress_bars: bool = False):
+         progress: Callable[[str], None] | None = None, progress_bars: bool = False,
+         free_swimmer: bool = False):
     """Read (or track) one input: ``(Recording, TrackingResult or None)``.
 
-    See :func:`read` for the parameters; ``progress_bars`` draws tracking's tqdm bar.
+    See :func:`read` for the parameters; ``progress_bars`` draws tracking's tqdm bar;
+    ``free_swimmer``: a video is tracked as a free swimmer (``TrackingParams``).
     """
     from flagella.io.midlines import read_recording
 
@@ -126,11 +128,12 @@ def load(path: str | os.PathLike, *, fps: float | None = None,
         raise InputError(f"{path}: no such file or folder")
     tracking = None
     if is_video(path):
-        from flagella.tracking import track_video
+        from flagella.tracking import TrackingParams, track_video
 
         say(f"tracking {path}")
         tracking = track_video(path, pixel_size_um=pixel_size_um, fps=fps, invert=invert,
-                               progress=progress_bars, y_axis=y_axis)
+                               progress=progress_bars, y_axis=y_axis,
+                               params=TrackingParams(free_swimmer=bool(free_swimmer)))
         rec = tracking.recording
     else:
         rec = read_recording(path, fps=fps)

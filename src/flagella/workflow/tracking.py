@@ -82,8 +82,10 @@ def track(video: str | os.PathLike, *, pixel_size_um: float | None = None,
           fps: float | None = None, invert: bool = False, head_side: str | None = None,
           tether_um: tuple[float, float] | None = None, threshold: str | None = None,
           workers: int | None = None, y_axis: str = "up", params=None,
-          progress: bool = False) -> Tracking:
-    """Track the flagellum and head of a tethered cell through a recording.
+          progress: bool = False, free_swimmer: bool = False,
+          start_um: tuple[float, float] | None = None) -> Tracking:
+    """Track the flagellum and head of a tethered (or free-swimming) cell through a
+    recording.
 
     Parameters
     ----------
@@ -110,6 +112,12 @@ def track(video: str | os.PathLike, *, pixel_size_um: float | None = None,
         Every tracking parameter (the options above override it).
     progress : bool
         A tqdm bar on stderr.
+    free_swimmer : bool
+        The cell swims freely: followed across the field, its track ends where it leaves
+        it (the reason recorded), frames where another cell touches it flagged, no tether
+        (``TrackingParams.free_swimmer``).
+    start_um : (float, float), optional
+        Free swimmer: follow the cell nearest this point (x, y) µm in the first frame.
 
     Returns
     -------
@@ -128,6 +136,10 @@ def track(video: str | os.PathLike, *, pixel_size_um: float | None = None,
         changes["threshold_method"] = threshold
     if workers:
         changes["n_workers"] = workers
+    if free_swimmer:
+        changes["free_swimmer"] = True
+    if start_um is not None:
+        changes["start_um"] = tuple(start_um)
     if changes:
         params = replace(params, **changes)
     return Tracking(track_video(video, pixel_size_um=pixel_size_um, fps=fps, invert=invert,
