@@ -129,3 +129,23 @@ def test_compiled_refinement_equals_the_reference_on_rendered_frames():
         assert got.length_px == ref.length_px
         assert got.tip_extended_px == ref.tip_extended_px
     assert n_none >= len(short) // 2
+
+
+def test_skeleton_is_scikit_images_skeletonize():
+    """The thinning kernel loaded without importing skimage.morphology gives
+    skimage.morphology.skeletonize's skeleton (random blobs, lines, empty, one pixel)."""
+    from scipy import ndimage as ndi
+    from skimage.morphology import skeletonize
+
+    from flagella.tracking.skeleton import skeleton
+
+    rng = np.random.default_rng(17)
+    masks = [np.zeros((4, 5), bool), np.ones((1, 1), bool), np.ones((3, 9), bool)]
+    for _ in range(200):
+        h, w = rng.integers(1, 50, 2)
+        field = ndi.gaussian_filter(rng.random((h, w)), rng.uniform(0.5, 3.0))
+        masks.append(field > np.quantile(field, rng.uniform(0.3, 0.8)))
+    for m in masks:
+        got = skeleton(m)
+        assert got.dtype == bool and got.shape == m.shape
+        np.testing.assert_array_equal(got, skeletonize(m))

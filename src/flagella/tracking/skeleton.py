@@ -1,6 +1,6 @@
 """Skeleton of the cell mask and its longest path (the flagellum, head to tip).
 
-The skeleton (``skimage.morphology.skeletonize``) of a thresholded cell is a tree with
+The skeleton (``skimage.morphology.skeletonize``'s thinning) of a thresholded cell is a tree with
 short spurs (noise on the outline, the head's outline); the flagellum is its longest
 geodesic path (8-connected, diagonal steps √2), found by two Dijkstra sweeps (the
 farthest pixel from any pixel is an end of a longest path in a tree).
@@ -12,11 +12,12 @@ version used by the tracker (tested equal).
 from __future__ import annotations
 
 import heapq
+import importlib.util
+from pathlib import Path
 
 import numba
 import numpy as np
 from scipy import ndimage as ndi
-from skimage.morphology import skeletonize
 
 __all__ = ["skeleton", "longest_path", "longest_path_numpy", "count_holes", "fill_small_holes",
            "path_length"]
@@ -24,11 +25,54 @@ __all__ = ["skeleton", "longest_path", "longest_path_numpy", "count_holes", "fil
 _OFFS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)],
                  dtype=np.int64)
 _SQRT2 = float(np.sqrt(2.0))
+_THIN = None  # the thinning kernel, found on first use (:func:`_thinning`)
+
+
+def _thinning():
+    """scikit-image's compiled Zhang–Suen kernel, which ``skimage.morphology.skeletonize``
+    calls for a 2-D mask, loaded from its extension module's file: importing
+    ``skimage.morphology`` (all of its submodules and their scipy imports) took 0.4 s of
+    every ``flagella track`` run. Where that module is not found (another scikit-image
+    layout), the public function. Both give the same skeleton (``tests/tracking``)."""
+    global _THIN
+    if _THIN is None:
+        try:
+            import skimage  # a lazy package: cheap
+
+            base = Path(skimage.__file__).parent / "morphology"
+            for stem in ("_skeletonize_various_cy", "_skeletonize_cy"):
+                files = sorted(base.glob(f"{stem}.*"))
+                files = [f for f in files if f.suffix in (".so", ".pyd")]
+                if not files:
+                    continue
+                # the extension's own name (its init function is named for it); not
+                # entered in sys.modules, so skimage.morphology itself stays unimported
+                spec = importlib.util.spec_from_file_location(
+                    f"skimage.morphology.{stem}", files[0])
+                mod = importlib.util.module_from_spec(spec)
+                spec.loader.exec_module(mod)
+                fn = mod._fast_skeletonize
+                probe = np.zeros((5, 7), bool)
+                probe[1:4, 1:6] = True
+                out = np.asarray(fn(probe))
+                if out.shape == probe.shape and out.any() and not (out.astype(bool)
+                                                                   & ~probe).any():
+                    _THIN = fn
+                    break
+        except Exception:  # noqa: BLE001 - any other layout: the public function
+            _THIN = None
+        if _THIN is None:
+            from skimage.morphology import skeletonize
+
+            _THIN = skeletonize
+    return _THIN
 
 
 def skeleton(mask: np.ndarray) -> np.ndarray:
-    """One-pixel-wide skeleton of a boolean mask, shape unchanged."""
-    return skeletonize(np.asarray(mask, dtype=bool))
+    """One-pixel-wide skeleton of a boolean mask, shape unchanged
+    (``skimage.morphology.skeletonize``'s Zhang–Suen thinning)."""
+    m = np.ascontiguousarray(mask, dtype=bool)
+    return np.asarray(_thinning()(m), dtype=bool)
 
 
 @numba.njit(cache=True, nogil=True)
