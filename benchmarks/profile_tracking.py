@@ -83,6 +83,10 @@ def main(argv: list[str]) -> dict:
         res = track_video(video, params=TrackingParams(n_workers=1), progress=False)
     _wrap(out_mod, "_contact_sheet", "qc_figure")
     _wrap(out_mod, "_overlay_gif", "overlay_gif")
+    # the figures in this process (where a commit draws them in a forked one) to time them
+    import multiprocessing as mp
+
+    mp.get_all_start_methods = lambda: ["spawn"]
     with tempfile.TemporaryDirectory() as d, _Clock("outputs"):
         out_mod.write_tracking_outputs(res, Path(d))
     stages = {}
