@@ -145,3 +145,23 @@ def test_renderer_validates():
         render_frames(mid, head, snr=0)
     with pytest.raises(ParameterError, match="pixel_size_um"):
         render_frames(mid, head, pixel_size_um=-1)
+
+
+@pytest.mark.parametrize("options", [{}, {"invert": True}, {"flicker": 0.05},
+                                     {"snr": float("inf")}, {"bit_depth": 8},
+                                     {"bit_depth": 12, "n_debris": 3},
+                                     {"contrast": 0.9, "background_level": 0.5}])
+def test_compiled_exposure_equals_the_numpy_reference(options, monkeypatch):
+    """The camera's compiled noise and quantisation give the NumPy transcription's frames
+    to the bit (the same random numbers, float32 throughout)."""
+    import flagella.synthetic.microscope as mic
+    from flagella.synthetic import synthetic_recording
+
+    syn = synthetic_recording(duration_s=0.02, point_spacing_um=0.3, seed=4)
+    got = mic.render_frames(syn.midlines_true_um, syn.head_um, shape=(64, 80), seed=9,
+                            **options)
+    monkeypatch.setattr(mic, "_expose", mic._expose_reference)
+    ref = mic.render_frames(syn.midlines_true_um, syn.head_um, shape=(64, 80), seed=9,
+                            **options)
+    assert got.dtype == ref.dtype
+    np.testing.assert_array_equal(got, ref)

@@ -41,6 +41,7 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numba
 import numpy as np
 from scipy import ndimage as ndi
 from scipy.special import erf
@@ -406,7 +407,41 @@ def _blurred_signal(rows, cols, wts, shape, opt: _Optics) -> np.ndarray:
     return sig
 
 
+@numba.njit(cache=True, nogil=True)
+def _expose_nb(sig, base, illum, z, gain_t, sign, read_var, gain, full, noise,
+               out):  # pragma: no cover - compiled
+    """:func:`_expose_reference` in one pass, in float32 as NumPy computes it."""
+    h, w = sig.shape
+    g = np.float32(gain_t)
+    rv = np.float32(read_var)
+    gn = np.float32(gain)
+    fs = np.float32(full)
+    zero = np.float32(0.0)
+    for r in range(h):
+        for c in range(w):
+            clean = g * (base[r, c] + np.float32(sign) * (illum[r, c] * sig[r, c]))
+            v = clean
+            if noise:
+                var = rv + gn * max(clean, zero)
+                v = clean + np.sqrt(var) * z[r, c]
+            q = np.rint(v * fs)
+            out[r, c] = min(max(q, zero), fs)
+
+
 def _expose(sig: np.ndarray, cam: _Camera, prm: RenderParams, rng) -> np.ndarray:
+    """One camera frame: flicker, shot and read noise, quantisation (compiled; the same
+    random numbers and values as :func:`_expose_reference`)."""
+    gain_t = 1.0 + (prm.flicker * rng.standard_normal() if prm.flicker else 0.0)
+    noise = cam.sigma_bg > 0
+    z = (rng.standard_normal(prm.shape, dtype=np.float32) if noise
+         else np.zeros((1, 1), np.float32))
+    out = np.empty(prm.shape, prm.dtype)
+    _expose_nb(np.ascontiguousarray(sig, np.float32), cam.base, cam.illum, z, gain_t,
+               -1.0 if prm.invert else 1.0, cam.read_var, cam.gain, cam.full, noise, out)
+    return out
+
+
+def _expose_reference(sig: np.ndarray, cam: _Camera, prm: RenderParams, rng) -> np.ndarray:
     """One camera frame: flicker, shot and read noise, quantisation."""
     gain_t = 1.0 + (prm.flicker * rng.standard_normal() if prm.flicker else 0.0)
     if prm.invert:
