@@ -6,7 +6,8 @@ seconds of each stage of tracking VIDEO with one worker and writing every output
 ``import``
     ``import flagella.tracking`` (numpy, scipy, numba, scikit-image, ...).
 ``decode``
-    Reading every frame once (a separate pass through :func:`flagella.io.video.open_video`).
+    Reading every frame once (a separate pass through :func:`flagella.io.video.open_video`,
+    touching every page of every frame, as a mapped read must to be comparable).
 ``background``
     :func:`flagella.tracking.background.estimate_background` (sampled frames included).
 ``search``
@@ -34,6 +35,8 @@ import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
+
+import numpy as np
 
 T = defaultdict(lambda: [0.0, 0.0])  # stage -> [wall s, cpu s]
 
@@ -73,8 +76,8 @@ def main(argv: list[str]) -> dict:
         from flagella.tracking import TrackingParams, track_video
     src = open_video(video)
     with _Clock("decode"):
-        for _ in src.iter_chunks(64):
-            pass
+        for chunk in src.iter_chunks(64):
+            np.add.reduce(chunk[:, ::2, ::256], axis=None)  # every page of every frame
     src.close()
     _wrap(tracker_mod, "estimate_background", "background")
     _wrap(frame_mod, "refine_midline", "refine")

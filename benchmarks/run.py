@@ -55,7 +55,10 @@ def _flatten(d, prefix: str = "") -> dict[str, float]:
 
 
 def _smaller_is_better(key: str) -> bool:
-    return key.endswith(_SMALLER_IS_BETTER)
+    leaf = key.rsplit(".", 1)[-1]
+    if "fps" in leaf or "per_" in leaf or "_over_" in leaf:
+        return False  # rates and ratios to a baseline
+    return leaf.endswith(_SMALLER_IS_BETTER)
 
 
 def _best(a: float | None, b: float, key: str) -> float:
