@@ -40,6 +40,35 @@ def _turns_deg(mid):  # pragma: no cover - compiled
     return out
 
 
+@numba.njit(cache=True, nogil=True)
+def _subsample_nb(frame, sat):  # pragma: no cover - compiled
+    """Over every 4th pixel of every 4th row: (pixels >= sat, pixels, all equal)."""
+    h, w = frame.shape
+    n_sat = 0
+    n = 0
+    first = frame[0, 0]
+    flat = True
+    for r in range(0, h, 4):
+        for c in range(0, w, 4):
+            v = frame[r, c]
+            if v >= sat:
+                n_sat += 1
+            if v != first:
+                flat = False
+            n += 1
+    return n_sat, n, flat
+
+
+def _subsample_stats(frame: np.ndarray, sat: float) -> tuple[int, int, bool]:
+    """Saturated pixels, pixels and constancy of ``frame[::4, ::4]`` in one pass (the
+    frame checks; NaN frames through NumPy)."""
+    if np.issubdtype(frame.dtype, np.floating):
+        sub = frame[::4, ::4]
+        return (int(np.count_nonzero(sub >= sat)), int(sub.size),
+                bool(sub.max() == sub.min()))
+    return _subsample_nb(frame, sat)
+
+
 @dataclass
 class FrameResult:
     """The outcome of tracking one frame (frame pixel coordinates, x = column, y = row).
@@ -184,10 +213,10 @@ class FrameTracker:
             return FrameResult(index, False, swim.after_end())
         if frame.shape != self.shape:
             return FrameResult(index, False, f"frame shape {frame.shape} != {self.shape}")
-        sub = frame[::4, ::4]
-        if np.count_nonzero(sub >= self.bg.saturation_level) > 0.5 * sub.size:
+        n_sat, n_sub, flat = _subsample_stats(frame, float(self.bg.saturation_level))
+        if n_sat > 0.5 * n_sub:
             return self._after(FrameResult(index, False, "saturated frame"))
-        if sub.max() == sub.min() and frame.max() == frame.min():
+        if flat and frame.max() == frame.min():
             return self._after(FrameResult(index, False, "empty frame (constant)"))
         roi = self._roi()
         res = self._track_roi(frame, roi, index)

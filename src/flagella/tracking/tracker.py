@@ -23,7 +23,6 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
 
 from flagella.errors import InputError, ParameterError, TrackingError
 from flagella.io.names import display_name
@@ -77,7 +76,7 @@ class TrackingResult:
     """
 
     recording: Recording
-    quality: pd.DataFrame
+    quality: pandas.DataFrame  # noqa: F821 - imported where it is built (_assemble)
     params: TrackingParams
     background: Background
     snapshots: dict = field(default_factory=dict, repr=False)
@@ -279,7 +278,25 @@ def track_frames(
                        head_side=head_side, params=params, progress=progress, y_axis=y_axis)
 
 
+def _preload(names=("pandas", "h5netcdf")) -> None:
+    """Import what the end of tracking needs (the quality table, the netCDF writer) in a
+    thread: it runs while the background model's compiled kernels and sorts release the
+    GIL, off the start-up's critical path (0.3 s of imports)."""
+    import importlib
+    import threading
+
+    def run():
+        for name in names:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001 - imported (and reported) again where used
+                pass
+
+    threading.Thread(target=run, name="flagella-preload", daemon=True).start()
+
+
 def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis):
+    _preload()
     p, f = _resolve(source, pixel_size_um, fps)
     n = source.n_frames
     if n < 1:
@@ -474,6 +491,8 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
                   np.median([r.head.semi_major_px for r in results if r.tracked])) * p
         tether, _ = estimate_tether(head, axis, default_offset_um=float(offset))
         tether_method = "least squares (head centres and axes)"
+    import pandas as pd  # imported meanwhile (_preload)
+
     q = pd.DataFrame({
         "frame": np.arange(n),
         "tracked": tracked,
