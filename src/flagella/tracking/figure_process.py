@@ -19,14 +19,16 @@ import multiprocessing as mp
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ["FigureInput", "FigureProcess", "start_figure_process"]
 
 
 @dataclass
 class FigureInput:
     """What the contact sheet and the GIF draw: a :class:`TrackingResult`'s recording
-    (midlines, head, tether, meta), quality table, snapshots (frame → raw image) and
-    :meth:`summary` line."""
+    (midlines, head, tether, meta), quality columns ``tracked`` and ``reason`` (arrays),
+    snapshots (frame → raw image) and :meth:`summary` line."""
 
     recording: object
     quality: object
@@ -35,9 +37,13 @@ class FigureInput:
 
     @classmethod
     def of(cls, result) -> FigureInput:
-        """The drawing's part of a tracking result."""
-        return cls(recording=result.recording, quality=result.quality,
-                   snapshots=result.snapshots, summary_line=result.summary())
+        """The drawing's part of a tracking result (of its quality table the columns the
+        contact sheet reads, as arrays: the drawing process need not import pandas)."""
+        q = result.quality
+        table = {"tracked": np.asarray(q["tracked"], dtype=bool),
+                 "reason": np.asarray(q["reason"], dtype=object)}
+        return cls(recording=result.recording, quality=table, snapshots=result.snapshots,
+                   summary_line=result.summary())
 
     def summary(self) -> str:
         """The result's one-line summary (the contact sheet's title)."""
@@ -54,7 +60,6 @@ def _draw(job) -> None:
 
 def _warm_up() -> None:
     """Import what the drawing uses (while the parent tracks)."""
-    import pandas  # noqa: F401 - the quality table arrives as a DataFrame
     from matplotlib import patheffects  # noqa: F401
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
     from matplotlib.figure import Figure  # noqa: F401

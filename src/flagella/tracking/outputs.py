@@ -234,8 +234,9 @@ def contact_sheet_figure(result):
                 path_effects=outline)
         ax.text(x0 + 0.5 * bar_um / p, y0 - 0.03 * (r1 - r0), f"{bar_um:g} µm",
                 color="white", fontsize=6, ha="center", va="bottom", path_effects=outline)
-        row = result.quality.iloc[t]
-        label = f"frame {t}" + ("" if row["tracked"] else f": {row['reason'][:28]}")
+        tracked = bool(np.asarray(result.quality["tracked"])[t])
+        reason = str(np.asarray(result.quality["reason"])[t])
+        label = f"frame {t}" + ("" if tracked else f": {reason[:28]}")
         ax.set_title(label, fontsize=7)
         ax.set_xticks([])
         ax.set_yticks([])
