@@ -86,16 +86,21 @@ def test_a_free_swimmer_is_tracked_until_it_leaves_the_field(swimmer, tmp_path):
     assert not np.isfinite(rec.tether_um).any() and rec.meta["free_swimmer"]
 
 
-def test_a_crossing_cell_is_never_swapped_in(swimmer, tmp_path):
+@pytest.mark.parametrize("late", [False, True])
+def test_a_crossing_cell_is_never_swapped_in(swimmer, tmp_path, late):
     """A second cell (the same swimmer turned by 110°) swims over the first one's
-    flagellum; both are in the first frame, ``start_um`` picks the first."""
+    flagellum. Both in the first frame: ``start_um`` picks the first. Entering later (then
+    its head passes 5 µm from the first one's last tracked head): the only cell at first
+    is followed."""
     k = 150  # its head passes the middle of the first cell's flagellum at this frame
-    other = swimmer.placed(rotate_rad=np.pi / 2 + 0.35)
-    other = other.placed(shift_um=swimmer.midlines_um[k, 60] - other.head_um[k])
+    delay = 60 if late else 0
+    other = swimmer.placed(rotate_rad=np.pi / 2 + 0.35, delay_frames=delay)
+    other = other.placed(shift_um=swimmer.midlines_um[k + delay, 60]
+                         - other.head_um[k + delay])
     path = _video(tmp_path, "crossing", swimmer, others=[other])
+    start = None if late else tuple(swimmer.head_um[0] + 1.0)
     res = track_video(path, progress=False,
-                      params=TrackingParams(free_swimmer=True,
-                                            start_um=tuple(swimmer.head_um[0] + 1.0)))
+                      params=TrackingParams(free_swimmer=True, start_um=start))
     rec, q = res.recording, res.quality
     tracked = q["tracked"].to_numpy()
     crossing = q["reason"].str.startswith("crossing").to_numpy()
@@ -110,10 +115,11 @@ def test_a_crossing_cell_is_never_swapped_in(swimmer, tmp_path):
     head_err = np.hypot(*(rec.head_um[tracked] - swimmer.head_um[tracked]).T)
     assert np.max(head_err) <= 0.3
     assert rec.meta["track_end_reason"] == "the cell left the field of view"
-    # without start_um the first frames hold two cells: refused, not guessed
-    res2 = track_video(path, progress=False,
-                       params=TrackingParams(free_swimmer=True, min_tracked_fraction=0.0))
-    assert res2.quality["reason"][0].startswith("two cells")
+    if not late:
+        # without start_um the first frames hold two cells: refused, not guessed
+        res2 = track_video(path, progress=False,
+                           params=TrackingParams(free_swimmer=True, min_tracked_fraction=0.0))
+        assert res2.quality["reason"][0].startswith("two cells")
 
 
 @pytest.mark.slow

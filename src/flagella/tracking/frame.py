@@ -174,6 +174,8 @@ class FrameTracker:
         self.prev_head: np.ndarray | None = None
         self.fails = 0
         self._box: np.ndarray | None = None  # the selected component's box (_select)
+        self._comp = 0  # its label
+        self._exclude = 0  # a label _select passes over (a free swimmer's second try)
         self.swim: SwimState | None = None
         if params.free_swimmer:
             half = head_axes_px[0] if head_axes_px is not None else 2.25 * px
@@ -223,7 +225,15 @@ class FrameTracker:
         full = (0, self.shape[0], 0, self.shape[1])
         if res.reason == "_roi" and roi != full:
             self.prev_bbox = None
+            roi = full
             res = self._track_roi(frame, full, index)
+        if swim is not None and res.reason.startswith(("not the cell", "head jump")):
+            # another cell at the free swimmer's last place: try the next object near it
+            self._exclude = self._comp
+            again = self._track_roi(frame, roi, index)
+            self._exclude = 0
+            if again.tracked or not again.reason.startswith("cell lost"):
+                res = again
         if res.reason == "_roi":
             res.reason = "flagellum leaves the frame"
             res.tracked = False
@@ -244,12 +254,17 @@ class FrameTracker:
             self.prev_bbox = res.bbox
             if self.swim is not None:
                 self.swim.areas.append(res.area_px)
+                self.swim.axis = res.axis
+                self.swim.missing = 0
         else:
             self.fails += 1
             if self.swim is not None:
-                # a free swimmer keeps its identity: its last head still picks the cell
-                if self.fails >= MAX_LOST_FRAMES and not self.swim.ended:
-                    res.reason += "; " + self.swim.end(
+                # a free swimmer keeps its identity: its last head still picks the cell;
+                # frames where another cell touches it are not "not found"
+                swim = self.swim
+                swim.missing = 0 if res.reason.startswith("crossing") else swim.missing + 1
+                if swim.missing >= MAX_LOST_FRAMES and not swim.ended:
+                    res.reason += "; " + swim.end(
                         res.index, f"lost (not found for {MAX_LOST_FRAMES} frames)")
                     res.track_end = True
             elif self.fails >= 3:
@@ -280,7 +295,8 @@ class FrameTracker:
         if n == 0:
             return low, lab, 0, "no cell found (nothing above threshold)"
         idx = np.arange(1, n + 1)
-        cand = idx[(sizes[1:] >= self.min_area_px) & (maxv[1:] >= high)]
+        cand = idx[(sizes[1:] >= self.min_area_px) & (maxv[1:] >= high)
+                   & (idx != self._exclude)]
         if len(cand) == 0:
             return low, lab, 0, "no cell found (no bright object large enough)"
         comp = 0
@@ -316,6 +332,7 @@ class FrameTracker:
                         "crop the recording to one cell"
                     )
         self._box = boxes[comp]
+        self._comp = comp
         return low, lab, comp, ""
 
     def _track_roi(self, frame: np.ndarray, roi, index: int) -> FrameResult:
@@ -422,6 +439,11 @@ class FrameTracker:
             elif len(bad):
                 res.reason = (f"kink ({turns.max():.0f}° between neighbouring points: crossing "
                               "or spur)")
+                return res
+        if self.swim is not None:
+            why = self.swim.other_cell(res.axis, self.fails)
+            if why:
+                res.reason = why
                 return res
         jump = self.jump_px + (self.swim.allowance_px(self.fails) if self.swim else 0.0)
         if (self.prev_head is not None and not self._from_start

@@ -12,10 +12,14 @@ the tracker keeps the cell's identity instead:
   into the cell's mask, doubling it): the frame is flagged ("crossing"), not tracked —
   where two flagella overlap neither midline can be told from the image alone — and the
   identity kept, so that the track resumes on this cell when they part;
+* a frame's cell whose body axis turned by more than :data:`MAX_TURN_DEG` (+
+  :data:`TURN_PER_FRAME_DEG` per frame since it was tracked) is another cell that crossed
+  this one's place: the next object near the last head is tried, else the frame flagged;
 * a cell whose mask reaches the image's edge while its last head was within
   :attr:`SwimState.edge_px` of it has left the field: the track ends there, and every
   later frame is "after the end", not a failure (:data:`END_PREFIX`);
-* a cell not found for :data:`MAX_LOST_FRAMES` frames in a row ends the track too.
+* a cell not found for :data:`MAX_LOST_FRAMES` frames in a row (crossings not counted)
+  ends the track too.
 """
 
 from __future__ import annotations
@@ -24,7 +28,8 @@ from collections import deque
 
 import numpy as np
 
-__all__ = ["AREA_FRAMES", "END_PREFIX", "MAX_LOST_FRAMES", "SwimState"]
+__all__ = ["AREA_FRAMES", "END_PREFIX", "MAX_LOST_FRAMES", "MAX_TURN_DEG",
+           "TURN_PER_FRAME_DEG", "SwimState"]
 
 #: Tracked frames whose mask areas make the reference of the crossing test.
 AREA_FRAMES = 25
@@ -32,6 +37,10 @@ AREA_FRAMES = 25
 MAX_LOST_FRAMES = 100
 #: How the frames after a track's end begin their reason.
 END_PREFIX = "after the end of the track"
+#: Largest turn of the body axis between consecutive tracked frames of one cell, degrees.
+MAX_TURN_DEG = 45.0
+#: More turn allowed per frame since the cell was last tracked, degrees.
+TURN_PER_FRAME_DEG = 5.0
 
 
 class SwimState:
@@ -58,6 +67,8 @@ class SwimState:
         self.edge_px = float(edge_px)
         self.step_px = float(step_px)
         self.areas: deque[int] = deque(maxlen=AREA_FRAMES)
+        self.axis: np.ndarray | None = None  # the last tracked body axis (unit, px frame)
+        self.missing = 0  # frames in a row without the cell (crossings not counted)
         self.end_frame: int | None = None
         self.end_reason = ""
 
@@ -92,6 +103,21 @@ class SwimState:
         if area_px > self.ratio * ref:
             return (f"crossing (the mask is {area_px} px, the cell's is {ref:.0f}: another "
                     "object touches it)")
+        return ""
+
+    def other_cell(self, axis: np.ndarray | None, fails: int) -> str:
+        """Why a frame's cell is not this one ("" when it may be): its body axis turned by
+        more than :data:`MAX_TURN_DEG` (+ :data:`TURN_PER_FRAME_DEG` per frame since this
+        cell was tracked) from the last tracked axis — a head wobbles by ±30° within a
+        beat, another cell crossing this one's place swims another way."""
+        if axis is None or self.axis is None:
+            return ""
+        cos = float(np.clip(np.dot(axis, self.axis), -1.0, 1.0))
+        turn = float(np.degrees(np.arccos(cos)))
+        limit = min(MAX_TURN_DEG + TURN_PER_FRAME_DEG * fails, 150.0)
+        if turn > limit:
+            return (f"not the cell (its body axis turned {turn:.0f}° since the last tracked "
+                    f"frame, > {limit:.0f}°: another cell?)")
         return ""
 
     def allowance_px(self, fails: int) -> float:
