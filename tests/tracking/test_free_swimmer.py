@@ -83,7 +83,7 @@ def test_a_free_swimmer_is_tracked_until_it_leaves_the_field(swimmer, tmp_path):
     assert q["reason"][end].startswith("track ends: the cell left the field of view")
     assert all(r.startswith(f"after the end of the track at frame {end}")
                for r in q["reason"][end + 1:])
-    assert not np.isfinite(rec.tether_um).any() and rec.meta["free_swimmer"]
+    assert rec.tether_um is None and rec.meta["free_swimmer"]
 
 
 @pytest.mark.parametrize("late", [False, True])
@@ -140,3 +140,8 @@ def test_free_swimmer_cli_outputs_feed_the_free_swimmer_analysis(swimmer, tmp_pa
                  "--free-swimmer", "--no-report", "--no-theory", "--quiet"]) == 0
     an = json.loads((tmp_path / "an" / "summary.json").read_text())
     assert an["beat_frequency_hz"] == pytest.approx(30.0, abs=1.5)
+    # the video itself: tracked as a free swimmer, its frames up to the track's end
+    assert main(["analyze", str(path), "--out", str(tmp_path / "an2"), "--free-swimmer",
+                 "--no-report", "--no-theory", "--quiet"]) == 0
+    an2 = json.loads((tmp_path / "an2" / "summary.json").read_text())
+    assert an2["beat_frequency_hz"] == pytest.approx(an["beat_frequency_hz"], rel=1e-6)

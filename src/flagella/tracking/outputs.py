@@ -61,7 +61,7 @@ def _dataset_parts(result):
                        {"units": "um", "long_name": "midline, neck (point 0) to tip"}),
         "head_um": (("frame", "xy"), rec.head_um, {"units": "um",
                                                    "long_name": "head centre"}),
-        "tether_um": (("xy",), np.asarray(rec.tether_um, float),
+        "tether_um": (("xy",), _tether(rec),
                       {"units": "um", "long_name": "tether point",
                        "method": rec.meta.get("tether_method", "")}),
         "tracked": (("frame",), q["tracked"].to_numpy().astype(np.int8),
@@ -97,6 +97,12 @@ def _dataset_parts(result):
         "track_end_reason": str(rec.meta.get("track_end_reason", "")),
     }
     return data_vars, coords, attrs
+
+
+def _tether(rec) -> np.ndarray:
+    """The tether point (2,) µm; NaN for a free swimmer, which has none."""
+    return (np.full(2, np.nan) if rec.tether_um is None
+            else np.asarray(rec.tether_um, dtype=float))
 
 
 def _end_frame(rec) -> int:
@@ -343,8 +349,8 @@ def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
         "y_axis": y_axis,
         "coordinates": coordinates_text(y_axis),
         "signs": signs_text(y_axis),
-        "tether_um": ([float(v) for v in np.asarray(rec.tether_um, float)]
-                      if np.isfinite(np.asarray(rec.tether_um, float)).all() else None),
+        "tether_um": ([float(v) for v in _tether(rec)] if np.isfinite(_tether(rec)).all()
+                      else None),
         "tether_method": str(rec.meta.get("tether_method", "")),
         "mean_tracked_length_um": float(lengths.mean()) if len(lengths) else None,
         "free_swimmer": bool(rec.meta.get("free_swimmer", False)),

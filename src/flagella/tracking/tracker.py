@@ -479,7 +479,7 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
             head[r.index] = pixel_to_um(r.head_px, **to_um)
             axis[r.index] = direction_to_um(r.axis, y_axis=y_axis)
     if params.free_swimmer:
-        tether = np.full(2, np.nan)
+        tether = None  # a free swimmer has none (the files say NaN)
         tether_method = "none (free swimmer)"
     elif params.tether_um is not None:
         tether = np.asarray(params.tether_um, float)

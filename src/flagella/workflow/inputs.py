@@ -135,6 +135,9 @@ def load(path: str | os.PathLike, *, fps: float | None = None,
                                progress=progress_bars, y_axis=y_axis,
                                params=TrackingParams(free_swimmer=bool(free_swimmer)))
         rec = tracking.recording
+        end = rec.meta.get("track_end_frame")
+        if end is not None and frames is None:
+            frames = (0, int(end))  # a free swimmer's frames after its track ended: none
     else:
         rec = read_recording(path, fps=fps)
     if rec.curvature_per_um is not None and not rec.has_positions:
