@@ -84,8 +84,12 @@ def main(argv: list[str]) -> dict:
     _wrap(frame_mod.FrameTracker, "track", "frames")
     with _Clock("track_video"):
         res = track_video(video, params=TrackingParams(n_workers=1), progress=False)
-    _wrap(out_mod, "_contact_sheet", "qc_figure")
-    _wrap(out_mod, "_overlay_gif", "overlay_gif")
+    try:  # the drawing's own module where a commit has one
+        import flagella.tracking.figures as fig_mod
+    except ImportError:
+        fig_mod = out_mod
+    _wrap(fig_mod, "_contact_sheet", "qc_figure")
+    _wrap(fig_mod, "_overlay_gif", "overlay_gif")
     # the figures in this process (where a commit draws them in a forked one) to time them
     import multiprocessing as mp
 

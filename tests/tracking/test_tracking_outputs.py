@@ -70,12 +70,12 @@ def test_a_failure_drawing_the_figures_is_raised_not_lost(default_tracked, tmp_p
                                                           monkeypatch):
     """The figures are drawn in a second process while the data files are written: an
     error there reaches the caller (and no half-written image is left)."""
-    import flagella.tracking.outputs as outputs
+    import flagella.tracking.figures as figures
 
     def broken(result, path):
         raise ValueError("no figure today")
 
-    monkeypatch.setattr(outputs, "_contact_sheet", broken)
+    monkeypatch.setattr(figures, "_contact_sheet", broken)
     with pytest.raises(ValueError, match="no figure today"):
         write_tracking_outputs(default_tracked[0], tmp_path / "out")
     assert not (tmp_path / "out" / "tracking_contact_sheet.png").exists()

@@ -51,7 +51,7 @@ class FigureInput:
 
 
 def _draw(job) -> None:
-    from flagella.tracking.outputs import _contact_sheet, _overlay_gif
+    from flagella.tracking.figures import _contact_sheet, _overlay_gif
 
     inp, sheet, gif = job
     _contact_sheet(inp, Path(sheet))
@@ -66,7 +66,7 @@ def _warm_up() -> None:
     from matplotlib.lines import Line2D  # noqa: F401
     from PIL import Image, ImageDraw  # noqa: F401
 
-    import flagella.tracking.outputs  # noqa: F401
+    import flagella.tracking.figures  # noqa: F401
 
 
 def _serve(conn) -> None:  # pragma: no cover - runs in the forked process
