@@ -79,22 +79,30 @@ def _edt_1d(f, n, d, v, z):  # pragma: no cover - compiled
 @numba.njit(cache=True, nogil=True)
 def _edt_nb(mask):  # pragma: no cover - compiled
     h, w = mask.shape
-    big = 1e12
     n = max(h, w) + 2
     f = np.empty(n)
     d = np.empty(n)
     v = np.empty(n, np.int64)
     z = np.empty(n + 1)
     out = np.empty((h, w))
-    # columns (with a virtual background pixel above and below)
+    # columns: the squared distance to the nearest background pixel of the column (a
+    # virtual one above and below), by a downward and an upward scan, row by row — for a
+    # binary mask the same integers as the lower envelope of the general transform
     for c in range(w):
-        f[0] = 0.0
-        for r in range(h):
-            f[r + 1] = big if mask[r, c] else 0.0
-        f[h + 1] = 0.0
-        _edt_1d(f, h + 2, d, v, z)
-        for r in range(h):
-            out[r, c] = d[r + 1]
+        out[0, c] = 1.0 if mask[0, c] else 0.0
+    for r in range(1, h):
+        for c in range(w):
+            out[r, c] = out[r - 1, c] + 1.0 if mask[r, c] else 0.0
+    for c in range(w):
+        out[h - 1, c] = min(out[h - 1, c], 1.0 if mask[h - 1, c] else 0.0)
+    for r in range(h - 2, -1, -1):
+        for c in range(w):
+            up = out[r + 1, c] + 1.0
+            if up < out[r, c]:
+                out[r, c] = up
+    for r in range(h):
+        for c in range(w):
+            out[r, c] = out[r, c] * out[r, c]
     for r in range(h):
         f[0] = 0.0
         for c in range(w):
