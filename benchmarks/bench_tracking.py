@@ -11,8 +11,9 @@ The recording is rendered by :mod:`flagella.synthetic.microscope` (the tethered 
 TIFF, cached in ``$FLAGELLA_BENCH_CACHE`` (default: the system's temporary folder) by its
 frame count and the renderer's source, so that repeated runs and ``run.py --against``
 track the same file. Every command is run as a fresh process, timed from its start to its
-exit (wall; CPU of the process and its children; peak resident memory summed over the
-process and its children, sampled every 20 ms), one after the other in this run:
+exit (wall; CPU of the process and its children; peak memory summed over the process and
+its children, sampled every 50 ms, as PSS — shared pages split between the processes
+sharing them — and RSS), one after the other in this run:
 
 * ``naive``: ``python benchmarks/naive_skeletonizer.py VIDEO --out D``;
 * ``track``: ``python -m flagella track VIDEO --out D --quiet`` (its defaults);
@@ -93,20 +94,24 @@ def recording(n_frames: int) -> Path:
 
 
 # --------------------------------------------------------------------------- measuring
-def _tree_rss(proc) -> int:
+def _tree_memory(proc) -> tuple[int, int]:
+    """(RSS, PSS) bytes summed over ``proc`` and its children: RSS counts the pages that
+    forked workers share with their parent once per process, PSS splits them."""
     import psutil
 
     try:
         procs = [proc, *proc.children(recursive=True)]
     except psutil.Error:
-        return 0
-    total = 0
+        return 0, 0
+    rss = pss = 0
     for p in procs:
         try:
-            total += p.memory_info().rss
+            info = p.memory_full_info()
+            rss += info.rss
+            pss += getattr(info, "pss", info.rss)
         except psutil.Error:
             pass
-    return total
+    return rss, pss
 
 
 def run_timed(cmd: list[str], *, env: dict | None = None) -> dict:
@@ -117,10 +122,11 @@ def run_timed(cmd: list[str], *, env: dict | None = None) -> dict:
     before = os.times()
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     ps = psutil.Process(p.pid)
-    peak = 0
+    peak = peak_pss = 0
     while p.poll() is None:
-        peak = max(peak, _tree_rss(ps))
-        time.sleep(0.02)
+        rss, pss = _tree_memory(ps)
+        peak, peak_pss = max(peak, rss), max(peak_pss, pss)
+        time.sleep(0.05)
     wall = time.perf_counter() - t0
     after = os.times()
     out, err = p.communicate()
@@ -129,7 +135,7 @@ def run_timed(cmd: list[str], *, env: dict | None = None) -> dict:
     cpu = (after.children_user - before.children_user
            + after.children_system - before.children_system)
     return {"wall_s": wall, "cpu_s": cpu, "peak_rss_mb": peak / 2**20,
-            "stdout": out.decode()}
+            "peak_pss_mb": peak_pss / 2**20, "stdout": out.decode()}
 
 
 def _rms_error(mid_um, truth_um, origin, step=10) -> float:
@@ -199,7 +205,7 @@ def _commands(video: Path, out: Path) -> dict[str, list[str]]:
 def _line(name: str, r: dict, n: int) -> str:
     return (f"{name:8s} {r['wall_s']:6.2f} s wall = {n / r['wall_s']:6.0f} frames/s, "
             f"{r['cpu_s']:6.2f} CPU-s = {n / max(r['cpu_s'], 1e-9):6.0f} frames per CPU-s, "
-            f"peak RSS {r['peak_rss_mb']:5.0f} MB")
+            f"peak memory {r['peak_pss_mb']:5.0f} MB PSS ({r['peak_rss_mb']:5.0f} MB RSS)")
 
 
 def _warm_up(tmp: Path) -> None:
@@ -225,7 +231,7 @@ def end_to_end(video: Path, n: int, tmp: Path, repeat: int) -> dict:
         print(_line(name, r, n), flush=True)
         out[name] = {"wall_s": r["wall_s"], "cpu_s": r["cpu_s"], "fps": n / r["wall_s"],
                      "fps_per_cpu_s": n / max(r["cpu_s"], 1e-9),
-                     "peak_rss_mb": r["peak_rss_mb"]}
+                     "peak_rss_mb": r["peak_rss_mb"], "peak_pss_mb": r["peak_pss_mb"]}
     acc_t = accuracy(_read_midline_csv(tmp / "track" / "midlines.csv"), video)
     acc_n = accuracy(np.load(tmp / "naive" / "midlines.npz")["midlines_um"], video)
     out["track"].update(acc_t)
@@ -273,10 +279,13 @@ def main() -> dict:
             long_video = recording(long_n)
             r = run_timed(_commands(long_video, tmp)["track"])
             print(_line(f"track {long_n}", r, long_n), flush=True)
-            print(f"peak RSS: {out['track']['peak_rss_mb']:.0f} MB for {n} frames, "
-                  f"{r['peak_rss_mb']:.0f} MB for {long_n} frames", flush=True)
+            print(f"peak memory (PSS / RSS summed over the processes): "
+                  f"{out['track']['peak_pss_mb']:.0f} / {out['track']['peak_rss_mb']:.0f} MB "
+                  f"for {n} frames, {r['peak_pss_mb']:.0f} / {r['peak_rss_mb']:.0f} MB for "
+                  f"{long_n} frames", flush=True)
             out["long"] = {"n_frames": long_n, "wall_s": r["wall_s"], "cpu_s": r["cpu_s"],
-                           "fps": long_n / r["wall_s"], "peak_rss_mb": r["peak_rss_mb"]}
+                           "fps": long_n / r["wall_s"], "peak_rss_mb": r["peak_rss_mb"],
+                           "peak_pss_mb": r["peak_pss_mb"]}
     return out
 
 
