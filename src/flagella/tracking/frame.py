@@ -15,9 +15,11 @@ import numpy as np
 from scipy import ndimage as ndi
 
 from flagella.tracking.background import Background
+from flagella.tracking.free_swim import MAX_LOST_FRAMES, SwimState
 from flagella.tracking.head import HeadEllipse, distance_transform, fit_head
 from flagella.tracking.params import TrackingParams
-from flagella.tracking.refine import _chord, _median, refine_midline
+from flagella.tracking.refine import _chord, _median
+from flagella.tracking.refine_compiled import refine_midline
 from flagella.tracking.skeleton import fill_small_holes, longest_path, path_length, skeleton
 from flagella.tracking.threshold import label_regions, threshold_search
 
@@ -36,6 +38,35 @@ def _turns_deg(mid):  # pragma: no cover - compiled
         by = mid[i + 1, 1] - mid[i, 1]
         out[i - 1] = np.degrees(abs(np.arctan2(ax * by - ay * bx, ax * bx + ay * by)))
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _subsample_nb(frame, sat):  # pragma: no cover - compiled
+    """Over every 4th pixel of every 4th row: (pixels >= sat, pixels, all equal)."""
+    h, w = frame.shape
+    n_sat = 0
+    n = 0
+    first = frame[0, 0]
+    flat = True
+    for r in range(0, h, 4):
+        for c in range(0, w, 4):
+            v = frame[r, c]
+            if v >= sat:
+                n_sat += 1
+            if v != first:
+                flat = False
+            n += 1
+    return n_sat, n, flat
+
+
+def _subsample_stats(frame: np.ndarray, sat: float) -> tuple[int, int, bool]:
+    """Saturated pixels, pixels and constancy of ``frame[::4, ::4]`` in one pass (the
+    frame checks; NaN frames through NumPy)."""
+    if np.issubdtype(frame.dtype, np.floating):
+        sub = frame[::4, ::4]
+        return (int(np.count_nonzero(sub >= sat)), int(sub.size),
+                bool(sub.max() == sub.min()))
+    return _subsample_nb(frame, sat)
 
 
 @dataclass
@@ -69,6 +100,8 @@ class FrameResult:
     bbox : (int, int, int, int) or None
         The cell's box (row0, row1, col0, col1) in the frame, which bounds the next
         frame's region of interest.
+    track_end : bool
+        A free swimmer's track ends at this frame (see :mod:`flagella.tracking.free_swim`).
     """
 
     index: int
@@ -84,6 +117,7 @@ class FrameResult:
     tip_extension_px: float = 0.0
     area_px: int = 0
     bbox: tuple[int, int, int, int] | None = None
+    track_end: bool = False
 
 
 class FrameTracker:
@@ -104,13 +138,16 @@ class FrameTracker:
         Targets of the paper's threshold search.
     head_axes_px : (float, float), optional
         Known head semi-axes (median of the first frames); None: fitted per frame.
+    start_px : (float, float), optional
+        Free swimmer: the first frame's cell is the one nearest this (x, y) px.
     """
 
     def __init__(self, background: Background, params: TrackingParams, pixel_size_um: float,
                  frame_shape: tuple[int, int], *, head_side: str | None = None,
                  neck_radius_px: float | None = None, expected_area_px: float | None = None,
                  expected_length_px: float | None = None,
-                 head_axes_px: tuple[float, float] | None = None) -> None:
+                 head_axes_px: tuple[float, float] | None = None,
+                 start_px: tuple[float, float] | None = None) -> None:
         self.bg = background
         self.params = params
         self.p = float(pixel_size_um)
@@ -137,6 +174,17 @@ class FrameTracker:
         self.prev_head: np.ndarray | None = None
         self.fails = 0
         self._box: np.ndarray | None = None  # the selected component's box (_select)
+        self._comp = 0  # its label
+        self._exclude = 0  # a label _select passes over (a free swimmer's second try)
+        self.swim: SwimState | None = None
+        if params.free_swimmer:
+            half = head_axes_px[0] if head_axes_px is not None else 2.25 * px
+            self.swim = SwimState(crossing_area_ratio=params.crossing_area_ratio,
+                                  shape=self.shape, edge_px=half + 3.0 * px, step_px=px)
+            if start_px is not None:
+                self.prev_head = np.asarray(start_px, dtype=float)
+        # the head's jump is measured from a tracked head, not from the given start point
+        self._from_start = self.prev_head is not None
 
     # ------------------------------------------------------------------ helpers
     def reset(self) -> None:
@@ -162,32 +210,64 @@ class FrameTracker:
     # ------------------------------------------------------------------ main
     def track(self, frame: np.ndarray, index: int) -> FrameResult:
         """Track one frame (shape (H, W)); updates the state when it succeeds."""
+        swim = self.swim
+        if swim is not None and swim.ended:
+            return FrameResult(index, False, swim.after_end())
         if frame.shape != self.shape:
             return FrameResult(index, False, f"frame shape {frame.shape} != {self.shape}")
-        sub = frame[::4, ::4]
-        if np.count_nonzero(sub >= self.bg.saturation_level) > 0.5 * sub.size:
+        n_sat, n_sub, flat = _subsample_stats(frame, float(self.bg.saturation_level))
+        if n_sat > 0.5 * n_sub:
             return self._after(FrameResult(index, False, "saturated frame"))
-        if sub.max() == sub.min() and frame.max() == frame.min():
+        if flat and frame.max() == frame.min():
             return self._after(FrameResult(index, False, "empty frame (constant)"))
         roi = self._roi()
         res = self._track_roi(frame, roi, index)
         full = (0, self.shape[0], 0, self.shape[1])
         if res.reason == "_roi" and roi != full:
             self.prev_bbox = None
+            roi = full
             res = self._track_roi(frame, full, index)
+        if swim is not None and res.reason.startswith(("not the cell", "head jump")):
+            # another cell at the free swimmer's last place: try the next object near it
+            self._exclude = self._comp
+            again = self._track_roi(frame, roi, index)
+            self._exclude = 0
+            if again.tracked or not again.reason.startswith("cell lost"):
+                res = again
         if res.reason == "_roi":
             res.reason = "flagellum leaves the frame"
             res.tracked = False
+            if swim is not None and swim.near_edge(self.prev_head):
+                res.reason = swim.end(index, "the cell left the field of view")
+                res.track_end = True
+        elif (swim is not None and res.reason.startswith("cell lost")
+              and swim.near_edge(self.prev_head)):
+            res.reason = swim.end(index, "the cell left the field of view")
+            res.track_end = True
         return self._after(res)
 
     def _after(self, res: FrameResult) -> FrameResult:
         if res.tracked:
             self.fails = 0
+            self._from_start = False
             self.prev_head = res.head_px
             self.prev_bbox = res.bbox
+            if self.swim is not None:
+                self.swim.areas.append(res.area_px)
+                self.swim.axis = res.axis
+                self.swim.missing = 0
         else:
             self.fails += 1
-            if self.fails >= 3:
+            if self.swim is not None:
+                # a free swimmer keeps its identity: its last head still picks the cell;
+                # frames where another cell touches it are not "not found"
+                swim = self.swim
+                swim.missing = 0 if res.reason.startswith("crossing") else swim.missing + 1
+                if swim.missing >= MAX_LOST_FRAMES and not swim.ended:
+                    res.reason += "; " + swim.end(
+                        res.index, f"lost (not found for {MAX_LOST_FRAMES} frames)")
+                    res.track_end = True
+            elif self.fails >= 3:
                 self.reset()
         return res
 
@@ -215,7 +295,8 @@ class FrameTracker:
         if n == 0:
             return low, lab, 0, "no cell found (nothing above threshold)"
         idx = np.arange(1, n + 1)
-        cand = idx[(sizes[1:] >= self.min_area_px) & (maxv[1:] >= high)]
+        cand = idx[(sizes[1:] >= self.min_area_px) & (maxv[1:] >= high)
+                   & (idx != self._exclude)]
         if len(cand) == 0:
             return low, lab, 0, "no cell found (no bright object large enough)"
         comp = 0
@@ -233,7 +314,10 @@ class FrameTracker:
                     d = np.hypot(dr, dc)
                     if d < best:
                         best, comp = d, int(i)
-                if best > self.jump_px + self.margin_px:
+                allowed = self.jump_px + self.margin_px
+                if self.swim is not None:
+                    allowed += self.swim.allowance_px(self.fails)
+                if best > allowed:
                     comp = 0
                     return low, lab, 0, "cell lost (no object near the previous head)"
         else:
@@ -248,6 +332,7 @@ class FrameTracker:
                         "crop the recording to one cell"
                     )
         self._box = boxes[comp]
+        self._comp = comp
         return low, lab, comp, ""
 
     def _track_roi(self, frame: np.ndarray, roi, index: int) -> FrameResult:
@@ -264,10 +349,15 @@ class FrameTracker:
             sl = ndi.find_objects(lab, max_label=comp)[comp - 1]
         sr, sc = sl[0].start, sl[1].start
         cmask = lab[sl] == comp
+        area = int(cmask.sum())
+        if self.swim is not None:
+            why = self.swim.crossing(area)
+            if why:  # another object touches the free swimmer: flagged, identity kept
+                return FrameResult(index, False, why, threshold=float(thr), area_px=area)
         hh, ww = g.shape
         if sl[0].start == 0 or sl[1].start == 0 or sl[0].stop == hh or sl[1].stop == ww:
             return FrameResult(index, False, "_roi", threshold=float(thr))
-        res = FrameResult(index, False, "", threshold=float(thr), area_px=int(cmask.sum()))
+        res = FrameResult(index, False, "", threshold=float(thr), area_px=area)
         sat_frac = np.count_nonzero(raw[sl][cmask] >= self.bg.saturation_level) / cmask.sum()
         if sat_frac > self.params.saturation_fraction:
             res.reason = f"saturated cell ({100 * sat_frac:.0f} % of its pixels)"
@@ -350,7 +440,14 @@ class FrameTracker:
                 res.reason = (f"kink ({turns.max():.0f}° between neighbouring points: crossing "
                               "or spur)")
                 return res
-        if self.prev_head is not None and np.hypot(*(hc - self.prev_head)) > self.jump_px:
+        if self.swim is not None:
+            why = self.swim.other_cell(res.axis, self.fails)
+            if why:
+                res.reason = why
+                return res
+        jump = self.jump_px + (self.swim.allowance_px(self.fails) if self.swim else 0.0)
+        if (self.prev_head is not None and not self._from_start
+                and np.hypot(*(hc - self.prev_head)) > jump):
             res.reason = (f"head jump ({np.hypot(*(hc - self.prev_head)) * self.p:.1f} µm "
                           "from the previous frame)")
             return res

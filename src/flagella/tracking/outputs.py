@@ -12,12 +12,9 @@
 ``tracking_summary.json``
     What was tracked (source, frames, fps, pixel size, tether) and the coordinate frame of
     every file here (``y_axis``, ``coordinates``, ``signs``, one line per column).
-``tracking_contact_sheet.png``
-    Twelve frames spread over the recording with midline, head and tether drawn, a legend
-    and a scale bar (a round length in µm, about a fifth of the panel's width).
-``tracking_overlay.gif``
-    The first frames (up to 50) with the midline drawn, played at 50 frames/s (10× slow
-    motion for a 500 frames/s recording: GIF cannot show 2 ms frames).
+``tracking_contact_sheet.png``, ``tracking_overlay.gif``
+    The quality-control images (:mod:`flagella.tracking.figures`), drawn in a second
+    process while the files above are written (:mod:`flagella.tracking.figure_process`).
 """
 
 from __future__ import annotations
@@ -29,217 +26,118 @@ import numpy as np
 
 from flagella.io.atomic import atomic_path, write_json, write_text
 from flagella.io.midlines import write_midline_csv
-from flagella.tracking.coordinates import coordinates_text, signs_text, um_to_pixel
+from flagella.tracking.coordinates import coordinates_text, signs_text
+from flagella.tracking.figure_process import FigureProcess
+from flagella.tracking.figures import contact_sheet_figure
 
 __all__ = ["contact_sheet_figure", "write_tracking_outputs", "tracking_dataset",
-           "tracking_summary"]
+           "tracking_summary", "write_tracking_netcdf"]
 
 
-
-def _crop(points_px: np.ndarray, *, pad: int, shape: tuple[int, int]):
-    """Rows r0:r1 and columns c0:c1 of an (H, W) frame holding ``points_px`` ((M, 2) as
-    (column, row) px) with ``pad`` px around them; the whole frame when there are none."""
-    h, w = shape
-    if not len(points_px):
-        return 0, h, 0, w
-    c0 = int(max(np.floor(points_px[:, 0].min()) - pad, 0))
-    c1 = int(min(np.ceil(points_px[:, 0].max()) + pad, w))
-    r0 = int(max(np.floor(points_px[:, 1].min()) - pad, 0))
-    r1 = int(min(np.ceil(points_px[:, 1].max()) + pad, h))
-    return r0, r1, c0, c1
-
-def tracking_dataset(result):
-    """The tracking result as an :class:`xarray.Dataset` (dims frame, point, xy)."""
-    import xarray as xr
-
+def _dataset_parts(result):
+    """What ``tracking.nc`` holds, once: ``(data_vars, coords, attrs)`` with each variable
+    as xarray's ``(dims, values, attrs)`` tuple."""
     rec = result.recording
     q = result.quality
     n_t, n_p, _ = rec.midlines_um.shape
     fps = float(rec.fps)
     y_axis = str(rec.meta.get("y_axis", "up"))
-    ds = xr.Dataset(
-        {
-            "midline_um": (("frame", "point", "xy"), rec.midlines_um,
-                           {"units": "um", "long_name": "midline, neck (point 0) to tip"}),
-            "head_um": (("frame", "xy"), rec.head_um, {"units": "um",
-                                                       "long_name": "head centre"}),
-            "tether_um": (("xy",), np.asarray(rec.tether_um, float),
-                          {"units": "um", "long_name": "tether point",
-                           "method": rec.meta.get("tether_method", "")}),
-            "tracked": (("frame",), q["tracked"].to_numpy().astype(np.int8),
-                        {"long_name": "1 if the frame was tracked"}),
-            "reason": (("frame",), q["reason"].astype(str).to_numpy().astype(object),
-                       {"long_name": "why a frame was not tracked"}),
-            "tracked_length_um": (("frame",), q["tracked_length_um"].to_numpy(float),
-                                  {"units": "um"}),
-            "threshold": (("frame",), q["threshold"].to_numpy(float),
-                          {"units": "camera counts above background"}),
-            "snr": (("frame",), q["snr"].to_numpy(float),
-                    {"long_name": "median ridge brightness / noise sigma"}),
-        },
-        coords={
-            "frame": np.arange(n_t),
-            "time_s": (("frame",), np.arange(n_t) / fps, {"units": "s"}),
-            "point": np.arange(n_p),
-            "xy": np.array(["x", "y"], dtype=object),
-        },
-        attrs={
-            "fps": fps,
-            "pixel_size_um": float(rec.meta.get("pixel_size_um", np.nan)),
-            "n_tracked": int(rec.meta.get("n_tracked", 0)),
-            "source": str(rec.source),
-            "y_axis": y_axis,
-            "coordinates": str(rec.meta.get("coordinates", coordinates_text(y_axis))),
-            "signs": str(rec.meta.get("signs", signs_text(y_axis))),
-            "image_height_px": int(rec.meta.get("image_shape", (0, 0))[0]),
-            "image_width_px": int(rec.meta.get("image_shape", (0, 0))[1]),
-            "software": "flagella.tracking",
-        },
-    )
-    return ds
+    data_vars = {
+        "midline_um": (("frame", "point", "xy"), rec.midlines_um,
+                       {"units": "um", "long_name": "midline, neck (point 0) to tip"}),
+        "head_um": (("frame", "xy"), rec.head_um, {"units": "um",
+                                                   "long_name": "head centre"}),
+        "tether_um": (("xy",), _tether(rec),
+                      {"units": "um", "long_name": "tether point",
+                       "method": rec.meta.get("tether_method", "")}),
+        "tracked": (("frame",), q["tracked"].to_numpy().astype(np.int8),
+                    {"long_name": "1 if the frame was tracked"}),
+        "reason": (("frame",), q["reason"].astype(str).to_numpy().astype(object),
+                   {"long_name": "why a frame was not tracked"}),
+        "tracked_length_um": (("frame",), q["tracked_length_um"].to_numpy(float),
+                              {"units": "um"}),
+        "threshold": (("frame",), q["threshold"].to_numpy(float),
+                      {"units": "camera counts above background"}),
+        "snr": (("frame",), q["snr"].to_numpy(float),
+                {"long_name": "median ridge brightness / noise sigma"}),
+    }
+    coords = {
+        "frame": (("frame",), np.arange(n_t), {}),
+        "time_s": (("frame",), np.arange(n_t) / fps, {"units": "s"}),
+        "point": (("point",), np.arange(n_p), {}),
+        "xy": (("xy",), np.array(["x", "y"], dtype=object), {}),
+    }
+    attrs = {
+        "fps": fps,
+        "pixel_size_um": float(rec.meta.get("pixel_size_um", np.nan)),
+        "n_tracked": int(rec.meta.get("n_tracked", 0)),
+        "source": str(rec.source),
+        "y_axis": y_axis,
+        "coordinates": str(rec.meta.get("coordinates", coordinates_text(y_axis))),
+        "signs": str(rec.meta.get("signs", signs_text(y_axis))),
+        "image_height_px": int(rec.meta.get("image_shape", (0, 0))[0]),
+        "image_width_px": int(rec.meta.get("image_shape", (0, 0))[1]),
+        "software": "flagella.tracking",
+        "free_swimmer": int(bool(rec.meta.get("free_swimmer", False))),
+        "track_end_frame": int(_end_frame(rec)),
+        "track_end_reason": str(rec.meta.get("track_end_reason", "")),
+    }
+    return data_vars, coords, attrs
 
 
-def _display(frame: np.ndarray, invert: bool) -> np.ndarray:
-    """Frame scaled to [0, 1] for display (square-root stretch: the flagellum is much
-    dimmer than the head)."""
-    f = frame.astype(np.float32)
-    if invert:
-        f = -f
-    lo, hi = np.percentile(f[::2, ::2], [1, 99.9])
-    return np.sqrt(np.clip((f - lo) / max(hi - lo, 1e-9), 0, 1))
+def _tether(rec) -> np.ndarray:
+    """The tether point (2,) µm; NaN for a free swimmer, which has none."""
+    return (np.full(2, np.nan) if rec.tether_um is None
+            else np.asarray(rec.tether_um, dtype=float))
 
 
-def _to_px(result):
-    """µm (the result's frame) → (column, row) of the frames."""
-    rec = result.recording
-    kw = {"pixel_size_um": float(rec.meta["pixel_size_um"]),
-          "height_px": int(next(iter(result.snapshots.values())).shape[0]),
-          "y_axis": str(rec.meta.get("y_axis", "up"))}
-    return lambda xy: um_to_pixel(xy, **kw)
+def _end_frame(rec) -> int:
+    """The frame a free swimmer's track ended at (−1: it did not end)."""
+    end = rec.meta.get("track_end_frame")
+    return -1 if end is None else int(end)
 
 
-def _scale_bar_um(width_um: float) -> float:
-    """A round bar length about a fifth of the panel width, µm."""
-    for v in (50.0, 20.0, 10.0, 5.0, 2.0, 1.0):
-        if v <= 0.3 * width_um:
-            return v
-    return 0.5
+def tracking_dataset(result):
+    """The tracking result as an :class:`xarray.Dataset` (dims frame, point, xy): what
+    ``tracking.nc`` holds."""
+    import xarray as xr
+
+    data_vars, coords, attrs = _dataset_parts(result)
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
 
-def contact_sheet_figure(result):
-    """The QC contact sheet as a :class:`matplotlib.figure.Figure`.
+def write_tracking_netcdf(result, path: str | os.PathLike) -> Path:
+    """Write :func:`tracking_dataset` as NetCDF-4 through h5netcdf directly (atomically).
 
-    Up to twelve frames spread over the recording, shown as displayed (row 0 at the top),
-    with the tracked midline, the head centre and the tether point drawn, a legend naming
-    them and a scale bar (a round length in µm) in every panel.
+    The file is what ``tracking_dataset(result).to_netcdf(path, engine="h5netcdf")``
+    writes — dimension coordinates, ``time_s`` named in each frame variable's
+    ``coordinates``, NaN as the ``_FillValue`` of floats — without importing xarray (and
+    the dask it loads), which took longer than the tracking of a short recording.
     """
-    from matplotlib import patheffects
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
+    import h5netcdf
+    import h5py
 
-    outline = [patheffects.withStroke(linewidth=3.5, foreground="black")]
-    rec = result.recording
-    p = float(rec.meta["pixel_size_um"])
-    invert = bool(rec.meta.get("invert", False))
-    to_px = _to_px(result)
-    n_t = rec.n_frames
-    want = np.unique(np.linspace(0, n_t - 1, min(n_t, 12)).round().astype(int))
-    idx = [int(t) for t in want if int(t) in result.snapshots] or sorted(result.snapshots)[:12]
-    h, w = result.snapshots[idx[0]].shape
-    r0, r1, c0, c1 = _crop(to_px(rec.midlines_um[np.isfinite(rec.midlines_um).all(axis=2)]),
-                           pad=15, shape=(h, w))
-    bar_um = _scale_bar_um((c1 - c0) * p)
-    n = max(len(idx), 1)
-    cols = min(4, n)
-    rows = int(np.ceil(n / cols))
-    fig = Figure(figsize=(3.2 * cols, 3.0 * rows + 0.5), dpi=100)
-    FigureCanvasAgg(fig)
-    tether_px = (to_px(rec.tether_um) if rec.tether_um is not None
-                 and np.isfinite(rec.tether_um).all() else None)
-    for k, t in enumerate(idx):
-        ax = fig.add_subplot(rows, cols, k + 1)
-        ax.imshow(_display(result.snapshots[t], invert), cmap="gray", vmin=0, vmax=1,
-                  interpolation="nearest")
-        ax.set_xlim(c0 - 0.5, c1 - 0.5)
-        ax.set_ylim(r1 - 0.5, r0 - 0.5)
-        m = rec.midlines_um[t]
-        ok = np.isfinite(m).all(axis=1)
-        if ok.any():
-            mp = to_px(m[ok])
-            hp = to_px(rec.head_um[t])
-            ax.plot(mp[:, 0], mp[:, 1], "-", color="tab:red", lw=0.8)
-            ax.plot(hp[0], hp[1], "o", ms=3, color="tab:cyan")
-        if tether_px is not None:
-            ax.plot(tether_px[0], tether_px[1], "x", ms=5, color="gold")
-        # scale bar, bottom left, with a dark outline so it shows on any background
-        x0 = c0 + 0.06 * (c1 - c0)
-        y0 = r1 - 0.08 * (r1 - r0)
-        ax.plot([x0, x0 + bar_um / p], [y0, y0], "-", color="white", lw=2.5,
-                solid_capstyle="butt", label=f"_scale bar {bar_um:g} um",
-                path_effects=outline)
-        ax.text(x0 + 0.5 * bar_um / p, y0 - 0.03 * (r1 - r0), f"{bar_um:g} µm",
-                color="white", fontsize=6, ha="center", va="bottom", path_effects=outline)
-        row = result.quality.iloc[t]
-        label = f"frame {t}" + ("" if row["tracked"] else f": {row['reason'][:28]}")
-        ax.set_title(label, fontsize=7)
-        ax.set_xticks([])
-        ax.set_yticks([])
-    handles = [Line2D([], [], color="tab:red", lw=1.2, label="tracked midline (neck → tip)"),
-               Line2D([], [], color="tab:cyan", marker="o", ls="", ms=4, label="head centre"),
-               Line2D([], [], color="gold", marker="x", ls="", ms=6,
-                      label=f"tether point ({rec.meta.get('tether_method', 'estimated')})")]
-    frame = ("y up the image: signs as seen here" if rec.meta.get("y_axis", "up") == "up"
-             else "y down the image: signs mirrored")
-    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False,
-               title=f"image as displayed (row 0 at the top); {frame}", title_fontsize=7)
-    fig.suptitle(result.summary(), fontsize=8)
-    fig.tight_layout(rect=(0, 0.07, 1, 0.97))
-    return fig
-
-
-def _contact_sheet(result, path: Path) -> None:
-    fig = contact_sheet_figure(result)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-
-
-def _overlay_gif(result, path: Path) -> None:
-    from PIL import Image, ImageDraw
-
-    rec = result.recording
-    invert = bool(rec.meta.get("invert", False))  # dark cells are shown bright
-    to_px = _to_px(result)
-    idx = sorted(result.snapshots)[:50]
-    idx = [t for t in idx if t < 50] or sorted(result.snapshots)[:1]
-    h, w = result.snapshots[idx[0]].shape
-    pts = [to_px(rec.midlines_um[t][np.isfinite(rec.midlines_um[t]).all(axis=1)])
-           for t in idx]
-    pts = [q for q in pts if len(q)]
-    r0, r1, c0, c1 = _crop(np.concatenate(pts) if pts else np.empty((0, 2)), pad=20,
-                           shape=(h, w))
-    scale = max(1, int(np.ceil(240 / max(r1 - r0, c1 - c0, 1))))
-    scale = min(scale, 4)
-    images = []
-    for t in idx:
-        img = (_display(result.snapshots[t][r0:r1, c0:c1], invert) * 255).astype(np.uint8)
-        im = Image.fromarray(img).convert("RGB")
-        if scale > 1:
-            im = im.resize((im.width * scale, im.height * scale), Image.NEAREST)
-        draw = ImageDraw.Draw(im)
-        m = rec.midlines_um[t]
-        ok = np.isfinite(m).all(axis=1)
-        if ok.sum() >= 2:
-            xy = [((x - c0 + 0.5) * scale, (y - r0 + 0.5) * scale)
-                  for x, y in to_px(m[ok])]
-            draw.line(xy, fill=(255, 40, 40), width=1)
-            hx, hy = to_px(rec.head_um[t])
-            hx, hy = (hx - c0 + 0.5) * scale, (hy - r0 + 0.5) * scale
-            draw.ellipse([hx - 2, hy - 2, hx + 2, hy + 2], outline=(0, 220, 255))
-        images.append(im.convert("P", palette=Image.ADAPTIVE))
-    with atomic_path(path) as tmp:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=20, loop=0)
+    data_vars, coords, attrs = _dataset_parts(result)
+    path = Path(path)
+    with atomic_path(path) as tmp, h5netcdf.File(tmp, "w") as f:
+        f.dimensions = {name: len(v[1]) for name, v in coords.items() if v[0] == (name,)}
+        for group, is_coord in ((coords, True), (data_vars, False)):
+            for name, (dims, values, vattrs) in group.items():
+                values = np.asarray(values)
+                if values.dtype == object:
+                    var = f.create_variable(name, dims, dtype=h5py.string_dtype())
+                    var[...] = values.astype(str).astype(object)
+                else:
+                    fill = np.nan if np.issubdtype(values.dtype, np.floating) else None
+                    var = f.create_variable(name, dims, dtype=values.dtype, data=values,
+                                            fillvalue=fill)
+                for k, v in vattrs.items():
+                    var.attrs[k] = v
+                if not is_coord and "frame" in dims:
+                    var.attrs["coordinates"] = "time_s"
+        for k, v in attrs.items():
+            f.attrs[k] = v
+    return path
 
 
 def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
@@ -255,8 +153,9 @@ def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
     -------
     dict
         ``source, n_frames, n_tracked, fps, pixel_size_um, image_shape_px, invert, y_axis,
-        coordinates, signs, tether_um, tether_method, mean_tracked_length_um, columns,
-        files``.
+        coordinates, signs, tether_um, tether_method, mean_tracked_length_um, free_swimmer,
+        track_end`` (a free swimmer's: ``{frame, reason}`` where its track ended, e.g. it
+        left the field of view; None otherwise), ``columns, files``.
     """
     rec = result.recording
     q = result.quality
@@ -274,9 +173,14 @@ def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
         "y_axis": y_axis,
         "coordinates": coordinates_text(y_axis),
         "signs": signs_text(y_axis),
-        "tether_um": [float(v) for v in np.asarray(rec.tether_um, float)],
+        "tether_um": ([float(v) for v in _tether(rec)] if np.isfinite(_tether(rec)).all()
+                      else None),
         "tether_method": str(rec.meta.get("tether_method", "")),
         "mean_tracked_length_um": float(lengths.mean()) if len(lengths) else None,
+        "free_swimmer": bool(rec.meta.get("free_swimmer", False)),
+        "track_end": (None if rec.meta.get("track_end_frame") is None else
+                      {"frame": int(rec.meta["track_end_frame"]),
+                       "reason": str(rec.meta.get("track_end_reason", ""))}),
         "columns": {
             "midlines.csv frame, point": "frame index (0 first), point index (0 at the neck)",
             "midlines.csv x_um, y_um": f"midline point, {frame}",
@@ -288,13 +192,19 @@ def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
     }
 
 
-def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path]:
+def write_tracking_outputs(result, out_dir: str | os.PathLike, *,
+                           figure_process=None) -> dict[str, Path]:
     """Write every tracking output into ``out_dir`` (created if needed).
 
     Parameters
     ----------
     result : TrackingResult
     out_dir : path-like
+    figure_process : flagella.tracking.figure_process.FigureProcess, optional
+        A drawing process started earlier (:func:`~flagella.tracking.figure_process.
+        start_figure_process`, before tracking, as ``flagella track`` does); default: one
+        is started here. The contact sheet and the GIF are drawn there while the data
+        files are written here.
 
     Returns
     -------
@@ -313,16 +223,27 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike) -> dict[str, Path
         "contact_sheet": out / "tracking_contact_sheet.png",
         "overlay": out / "tracking_overlay.gif",
     }
-    write_midline_csv(paths["midlines"], rec.midlines_um, fps=rec.fps, head_um=rec.head_um)
-    ds = tracking_dataset(result)
-    with atomic_path(paths["netcdf"]) as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-    write_text(paths["quality"], result.quality.to_csv(index=False, float_format="%.6g"))
+    own = None
     if result.snapshots:
-        _contact_sheet(result, paths["contact_sheet"])
-        _overlay_gif(result, paths["overlay"])
+        figures = figure_process
+        if figures is None:
+            figures = own = FigureProcess()
+        figures.draw(result, paths["contact_sheet"], paths["overlay"])
     else:
+        figures = None
         paths.pop("contact_sheet")
         paths.pop("overlay")
+    try:
+        write_midline_csv(paths["midlines"], rec.midlines_um, fps=rec.fps,
+                          head_um=rec.head_um)
+        write_tracking_netcdf(result, paths["netcdf"])
+        write_text(paths["quality"], result.quality.to_csv(index=False, float_format="%.6g"))
+    finally:
+        try:
+            if figures is not None:
+                figures.wait()
+        finally:
+            if own is not None:
+                own.close()
     write_json(paths["summary"], tracking_summary(result, paths))
     return paths

@@ -33,7 +33,7 @@ __all__ = [
     "fit_pspline",
     "ridge_offsets",
     "ridge_offsets_numpy",
-    "refine_midline",
+    "refine_midline_reference",
     "RefinedMidline",
 ]
 
@@ -603,7 +603,7 @@ def _walk_tip(g32, spl, q, *, knot_spacing_px, halfwidth_px, threshold):
     return fit_pspline(_chord(q), q, knot_spacing=knot_spacing_px), q, extended
 
 
-def refine_midline(
+def refine_midline_reference(
     g: np.ndarray,
     path_xy: np.ndarray,
     *,
@@ -618,7 +618,9 @@ def refine_midline(
     n_passes: int = 2,
     end_cap_px: float = 2.0,
 ) -> RefinedMidline | None:
-    """Refine an ordered pixel path (head → tip) into a sub-pixel midline.
+    """Refine an ordered pixel path (head → tip) into a sub-pixel midline (the readable
+    reference of :func:`flagella.tracking.refine_compiled.refine_midline`: NumPy between
+    the compiled kernels).
 
     Parameters
     ----------

@@ -23,7 +23,6 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
 
 from flagella.errors import InputError, ParameterError, TrackingError
 from flagella.io.names import display_name
@@ -36,6 +35,7 @@ from flagella.tracking.coordinates import (
     direction_to_um,
     pixel_to_um,
     signs_text,
+    um_to_pixel,
 )
 from flagella.tracking.frame import FrameResult, FrameTracker
 from flagella.tracking.head import estimate_tether
@@ -46,6 +46,8 @@ __all__ = ["TrackingResult", "track_video", "track_frames"]
 _INIT_FRAMES = 24
 _SHEET_FRAMES = 12
 _GIF_FRAMES = 50
+# frames a worker tracks before its segment, to start it in the state a single pass has
+_WARM_FRAMES = 4
 
 
 @dataclass
@@ -74,7 +76,7 @@ class TrackingResult:
     """
 
     recording: Recording
-    quality: pd.DataFrame
+    quality: pandas.DataFrame  # noqa: F821 - imported where it is built (_assemble)
     params: TrackingParams
     background: Background
     snapshots: dict = field(default_factory=dict, repr=False)
@@ -132,18 +134,23 @@ def _open_spec(spec) -> VideoSource:
 
 def _track_segment(spec, start, stop, bg, params, p, shape, head_side, neck_px, exp_area,
                    exp_len, axes_px, keep):
+    """Track frames ``start..stop-1``: first the ``_WARM_FRAMES`` before ``start`` (results
+    discarded), so that the tracker's state at ``start`` — the previous head and box —
+    is the one the frames before leave, as in one pass over the recording."""
     src = _open_spec(spec)
     try:
         tracker = FrameTracker(bg, params, p, shape, head_side=head_side,
                                neck_radius_px=neck_px, expected_area_px=exp_area,
                                expected_length_px=exp_len, head_axes_px=axes_px)
         out, snaps = [], {}
-        i = start
-        for chunk in _prefetch(src.iter_chunks(params.chunk_frames, start=start, stop=stop)):
+        i = max(0, start - _WARM_FRAMES)
+        for chunk in _prefetch(src.iter_chunks(params.chunk_frames, start=i, stop=stop)):
             for fr in chunk:
-                out.append(tracker.track(fr, i))
-                if i in keep:
-                    snaps[i] = np.array(fr)
+                res = tracker.track(fr, i)
+                if i >= start:
+                    out.append(res)
+                    if i in keep:
+                        snaps[i] = np.array(fr)
                 i += 1
         return start, out, snaps
     finally:
@@ -271,7 +278,25 @@ def track_frames(
                        head_side=head_side, params=params, progress=progress, y_axis=y_axis)
 
 
+def _preload(names=("pandas", "h5netcdf")) -> None:
+    """Import what the end of tracking needs (the quality table, the netCDF writer) in a
+    thread: it runs while the background model's compiled kernels and sorts release the
+    GIL, off the start-up's critical path (0.3 s of imports)."""
+    import importlib
+    import threading
+
+    def run():
+        for name in names:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001 - imported (and reported) again where used
+                pass
+
+    threading.Thread(target=run, name="flagella-preload", daemon=True).start()
+
+
 def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis):
+    _preload()
     p, f = _resolve(source, pixel_size_um, fps)
     n = source.n_frames
     if n < 1:
@@ -296,14 +321,19 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     bg = estimate_background(samples, pixel_size_um=p, invert=invert,
                              flat_field=params.flat_field,
                              smooth_sigma_um=params.smooth_sigma_um,
-                             threshold_sigma=params.threshold_low_sigma, name=name)
+                             threshold_sigma=params.threshold_low_sigma, name=name,
+                             n_threads=params.resolved_workers())
     del samples
 
     # initialisation: neck radius and (for the paper's search) the expected size
+    start_px = None
+    if params.start_um is not None:
+        start_px = tuple(um_to_pixel(np.asarray(params.start_um), pixel_size_um=p,
+                                     height_px=shape[0], y_axis=y_axis))
     n_init = min(n, _INIT_FRAMES)
     init = FrameTracker(bg, TrackingParams(**{**params.to_dict(),
                                               "threshold_method": "adaptive"}),
-                        p, shape, head_side=head_side)
+                        p, shape, head_side=head_side, start_px=start_px)
     first = source.read_range(0, n_init)
     init_res = [init.track(fr, i) for i, fr in enumerate(first)]
     del first
@@ -334,12 +364,17 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     results: list[FrameResult] = []
     snaps: dict[int, np.ndarray] = {}
     bar = _progress_bar(n, progress, name)
-    workers = int(params.n_workers)
+    # a free swimmer's identity runs through the frames in order: one process
+    workers = 1 if params.free_swimmer else params.resolved_workers()
+    if (params.n_workers is None and workers > 1 and "fork" not in mp.get_all_start_methods()
+            and (source.path is None or isinstance(source, ArraySource))):
+        workers = 1  # pragma: no cover - in-memory frames reach workers only by fork
     try:
         if workers <= 1 or n < 2 * params.chunk_frames:
             tracker = FrameTracker(bg, params, p, shape, head_side=head_side,
                                    neck_radius_px=neck_px, expected_area_px=exp_area,
-                                   expected_length_px=exp_len, head_axes_px=axes_px)
+                                   expected_length_px=exp_len, head_axes_px=axes_px,
+                                   start_px=start_px)
             i = 0
             for chunk in _prefetch(source.iter_chunks(params.chunk_frames)):
                 for fr in chunk:
@@ -417,10 +452,19 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
                             f"median {med:.1f} µm)")
     tracked = np.array([r.tracked for r in results])
     n_tracked = int(tracked.sum())
-    if n_tracked < params.min_tracked_fraction * n or n_tracked == 0:
+    # a free swimmer's track may end (it left the field): the frames before count, but
+    # not those where another cell touched it (flagged "crossing": no image tells the two
+    # flagella apart there)
+    end = next((r for r in results if r.track_end), None)
+    n_in = end.index if end is not None else n
+    if params.free_swimmer:
+        n_in -= sum(1 for r in results[:n_in] if r.reason.startswith("crossing"))
+    if n_tracked < params.min_tracked_fraction * n_in or n_tracked == 0:
+        within = (f" of the {n_in} before the track's end, crossings left out"
+                  if params.free_swimmer else "")
         raise TrackingError(
-            f"{name}: only {n_tracked} of {n} frames could be tracked "
-            f"({100 * n_tracked / max(n, 1):.1f} %, at least "
+            f"{name}: only {n_tracked} of {n} frames{within} could be tracked "
+            f"({100 * n_tracked / max(n_in, 1):.1f} %, at least "
             f"{100 * params.min_tracked_fraction:.0f} % needed). {_reason_summary(results)}"
         )
     n_pts = max(len(r.midline_px) for r in results if r.tracked)
@@ -434,7 +478,10 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
             mid[r.index, : len(m)] = m
             head[r.index] = pixel_to_um(r.head_px, **to_um)
             axis[r.index] = direction_to_um(r.axis, y_axis=y_axis)
-    if params.tether_um is not None:
+    if params.free_swimmer:
+        tether = None  # a free swimmer has none (the files say NaN)
+        tether_method = "none (free swimmer)"
+    elif params.tether_um is not None:
         tether = np.asarray(params.tether_um, float)
         tether_method = "given"
     else:
@@ -444,6 +491,8 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
                   np.median([r.head.semi_major_px for r in results if r.tracked])) * p
         tether, _ = estimate_tether(head, axis, default_offset_um=float(offset))
         tether_method = "least squares (head centres and axes)"
+    import pandas as pd  # imported meanwhile (_preload)
+
     q = pd.DataFrame({
         "frame": np.arange(n),
         "tracked": tracked,
@@ -470,6 +519,9 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
         "y_axis": y_axis,
         "coordinates": coordinates_text(y_axis),
         "signs": signs_text(y_axis),
+        "free_swimmer": bool(params.free_swimmer),
+        "track_end_frame": None if end is None else int(end.index),
+        "track_end_reason": "" if end is None else end.reason.split("track ends: ")[-1],
     }
     rec = Recording(fps=f, midlines_um=mid, head_um=head, tether_um=tether, source=name,
                     meta=meta)

@@ -294,10 +294,12 @@ def load(path: str | os.PathLike, *, fps: float | None = None,
          pixel_size_um: float | None = None, invert: bool = False, y_axis: str = "up",
          flip_sign: bool = False, kymograph_ds_um: float | None = None,
          frames: tuple[int | None, int | None] | None = None,
-         progress: Callable[[str], None] | None = None, progress_bars: bool = False):
+         progress: Callable[[str], None] | None = None, progress_bars: bool = False,
+         free_swimmer: bool = False):
     """Read (or track) one input: ``(Recording, TrackingResult or None)``.
 
-    See :func:`read` for the parameters; ``progress_bars`` draws tracking's tqdm bar. The
+    See :func:`read` for the parameters; ``progress_bars`` draws tracking's tqdm bar;
+    ``free_swimmer``: a video is tracked as a free swimmer (``TrackingParams``). The
     recording's ``meta["warnings"]`` lists what the caller should be told (a frame rate given
     beside a file that says another).
     """
@@ -310,15 +312,19 @@ def load(path: str | os.PathLike, *, fps: float | None = None,
     frames = check_frames(frames)
     tracking = None
     if is_video(path) or _camera_file(path):
-        from flagella.tracking import track_video
+        from flagella.tracking import TrackingParams, track_video
 
         own_fps, own_px = video_metadata(path)
         notes = metadata_conflicts(path, fps=fps, pixel_size_um=pixel_size_um,
                                    file_fps=own_fps, file_pixel_size_um=own_px)
         say(f"tracking {path}")
         tracking = track_video(path, pixel_size_um=pixel_size_um, fps=fps, invert=invert,
-                               progress=progress_bars, y_axis=y_axis)
+                               progress=progress_bars, y_axis=y_axis,
+                               params=TrackingParams(free_swimmer=bool(free_swimmer)))
         rec = tracking.recording
+        end = rec.meta.get("track_end_frame")
+        if end is not None and frames is None:
+            frames = (0, int(end))  # a free swimmer's frames after its track ended: none
     else:
         from flagella.io.spermq import is_spermq_path
 

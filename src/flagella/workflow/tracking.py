@@ -63,15 +63,18 @@ class Tracking:
         length µm, threshold, head position µm, ..."""
         return self.result.quality.copy()
 
-    def save(self, out_dir: str | os.PathLike) -> dict:
+    def save(self, out_dir: str | os.PathLike, *, figure_process=None) -> dict:
         """Write exactly what ``flagella track VIDEO --out out_dir`` writes (staged; an
-        earlier run's other files removed). Returns name → Path."""
+        earlier run's other files removed). Returns name → Path. ``figure_process``: a
+        drawing process started before tracking
+        (:func:`flagella.tracking.figure_process.start_figure_process`)."""
         from flagella.io.outputs import staged_output_dir
         from flagella.tracking import write_tracking_outputs
 
         out = Path(out_dir)
         with staged_output_dir(out, replaces=TRACK_FILES) as stage:
-            paths = write_tracking_outputs(self.result, stage)
+            paths = write_tracking_outputs(self.result, stage,
+                                           figure_process=figure_process)
         return {k: out / p.relative_to(stage) for k, p in paths.items()}
 
 
@@ -79,8 +82,10 @@ def track(video: str | os.PathLike, *, pixel_size_um: float | None = None,
           fps: float | None = None, invert: bool = False, head_side: str | None = None,
           tether_um: tuple[float, float] | None = None, threshold: str | None = None,
           workers: int | None = None, y_axis: str = "up", params=None,
-          progress: bool = False) -> Tracking:
-    """Track the flagellum and head of a tethered cell through a recording.
+          progress: bool = False, free_swimmer: bool = False,
+          start_um: tuple[float, float] | None = None) -> Tracking:
+    """Track the flagellum and head of a tethered (or free-swimming) cell through a
+    recording.
 
     Parameters
     ----------
@@ -99,13 +104,20 @@ def track(video: str | os.PathLike, *, pixel_size_um: float | None = None,
     threshold : {"adaptive", "search"}, optional
         Binarisation (default adaptive; ``search``: the paper's).
     workers : int, optional
-        Worker processes.
+        Worker processes (default: one per core, at most 4; the midlines do not depend
+        on it).
     y_axis : {"up", "down"}
         y up the displayed image (signs as on the screen) or the image array's frame.
     params : TrackingParams, optional
         Every tracking parameter (the options above override it).
     progress : bool
         A tqdm bar on stderr.
+    free_swimmer : bool
+        The cell swims freely: followed across the field, its track ends where it leaves
+        it (the reason recorded), frames where another cell touches it flagged, no tether
+        (``TrackingParams.free_swimmer``).
+    start_um : (float, float), optional
+        Free swimmer: follow the cell nearest this point (x, y) µm in the first frame.
 
     Returns
     -------
@@ -124,6 +136,10 @@ def track(video: str | os.PathLike, *, pixel_size_um: float | None = None,
         changes["threshold_method"] = threshold
     if workers:
         changes["n_workers"] = workers
+    if free_swimmer:
+        changes["free_swimmer"] = True
+    if start_um is not None:
+        changes["start_um"] = tuple(start_um)
     if changes:
         params = replace(params, **changes)
     return Tracking(track_video(video, pixel_size_um=pixel_size_um, fps=fps, invert=invert,
