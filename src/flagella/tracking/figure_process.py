@@ -93,7 +93,9 @@ def _serve(conn) -> None:  # pragma: no cover - runs in the forked process
 
 
 def _can_fork() -> bool:
-    return "fork" in mp.get_all_start_methods() and not mp.current_process().daemon
+    from flagella.tracking.processes import fork_is_safe
+
+    return fork_is_safe() and not mp.current_process().daemon
 
 
 class FigureProcess:

@@ -40,6 +40,7 @@ from flagella.tracking.coordinates import (
 from flagella.tracking.frame import FrameResult, FrameTracker
 from flagella.tracking.head import estimate_tether
 from flagella.tracking.params import TrackingParams
+from flagella.tracking.processes import fork_is_safe
 
 __all__ = ["TrackingResult", "track_video", "track_frames"]
 
@@ -366,9 +367,9 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     bar = _progress_bar(n, progress, name)
     # a free swimmer's identity runs through the frames in order: one process
     workers = 1 if params.free_swimmer else params.resolved_workers()
-    if (params.n_workers is None and workers > 1 and "fork" not in mp.get_all_start_methods()
+    if (params.n_workers is None and workers > 1 and not fork_is_safe()
             and (source.path is None or isinstance(source, ArraySource))):
-        workers = 1  # pragma: no cover - in-memory frames reach workers only by fork
+        workers = 1  # in-memory frames reach workers only by fork
     try:
         if workers <= 1 or n < 2 * params.chunk_frames:
             tracker = FrameTracker(bg, params, p, shape, head_side=head_side,
@@ -409,7 +410,7 @@ def _track_parallel(source, bg, params, p, shape, head_side, neck_px, exp_area, 
     n_seg = workers if isinstance(source, FFmpegSource) else workers * 4
     seg = max(params.chunk_frames, int(np.ceil(n / n_seg)))
     bounds = [(a, min(n, a + seg)) for a in range(0, n, seg)]
-    ctx = mp.get_context("fork" if "fork" in methods else "spawn")
+    ctx = mp.get_context("fork" if spec[0] == "fork" or fork_is_safe() else "spawn")
     parts: dict[int, list[FrameResult]] = {}
     snaps: dict[int, np.ndarray] = {}
     try:
