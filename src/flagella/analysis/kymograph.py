@@ -146,7 +146,9 @@ def kymograph_from_midlines(
     pts = pts[:, :m]
     s_pts = s[:m]
     ends = np.sort(lengths[~empty])
-    tip = float(ends[min(q, len(ends) - 1)])
+    # the arclength tracked in min_coverage of the frames, less a twentieth of Δs, so that
+    # frames whose length differs from it by the curve's measurement alone keep their tip
+    tip = float(ends[min(q, len(ends) - 1)]) - TIP_MIN_FRACTION * ds_um
     if tip - s[m - 1] > TIP_MIN_FRACTION * ds_um:
         extra = resample_at_arclengths(midlines_um, np.array([tip]))
         pts = np.concatenate([pts, extra], axis=1)
