@@ -138,3 +138,19 @@ def test_surrogates_keep_the_spectrum_and_the_mean():
                                                   axis=1)), np.broadcast_to(amp, (50,) +
                                                                             amp.shape),
                                atol=1e-9)
+
+
+@pytest.mark.slow
+def test_a_free_swimmer_steers_by_its_drifting_second_harmonic(tmp_path):
+    """The simulator's free swimmer whose second-harmonic phase ψ drifts at 1 rad/s (Fig. 4e,
+    Movie 2): the curvature of its beat-averaged path per window follows its second-harmonic
+    intensity, with the tethered cell's statistics. (Its mean curvature moves with ψ too, so
+    the verdict may name the second harmonic or leave the two undecided.)"""
+    sim = flagella.simulate(duration_s=4.0, free=True, psi_rate=1.0, T2=0.15)
+    sim.save(tmp_path, figures=False)
+    a = flagella.analyze(tmp_path / "midlines.csv", free_swimmer=True, frames=(100, 2001))
+    st = a.result.steering
+    assert st.response_name == "path_curvature_per_um"
+    assert st.stats["second_harmonic_intensity"].explains
+    assert st.driver in ("second_harmonic", "undetermined"), st.reason
+    assert a.summary["steering"]["response"]["name"] == "path_curvature_per_um"
