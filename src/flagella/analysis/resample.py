@@ -67,7 +67,7 @@ def _natural_spline_m(u, v, m, work):  # pragma: no cover - compiled
 #: Sub-points per interval for the arclength of the spline: its length is the length of
 #: the polygon through them, whose deficit (h²C²/24 per unit length for points h apart) is
 #: _SUB² times smaller than that of the chords through the tracked points.
-_SUB = 8
+_SUB = 4
 
 
 @numba.njit(cache=True)
@@ -191,7 +191,7 @@ def resample_midlines(
 
     Arclength is measured from the first tracked point of each frame along the curve
     through the tracked points (untracked points in between are skipped), as in Suppl.
-    Fig. 1: the natural cubic spline's own arclength (the polygon through 8 sub-points per
+    Fig. 1: the natural cubic spline's own arclength (the polygon through 4 sub-points per
     interval) for ``"cubic"``, the chords for ``"linear"``. Beyond a frame's tracked length
     the output is NaN. The chords through the tracked points would underestimate the
     arclength by about L·h²C²/24 (h the point spacing): 0.07 µm at the tip of the
