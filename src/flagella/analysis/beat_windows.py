@@ -121,9 +121,10 @@ def beat_edges(phase_rad: np.ndarray, *, first_frame: int = 0, last_frame: int |
     return np.interp(levels, th[lo:hi + 1], idx[lo:hi + 1])
 
 
-def _ramp(edges: np.ndarray, m: int, t: np.ndarray) -> np.ndarray:
-    """G_m(t): 1 before beat m, linear to 0 over it, 0 after (t in frames)."""
-    a, b = edges[m], edges[m + 1]
+def _ramps(edges: np.ndarray, m: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """G_m(t) for each beat m (K,) at frames t (1, T): 1 before beat m, linear to 0 over
+    it, 0 after; shape (K, T)."""
+    a, b = edges[m][:, None], edges[m + 1][:, None]
     return np.clip((b - t) / (b - a), 0.0, 1.0)
 
 
@@ -146,9 +147,8 @@ def beat_windows(phase_rad: np.ndarray, *, fps: float, first_beats: np.ndarray,
     if len(j) == 0 or j.min() < 0 or last.max() > b_total - 1 or np.any(last <= j):
         raise AnalysisError(f"the windows need beats 0 … {int(last.max()) if len(j) else 0} "
                             f"but the frames hold {b_total} whole beats")
-    t = np.arange(n_t, dtype=float)
-    w = np.stack([_ramp(edges, int(b), t) - _ramp(edges, int(a), t)
-                  for a, b in zip(j, last, strict=True)])
+    t = np.arange(n_t, dtype=float)[None, :]
+    w = _ramps(edges, last, t) - _ramps(edges, j, t)
     centre = 0.5 * (edges[:-1] + edges[1:])
     dur = (centre[last] - centre[j]) / fps
     t_c = (w * t).sum(axis=1) / w.sum(axis=1) / fps

@@ -8,7 +8,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flagella.analysis.curvature import curvature_three_point
-from flagella.analysis.resample import resample_at_arclengths, resample_midlines
+from flagella.analysis.resample import (
+    resample_at_arclengths,
+    resample_midlines,
+    tracked_lengths,
+)
 from flagella.errors import InputError
 
 __all__ = ["Kymograph", "kymograph_from_midlines", "fill_gaps_in_time"]
@@ -16,6 +20,11 @@ __all__ = ["Kymograph", "kymograph_from_midlines", "fill_gaps_in_time"]
 #: The tip of the analysed range is kept as a last, shorter segment when it lies more than
 #: this fraction of Δs beyond the last multiple of Δs.
 TIP_MIN_FRACTION = 0.05
+#: The tip is placed on a grid of this step (µm) from the polygon's length tracked in
+#: ``min_coverage`` of the frames (a spline is longer than its polygon by its chord deficit,
+#: < 0.1 µm on a flagellum), so that it is resampled in the same pass as the rest.
+TIP_STEP_UM = 0.005
+TIP_CANDIDATES = 40
 
 
 @dataclass(frozen=True)
@@ -109,7 +118,14 @@ def kymograph_from_midlines(
         When too many frames (or too long a run of frames) have no tracked point, or the
         commonly tracked range is too short for a curvature (fewer than 3 points).
     """
-    pts, s, lengths = resample_midlines(midlines_um, ds_um=ds_um)
+    # the tip candidates (module constants) ride along in the one resampling pass
+    poly = tracked_lengths(midlines_um)
+    ok = np.isfinite(poly)
+    guess = (float(np.sort(poly[ok])[int(np.floor((1 - min_coverage) * ok.sum()))])
+             if ok.any() else 0.0)
+    candidates = guess - TIP_MIN_FRACTION * ds_um + np.arange(TIP_CANDIDATES) * TIP_STEP_UM
+    pts, s, lengths, tip_pts = resample_midlines(midlines_um, ds_um=ds_um,
+                                                 extra_s_um=candidates)
     resampled = pts
     n_t = pts.shape[0]
     empty = ~np.isfinite(lengths)
@@ -150,7 +166,11 @@ def kymograph_from_midlines(
     # frames whose length differs from it by the curve's measurement alone keep their tip
     tip = float(ends[min(q, len(ends) - 1)]) - TIP_MIN_FRACTION * ds_um
     if tip - s[m - 1] > TIP_MIN_FRACTION * ds_um:
-        extra = resample_at_arclengths(midlines_um, np.array([tip]))
+        j = int(np.argmin(np.abs(candidates - tip)))
+        if abs(candidates[j] - tip) <= TIP_STEP_UM:
+            tip, extra = float(candidates[j]), tip_pts[:, j:j + 1]
+        else:  # the spline's length is far from the polygon's: a pass of its own
+            extra = resample_at_arclengths(midlines_um, np.array([tip]))
         pts = np.concatenate([pts, extra], axis=1)
         s_pts = np.append(s_pts, tip)
     short = (np.isnan(pts[:, -1, 0])) & ~empty

@@ -185,7 +185,8 @@ def tracked_lengths(midlines_um: np.ndarray) -> np.ndarray:
 
 
 def resample_midlines(
-    midlines_um: np.ndarray, *, ds_um: float = 0.9, method: Literal["cubic", "linear"] = "cubic"
+    midlines_um: np.ndarray, *, ds_um: float = 0.9, method: Literal["cubic", "linear"] = "cubic",
+    extra_s_um: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Resample each midline every ``ds_um`` along its arclength.
 
@@ -219,6 +220,9 @@ def resample_midlines(
         Tracked length of each frame along the interpolating curve (NaN when no point is
         tracked).
 
+    With ``extra_s_um`` (increasing arclengths, µm), the points there are computed in the
+    same pass and returned as a fourth array, shape (T, len(extra_s_um), 2).
+
     Examples
     --------
     >>> import numpy as np
@@ -236,10 +240,21 @@ def resample_midlines(
     # the spline is longer than the polygon by its chord deficit (< 1 %): room for it
     m = int(np.floor(1.01 * longest / ds_um + 1e-9)) + 2
     s_out = np.arange(m) * float(ds_um)
-    pts, lengths = _resample(midlines_um, s_out, method)
+    if extra_s_um is None:
+        pts, lengths = _resample(midlines_um, s_out, method)
+    else:  # one pass: the kernel wants its arclengths in increasing order
+        extra = np.asarray(extra_s_um, dtype=float)
+        both = np.concatenate([s_out, extra])
+        order = np.argsort(both, kind="stable")
+        got, lengths = _resample(midlines_um, both[order], method)
+        pts_all = np.empty_like(got)
+        pts_all[:, order] = got
+        pts, extra_pts = pts_all[:, :m], pts_all[:, m:]
     longest = np.nanmax(lengths, initial=0.0) if np.isfinite(lengths).any() else 0.0
     m = int(np.floor(longest / ds_um + 1e-9)) + 1
-    return pts[:, :m], s_out[:m], lengths
+    if extra_s_um is None:
+        return pts[:, :m], s_out[:m], lengths
+    return pts[:, :m], s_out[:m], lengths, extra_pts
 
 
 def _resample(midlines_um, s_out, method):

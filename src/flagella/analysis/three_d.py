@@ -447,28 +447,33 @@ def beat_plane(geom: ThreeDGeometry, a: int, b: int) -> tuple[np.ndarray, np.nda
     the beat's steady roll (a straight-line fit of ρ(t), so a roll is undone but the beat's
     own out-of-plane wobble is not), fitted by principal components. Returns (normal (3,),
     distances (frames, points) µm)."""
-    from flagella.theory.free_swimming import rotation_matrix
-
     zc = geom.z_columns
     x = geom.points_um[a:b + 1, zc] - geom.points_um[a:b + 1, :1]
     if not np.isfinite(x).all():  # the head's depth unknown in some frame: its centroid
         x = geom.points_um[a:b + 1, zc] - geom.points_um[a:b + 1, zc].mean(axis=1,
                                                                             keepdims=True)
-    t = np.arange(b - a + 1)
+    t = np.arange(b - a + 1, dtype=float)
     rho = geom.roll_angle_rad[a:b + 1]
-    trend = np.polyval(np.polyfit(t, rho, 1), t) if len(t) > 1 else rho
+    if len(t) > 1:  # the straight-line fit of ρ(t), in closed form
+        tc = t - t.mean()
+        trend = rho.mean() + tc * (tc @ (rho - rho.mean())) / (tc @ tc)
+    else:
+        trend = rho
     f = geom.points_um[b, 0] - geom.points_um[a, 0]  # the head's way over the beat
     if not (np.linalg.norm(f) > 1.0):  # barely moving (or no depth): the long axis
         f = -geom.axis[a:b + 1].mean(axis=0)
-    f /= np.linalg.norm(f)
-    rot = rotation_matrix(-(trend - trend[len(t) // 2])[:, None] * f[None, :])
-    y = np.einsum("tij,tkj->tki", rot, x)
+    f = f / np.linalg.norm(f)
+    # each frame turned by −(ρ − ρ_mid) about f (Rodrigues, applied to the points)
+    th = -(trend - trend[len(t) // 2])[:, None, None]
+    cos, sin = np.cos(th), np.sin(th)
+    y = (x * cos + np.cross(f, x) * sin + f * (x @ f)[..., None] * (1 - cos))
     c = y.reshape(-1, 3)
-    c = c - c.mean(axis=0)
+    mean = c.mean(axis=0)
+    c = c - mean
     normal = np.linalg.eigh(c.T @ c)[1][:, 0]
     if normal[2] < 0:
         normal = -normal
-    dist = ((y - y.reshape(-1, 3).mean(axis=0)) @ normal)
+    dist = (y - mean) @ normal
     return normal, dist
 
 
