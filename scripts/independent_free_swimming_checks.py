@@ -128,10 +128,17 @@ def casa_and_path(xyz, f_beat):
     return {"vcl": vcl, "vap": vap, "vsl": vsl, "path_curvature": sign / r}
 
 
-def harmonics(xyz, s, f_beat, s0):
+def harmonics(xyz, s, f_beat, s0, *, projection=False):
     """C1, C2 at s0 in each frame's plane (two-chord normal, chords where the depth is
-    trusted on both cells: 14→26 and 20→34 µm), one periodogram."""
+    trusted on both cells: 14→26 and 20→34 µm), or in the x-y projection (a cell that does
+    not roll and beats nearly in the x-y plane: the sea urchin, tilted ~10°, so the
+    projection shortens its bends by < 2 %), one periodogram with the noise's power (from
+    the gap between the harmonics) taken out."""
+    if projection:
+        xyz = np.concatenate([xyz[..., :2], np.zeros_like(xyz[..., :1])], axis=-1)
     n = np.cross(at(xyz, s, 26) - at(xyz, s, 14), at(xyz, s, 34) - at(xyz, s, 20))
+    if projection:
+        n = np.broadcast_to(np.array([0.0, 0.0, 1.0]), n.shape).copy()
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     for i in range(1, len(n)):  # one side of the plane throughout
         if n[i] @ n[i - 1] < 0:
@@ -147,9 +154,16 @@ def harmonics(xyz, s, f_beat, s0):
     curv = curv - curv.mean()
     spec = np.fft.rfft(curv); f = np.fft.rfftfreq(len(curv), 1 / FPS)
 
-    def amp(f0):  # √2 × the r.m.s. of the band 0.7–1.3 f0 (a wandering phase is kept)
-        band = np.fft.irfft(np.where((f > 0.7 * f0) & (f < 1.3 * f0), spec, 0), len(curv))
-        return float(np.sqrt(2 * np.mean(band**2)))
+    power = np.abs(spec) ** 2
+    # the noise's power per frequency bin, from the gap between the harmonics (1.35–1.65 f)
+    gap = (f > 1.35 * f_beat) & (f < 1.65 * f_beat)
+    noise = float(np.median(power[gap])) if gap.any() else 0.0
+
+    def amp(f0):  # √2 × the r.m.s. of the band 0.7–1.3 f0, the noise's power taken out
+        sel = (f > 0.7 * f0) & (f < 1.3 * f0)
+        p_band = max(float(power[sel].sum() - noise * sel.sum()), 0.0)
+        # Parseval for rfft: mean square = 2 Σ|X|²/n² (no DC or Nyquist in the band)
+        return float(np.sqrt(2 * 2 * p_band / len(curv) ** 2))
     return amp(f_beat), amp(2 * f_beat)
 
 
@@ -172,7 +186,9 @@ def estimates(name: str, s0: float) -> dict:
     out = {"beat_hz": f, "lines_hz": lines, "rolling_hz": float(np.copysign(roll, sign)),
            "rolling_bend_direction_hz": float(sign)}
     out.update(casa_and_path(x, f))
-    out["c1"], out["c2"] = harmonics(x, s, f, s0)
+    # a cell that rolls has no fixed plane: its own two-chord plane; one that does not:
+    # the x-y projection (the two-chord plane of a nearly straight stretch flips)
+    out["c1"], out["c2"] = harmonics(x, s, f, s0, projection=abs(out["rolling_hz"]) < 1.0)
     out["kappa_rms"] = curvature_3d_rms(x, s, s0)
     return out
 
