@@ -470,7 +470,12 @@ def write_midline_csv(
     head_um: np.ndarray | None = None,
     z_um: np.ndarray | None = None,
 ) -> Path:
-    """Write midlines in the midline CSV format (atomically).
+    """Write midlines in the midline CSV format (atomically), streamed in blocks of frames.
+
+    The text is what ``np.savetxt`` wrote with the formats ``%d`` (frame, point), ``%.6f``
+    (coordinates, µm) and ``%.10g`` (fps), byte for byte, formatted with NumPy in blocks
+    (:func:`flagella.io.csv_rows.format_rows`): memory beyond the midlines does not grow
+    with the recording's length.
 
     Parameters
     ----------
@@ -484,39 +489,46 @@ def write_midline_csv(
     head_um : ndarray, shape (T, 2), µm, optional
         Written as ``head_x_um,head_y_um`` on every row of the frame.
     z_um : ndarray, shape (T, N), µm, optional
-        The depth of each point, written as a ``z_um`` column (empty where NaN).
+        The depth of each point, written as a ``z_um`` column (empty where NaN; with it
+        every NaN number is an empty cell).
     """
+    from flagella.io.csv_rows import FIXED6, INT, format_rows
+
     m = np.asarray(midlines_um, dtype=float)
-    t_idx, p_idx = np.nonzero(np.isfinite(m).all(axis=2))
-    cols = [t_idx, p_idx, m[t_idx, p_idx, 0], m[t_idx, p_idx, 1]]
     header = "frame,point,x_um,y_um"
-    fmt = ["%d", "%d", "%.6f", "%.6f"]
+    z = h = None
     if z_um is not None:
         z = np.asarray(z_um, dtype=float)
         if z.shape != m.shape[:2]:
             raise InputError(f"z_um must have shape {m.shape[:2]} like the midlines, got "
                              f"{z.shape}")
-        cols.append(z[t_idx, p_idx])
         header += ",z_um"
-        fmt.append("%.6f")
     if head_um is not None:
         h = np.asarray(head_um, dtype=float)
-        cols += [h[t_idx, 0], h[t_idx, 1]]
         header += ",head_x_um,head_y_um"
-        fmt += ["%.6f", "%.6f"]
+    fps_text = None
     if fps is not None:
-        cols.append(np.full(len(t_idx), float(fps)))
         header += ",fps"
-        fmt.append("%.10g")
-    table = np.column_stack(cols) if len(t_idx) else np.empty((0, len(cols)))
+        fps_text = (b"" if z is not None and np.isnan(float(fps))
+                    else b"%.10g" % float(fps))
     path = Path(path)
+    step = max(1, _CSV_BLOCK_ROWS // max(m.shape[1], 1))  # frames per block
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         fh.write(header + "\n")
-        if z_um is None:
-            np.savetxt(fh, table, fmt=fmt, delimiter=",")
-        else:  # an unmeasured depth is an empty cell
-            for row in table:
-                fh.write(",".join("" if np.isnan(v) else f % v for f, v in zip(fmt, row,
-                                                                              strict=True))
-                         + "\n")
+        for a in range(0, m.shape[0], step):
+            mb = m[a:a + step]
+            t_idx, p_idx = np.nonzero(np.isfinite(mb).all(axis=2))
+            cols = [(INT, t_idx + a), (INT, p_idx), (FIXED6, mb[t_idx, p_idx, 0]),
+                    (FIXED6, mb[t_idx, p_idx, 1])]
+            if z is not None:
+                cols.append((FIXED6, z[a + t_idx, p_idx]))
+            if h is not None:
+                cols += [(FIXED6, h[a + t_idx, 0]), (FIXED6, h[a + t_idx, 1])]
+            if fps_text is not None:
+                cols.append((fps_text, None))
+            fh.write(format_rows(cols, nan_empty=z is not None).decode("ascii"))
     return path
+
+
+#: Rows of the midline CSV formatted at a time (a few MB of text).
+_CSV_BLOCK_ROWS = 32768
