@@ -21,9 +21,9 @@ from functools import lru_cache
 
 import numba
 import numpy as np
-from scipy import ndimage as ndi
 
 from flagella.errors import TrackingError
+from flagella.tracking import morphology
 from flagella.tracking.threshold import label_regions
 
 __all__ = ["Background", "estimate_background", "robust_sigma", "sample_indices"]
@@ -114,10 +114,7 @@ def sample_indices(n_frames: int, k: int) -> np.ndarray:
 @lru_cache(maxsize=16)
 def _gaussian_weights(sigma_px: float, truncate: float) -> np.ndarray:
     """``scipy.ndimage.gaussian_filter``'s kernel: radius round(truncate·σ), sum 1."""
-    radius = int(truncate * float(sigma_px) + 0.5)
-    x = np.arange(-radius, radius + 1)
-    phi = np.exp(-0.5 / (sigma_px * sigma_px) * x**2)
-    w = phi / phi.sum()
+    w = morphology.gaussian_weights(sigma_px, truncate)
     w.setflags(write=False)
     return w
 
@@ -254,6 +251,8 @@ class Background:
     def smoothed_foreground_reference(self, roi: np.ndarray, r0: int = 0,
                                       c0: int = 0) -> np.ndarray:
         """Readable reference of :meth:`smoothed_foreground` (``scipy.ndimage``)."""
+        from scipy import ndimage as ndi
+
         return ndi.gaussian_filter(self.foreground(roi, r0, c0), self.smooth_sigma_px,
                                    truncate=3.0)
 
@@ -361,14 +360,29 @@ def _median_axis0(f: np.ndarray, sorted_pixels: np.ndarray | None = None) -> np.
 
 
 def _spatial_background(med: np.ndarray, size_px: int, invert: bool) -> np.ndarray:
-    """Smooth background under small objects: grey opening (closing when inverted)."""
+    """Smooth background under small objects: grey opening (closing when inverted),
+    smoothed, zoomed back to full size (:mod:`flagella.tracking.morphology`, equal to
+    ``scipy.ndimage``'s, which computes it for images that are not finite float32)."""
     small = med[::2, ::2]
     size = max(3, size_px // 2 | 1)
+    zoom = (med.shape[0] / small.shape[0], med.shape[1] / small.shape[1])
+    if small.dtype != np.float32 or not np.isfinite(small).all():
+        return _spatial_background_scipy(small, size, zoom, invert, med.shape)
+    op = (morphology.grey_closing(small, size) if invert
+          else morphology.grey_opening(small, size))
+    op = morphology.gaussian_filter(op, size / 2.0)
+    up = morphology.zoom_linear(op, zoom)
+    return up[: med.shape[0], : med.shape[1]].astype(np.float32)
+
+
+def _spatial_background_scipy(small, size, zoom, invert, shape) -> np.ndarray:
+    """:func:`_spatial_background` through ``scipy.ndimage`` (NaN, other dtypes)."""
+    from scipy import ndimage as ndi
+
     op = ndi.grey_closing(small, size=size) if invert else ndi.grey_opening(small, size=size)
     op = ndi.gaussian_filter(op, size / 2.0)
-    zoom = (med.shape[0] / op.shape[0], med.shape[1] / op.shape[1])
     up = ndi.zoom(op, zoom, order=1, grid_mode=True, mode="nearest")
-    return up[: med.shape[0], : med.shape[1]].astype(np.float32)
+    return up[: shape[0], : shape[1]].astype(np.float32)
 
 
 def _cell_masks(f: np.ndarray, raw_bg: Background, *, grow_px: int, n_threads: int = 1):
@@ -376,7 +390,6 @@ def _cell_masks(f: np.ndarray, raw_bg: Background, *, grow_px: int, n_threads: i
     frame's noise σ of the foreground against ``raw_bg``; the frames shared by
     ``n_threads`` threads (the compiled kernels release the GIL)."""
     masks = np.zeros(f.shape, bool)
-    cross = ndi.generate_binary_structure(2, 1)
     h, w = f.shape[1:]
 
     def one(k: int) -> float:
@@ -395,9 +408,9 @@ def _cell_masks(f: np.ndarray, raw_bg: Background, *, grow_px: int, n_threads: i
                 r1 = min(int(boxes[big, 1]) + grow_px, h)
                 c0 = max(int(boxes[big, 2]) - grow_px, 0)
                 c1 = min(int(boxes[big, 3]) + grow_px, w)
-                masks[k, r0:r1, c0:c1] = ndi.binary_dilation(lab[r0:r1, c0:c1] == big,
-                                                              structure=cross,
-                                                              iterations=grow_px)
+                # 4-connected steps (ndi.binary_dilation with a cross, to the bit)
+                masks[k, r0:r1, c0:c1] = morphology.dilate_cross(lab[r0:r1, c0:c1] == big,
+                                                                 grow_px)
         return s
 
     if n_threads > 1 and len(f) > 1:

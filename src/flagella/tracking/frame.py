@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy import ndimage as ndi
 
 from flagella.tracking.background import Background
 from flagella.tracking.free_swim import MAX_LOST_FRAMES, SwimState
@@ -346,6 +345,8 @@ class FrameTracker:
             b = self._box
             sl = (slice(int(b[0]), int(b[1])), slice(int(b[2]), int(b[3])))
         else:
+            from scipy import ndimage as ndi  # not on the common path: imported when used
+
             sl = ndi.find_objects(lab, max_label=comp)[comp - 1]
         sr, sc = sl[0].start, sl[1].start
         cmask = lab[sl] == comp

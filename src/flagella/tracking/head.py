@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy import ndimage as ndi
 
 from flagella.tracking.threshold import label_regions
 
@@ -293,6 +292,8 @@ def fit_head(
         return None
     sizes[0] = 0
     if n > 1 and near_xy_px is not None:
+        from scipy import ndimage as ndi  # not on the common path: imported when used
+
         cents = ndi.center_of_mass(core, lab, np.arange(1, n + 1))
         d = np.array([np.hypot(cx + c0 - near_xy_px[0], cy + r0 - near_xy_px[1])
                       for cy, cx in cents])

@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numba
 import numpy as np
-from scipy import ndimage as ndi
 
 __all__ = ["skeleton", "longest_path", "longest_path_numpy", "count_holes", "fill_small_holes",
            "path_length"]
@@ -190,6 +189,8 @@ def longest_path_numpy(skel: np.ndarray) -> np.ndarray:
     ndarray, shape (K, 2), int64
         (row, col) of the path pixels, from one end to the other (K = 0 when empty).
     """
+    from scipy import ndimage as ndi  # not on the common path: imported when used
+
     coords = np.argwhere(skel)
     if len(coords) == 0:
         return np.empty((0, 2), np.int64)

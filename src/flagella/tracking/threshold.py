@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from scipy import ndimage as ndi
 
 from flagella.tracking.skeleton import skeleton
 
@@ -153,6 +152,8 @@ def label_regions(mask: np.ndarray, values: np.ndarray | None = None, *,
 def label_regions_reference(mask: np.ndarray, values: np.ndarray | None = None, *,
                             connectivity: int = 8):
     """Readable reference of :func:`label_regions` (``scipy.ndimage``)."""
+    from scipy import ndimage as ndi  # not on the common path: imported when used
+
     m = np.asarray(mask, dtype=bool)
     v = (m if values is None else np.asarray(values)).astype(np.float64)
     lab, n = ndi.label(m, structure=_EIGHT if connectivity == 8 else None)
@@ -170,6 +171,8 @@ def label_regions_reference(mask: np.ndarray, values: np.ndarray | None = None, 
 
 def hysteresis_mask(g: np.ndarray, low: float, high: float) -> np.ndarray:
     """Pixels above ``low`` that are 8-connected to a pixel above ``high``."""
+    from scipy import ndimage as ndi  # not on the common path: imported when used
+
     lab, n = ndi.label(g > low, structure=_EIGHT)
     if n == 0:
         return np.zeros(g.shape, bool)
@@ -224,6 +227,8 @@ def threshold_search(
     n : int
         Number of labels.
     """
+    from scipy import ndimage as ndi  # not on the common path: imported when used
+
     top = float(np.max(g))
     if not np.isfinite(top) or top <= floor:
         return float(floor), np.zeros(g.shape, np.int32), 0, 0
