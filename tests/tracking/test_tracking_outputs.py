@@ -72,7 +72,7 @@ def test_a_failure_drawing_the_figures_is_raised_not_lost(default_tracked, tmp_p
     error there reaches the caller (and no half-written image is left)."""
     import flagella.tracking.figures as figures
 
-    def broken(result, path):
+    def broken(result, path, **kw):
         raise ValueError("no figure today")
 
     monkeypatch.setattr(figures, "_contact_sheet", broken)

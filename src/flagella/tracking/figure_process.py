@@ -1,9 +1,12 @@
-"""A second process that draws the tracking's contact sheet and overlay GIF.
+"""A second process that draws the tracking's contact sheet (the overlay GIF is drawn here).
 
-The drawing (matplotlib, PIL) runs beside the writing of the data files, on the other
-core. Started early — :func:`start_figure_process` before the recording is tracked, as
-``flagella track`` does — the process imports matplotlib while this one imports and
-starts the tracker, so that at the end only the drawing is left; started by
+The contact sheet (matplotlib) is drawn beside the writing of the data files, on the other
+core, while this process writes them and then draws the overlay GIF (PIL, a tenth of a
+second). Started early — :func:`start_figure_process` before the recording is tracked, as
+``flagella track`` does — the process imports matplotlib and draws a small rehearsal sheet
+into memory (a process's first drawing loads fonts and caches: it takes twice as long as
+the next) while this one imports and starts the tracker, so that at the end only the
+drawing is left; started by
 :func:`flagella.tracking.outputs.write_tracking_outputs` itself it still draws beside the
 data files. Where this process cannot fork (no ``fork`` start method, or a daemonic worker
 process, which may not have children) the figures are drawn here, one after the other.
@@ -36,13 +39,20 @@ class FigureInput:
     summary_line: str = ""
 
     @classmethod
-    def of(cls, result) -> FigureInput:
+    def of(cls, result, *, sheet_only: bool = False) -> FigureInput:
         """The drawing's part of a tracking result (of its quality table the columns the
-        contact sheet reads, as arrays: the drawing process need not import pandas)."""
+        contact sheet reads, as arrays: the drawing process need not import pandas);
+        ``sheet_only``: of the snapshots only the contact sheet's frames (what the drawing
+        process is sent: 12 frames, not the GIF's 50 more)."""
+        from flagella.tracking.figures import sheet_frames
+
         q = result.quality
         table = {"tracked": np.asarray(q["tracked"], dtype=bool),
                  "reason": np.asarray(q["reason"], dtype=object)}
-        return cls(recording=result.recording, quality=table, snapshots=result.snapshots,
+        snaps = result.snapshots
+        if sheet_only:
+            snaps = {t: snaps[t] for t in sheet_frames(result.recording.n_frames, snaps)}
+        return cls(recording=result.recording, quality=table, snapshots=snaps,
                    summary_line=result.summary())
 
     def summary(self) -> str:
@@ -50,23 +60,54 @@ class FigureInput:
         return self.summary_line
 
 
-def _draw(job) -> None:
-    from flagella.tracking.figures import _contact_sheet, _overlay_gif
+#: The drawing process's contact sheet made ahead, {panel count: (figure, axes)}.
+_PREPARED: dict = {}
 
-    inp, sheet, gif = job
-    _contact_sheet(inp, Path(sheet))
+
+def _draw(job) -> None:
+    from flagella.tracking.figures import _contact_sheet, sheet_frames
+
+    inp, sheet = job
+    n = len(sheet_frames(inp.recording.n_frames, inp.snapshots))
+    _contact_sheet(inp, Path(sheet), prepared=_PREPARED.pop(n, None))
+
+
+def _draw_gif(job) -> None:
+    from flagella.tracking.figures import _overlay_gif
+
+    inp, gif = job
     _overlay_gif(inp, Path(gif))
 
 
-def _warm_up() -> None:
-    """Import what the drawing uses (while the parent tracks)."""
-    from matplotlib import patheffects  # noqa: F401
-    from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
-    from matplotlib.figure import Figure  # noqa: F401
-    from matplotlib.lines import Line2D  # noqa: F401
-    from PIL import Image, ImageDraw  # noqa: F401
+def _rehearsal_input() -> FigureInput:
+    """A two-frame stand-in for a tracking result: drawing it once loads what the first
+    drawing of a figure loads (fonts, glyph caches, the PNG writer)."""
+    from types import SimpleNamespace
 
-    import flagella.tracking.figures  # noqa: F401
+    mid = np.full((2, 5, 2), np.nan)
+    mid[:, :, 0] = np.linspace(5.0, 15.0, 5)
+    mid[:, :, 1] = 10.0
+    rec = SimpleNamespace(n_frames=2, midlines_um=mid, head_um=mid[:, 0].copy(),
+                          tether_um=np.array([4.0, 10.0]),
+                          meta={"pixel_size_um": 1.0, "y_axis": "up"})
+    frames = np.random.default_rng(0).random((2, 32, 32))
+    return FigureInput(recording=rec, quality={"tracked": np.array([True, False]),
+                                               "reason": np.array(["", "rehearsal"],
+                                                                  dtype=object)},
+                       snapshots={0: frames[0], 1: frames[1]}, summary_line="rehearsal")
+
+
+def _warm_up() -> None:
+    """Import what the drawing uses, draw a small contact sheet into memory (a process's
+    first drawing takes about twice as long as the next) and make the usual 12-panel
+    sheet's figure and panels (a third of the drawing), while the parent tracks."""
+    import io
+
+    from flagella.tracking.figures import contact_sheet_figure, sheet_axes
+
+    fig = contact_sheet_figure(_rehearsal_input())
+    fig.savefig(io.BytesIO(), format="png", pil_kwargs={"compress_level": 1})
+    _PREPARED[12] = sheet_axes(12)
 
 
 def _serve(conn) -> None:  # pragma: no cover - runs in the forked process
@@ -107,6 +148,7 @@ class FigureProcess:
         self.proc = None
         self.conn = None
         self._pending = False
+        self._gif = None
         if _can_fork():
             ctx = mp.get_context("fork")
             self.conn, child = ctx.Pipe(duplex=True)
@@ -116,20 +158,32 @@ class FigureProcess:
             child.close()
 
     def draw(self, result, sheet: Path, gif: Path) -> None:
-        """Draw ``result``'s contact sheet into ``sheet`` and overlay into ``gif`` (there,
-        or here at once)."""
-        job = (FigureInput.of(result), str(sheet), str(gif))
+        """Draw ``result``'s contact sheet into ``sheet`` (there, or here at once) and its
+        overlay into ``gif`` (here, in :meth:`wait`: PIL, a tenth of a second, so that
+        both cores draw at the end)."""
+        inp = FigureInput.of(result)
         if self.proc is None or not self.proc.is_alive():
-            _draw(job)
+            _draw((inp, str(sheet)))
+            _draw_gif((inp, str(gif)))
             return
-        self.conn.send(job)
+        self.conn.send((FigureInput.of(result, sheet_only=True), str(sheet)))
         self._pending = True
+        self._gif = (inp, str(gif))
 
     def wait(self) -> None:
-        """Wait for the figures :meth:`draw` handed over; raise what the drawing raised."""
+        """Draw the overlay GIF here, then wait for the contact sheet :meth:`draw` handed
+        over; raise what either drawing raised."""
         if not self._pending:
             return
         self._pending = False
+        gif, self._gif = self._gif, None
+        try:
+            _draw_gif(gif)
+        finally:
+            self._receive()
+
+    def _receive(self) -> None:
+        """The drawing process's answer: None, or the exception it raised (raised here)."""
         try:
             err = self.conn.recv()
         except (EOFError, OSError):

@@ -23,7 +23,7 @@ import numpy as np
 from flagella.io.atomic import atomic_path
 from flagella.tracking.coordinates import um_to_pixel
 
-__all__ = ["contact_sheet_figure"]
+__all__ = ["contact_sheet_figure", "sheet_frames", "sheet_axes"]
 
 
 def _crop(points_px: np.ndarray, *, pad: int, shape: tuple[int, int]):
@@ -60,6 +60,13 @@ def _to_px(result):
     return lambda xy: um_to_pixel(xy, **kw)
 
 
+def sheet_frames(n_frames: int, snapshots) -> list[int]:
+    """The frames the contact sheet shows: up to twelve spread over the recording, of those
+    kept as ``snapshots`` (else the first twelve kept)."""
+    want = np.unique(np.linspace(0, n_frames - 1, min(n_frames, 12)).round().astype(int))
+    return [int(t) for t in want if int(t) in snapshots] or sorted(snapshots)[:12]
+
+
 def _scale_bar_um(width_um: float) -> float:
     """A round bar length about a fifth of the panel width, µm."""
     for v in (50.0, 20.0, 10.0, 5.0, 2.0, 1.0):
@@ -68,16 +75,31 @@ def _scale_bar_um(width_um: float) -> float:
     return 0.5
 
 
-def contact_sheet_figure(result):
+def sheet_axes(n_panels: int):
+    """The contact sheet's empty figure and panels for ``n_panels`` frames (up to four a
+    row): ``(figure, [axes, ...])``. Made ahead of the drawing where the panel count is
+    known (:mod:`~flagella.tracking.figure_process` makes the 12-panel one while the
+    recording is tracked): the drawing is the same either way."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    n = max(int(n_panels), 1)
+    cols = min(4, n)
+    rows = int(np.ceil(n / cols))
+    fig = Figure(figsize=(3.2 * cols, 3.0 * rows + 0.5), dpi=100)
+    FigureCanvasAgg(fig)
+    return fig, [fig.add_subplot(rows, cols, k + 1) for k in range(n)]
+
+
+def contact_sheet_figure(result, *, prepared=None):
     """The QC contact sheet as a :class:`matplotlib.figure.Figure`.
 
     Up to twelve frames spread over the recording, shown as displayed (row 0 at the top),
     with the tracked midline, the head centre and the tether point drawn, a legend naming
-    them and a scale bar (a round length in µm) in every panel.
+    them and a scale bar (a round length in µm) in every panel. ``prepared``: an unused
+    :func:`sheet_axes` of the right panel count, drawn into (else one is made here).
     """
     from matplotlib import patheffects
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
     outline = [patheffects.withStroke(linewidth=3.5, foreground="black")]
@@ -85,22 +107,18 @@ def contact_sheet_figure(result):
     p = float(rec.meta["pixel_size_um"])
     invert = bool(rec.meta.get("invert", False))
     to_px = _to_px(result)
-    n_t = rec.n_frames
-    want = np.unique(np.linspace(0, n_t - 1, min(n_t, 12)).round().astype(int))
-    idx = [int(t) for t in want if int(t) in result.snapshots] or sorted(result.snapshots)[:12]
+    idx = sheet_frames(rec.n_frames, result.snapshots)
     h, w = result.snapshots[idx[0]].shape
     r0, r1, c0, c1 = _crop(to_px(rec.midlines_um[np.isfinite(rec.midlines_um).all(axis=2)]),
                            pad=15, shape=(h, w))
     bar_um = _scale_bar_um((c1 - c0) * p)
     n = max(len(idx), 1)
-    cols = min(4, n)
-    rows = int(np.ceil(n / cols))
-    fig = Figure(figsize=(3.2 * cols, 3.0 * rows + 0.5), dpi=100)
-    FigureCanvasAgg(fig)
+    rows = int(np.ceil(n / min(4, n)))
+    fig, axes = (prepared if prepared is not None and len(prepared[1]) == len(idx)
+                 else sheet_axes(len(idx)))
     tether_px = (to_px(rec.tether_um) if rec.tether_um is not None
                  and np.isfinite(rec.tether_um).all() else None)
-    for k, t in enumerate(idx):
-        ax = fig.add_subplot(rows, cols, k + 1)
+    for ax, t in zip(axes, idx, strict=False):
         # only the panel's crop is drawn, placed at its frame pixel coordinates
         ax.imshow(_display(result.snapshots[t], invert, crop=(r0, r1, c0, c1)), cmap="gray",
                   vmin=0, vmax=1, interpolation="nearest",
@@ -147,8 +165,8 @@ def contact_sheet_figure(result):
     return fig
 
 
-def _contact_sheet(result, path: Path) -> None:
-    fig = contact_sheet_figure(result)
+def _contact_sheet(result, path: Path, *, prepared=None) -> None:
+    fig = contact_sheet_figure(result, prepared=prepared)
     with atomic_path(path) as tmp:
         # zlib level 1: the noisy frames hardly compress, level 6 took 5x as long
         fig.savefig(tmp, format="png", pil_kwargs={"compress_level": 1})
