@@ -257,26 +257,24 @@ class Background:
                                    truncate=3.0)
 
 
-@numba.njit(cache=True, nogil=True)
-def _pixel_rows_nb(f):  # pragma: no cover - compiled
-    """(K, H, W) frames → (H·W, K) float32: each pixel's values over the frames."""
-    k_fr, h, w = f.shape
-    out = np.empty((h * w, k_fr), np.float32)
-    for r in range(h):  # one image row of every frame at a time (stays in cache)
-        base = r * w
-        for k in range(k_fr):
-            row = f[k, r]
-            for c in range(w):
-                out[base + c, k] = np.float32(row[c])
-    return out
-
-
 def _sorted_pixels(f: np.ndarray) -> np.ndarray:
     """Each pixel's values over the frames, sorted: (H·W, K) float32 (NumPy's vectorised
-    sort of contiguous rows is many times faster than a sort along the frames' axis)."""
-    a = _pixel_rows_nb(np.ascontiguousarray(f))
+    sort of contiguous rows is many times faster than a sort along the frames' axis; the
+    copy and the sort release the GIL, so that numba's set-up runs meanwhile in the
+    thread :func:`warm_kernels` starts)."""
+    k = f.shape[0]
+    a = np.ascontiguousarray(np.asarray(f).reshape(k, -1).T, dtype=np.float32)
     a.sort(axis=1)
     return a
+
+
+def warm_kernels() -> None:
+    """Load the first of the background model's compiled kernels, with the signature
+    :func:`estimate_background` calls it with. A process's first call of any compiled
+    kernel takes ~0.4 s, nearly all of it numba's own set-up (its typing and target
+    registries); done in a thread it overlaps the reading of the sampled frames and
+    their sort."""
+    _median_rows_nb(np.zeros((1, 1), np.float32), 1, 1)
 
 
 @numba.njit(cache=True, nogil=True)

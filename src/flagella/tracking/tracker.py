@@ -279,13 +279,21 @@ def track_frames(
 
 
 def _preload(names=("pandas", "h5netcdf")) -> None:
-    """Import what the end of tracking needs (the quality table, the netCDF writer) in a
-    thread: it runs while the background model's compiled kernels and sorts release the
-    GIL, off the start-up's critical path (0.3 s of imports)."""
+    """In a thread: numba's set-up (:func:`~flagella.tracking.background.warm_kernels`),
+    needed first, while this thread reads and sorts the sampled frames (NumPy, without
+    the GIL); then what the end of tracking needs (the quality table, the netCDF writer),
+    while the background model's compiled kernels release the GIL: off the start-up's
+    critical path (0.4 s of numba's set-up, 0.3 s of imports)."""
     import importlib
     import threading
 
+    from flagella.tracking.background import warm_kernels
+
     def run():
+        try:
+            warm_kernels()
+        except Exception:  # noqa: BLE001 - loaded (and reported) again where used
+            pass
         for name in names:
             try:
                 importlib.import_module(name)
@@ -406,16 +414,23 @@ def _track_parallel(source, bg, params, p, shape, head_side, neck_px, exp_area, 
         _FORK_SOURCE = source
     else:
         spec = ("path", str(source.path))
-    n_seg = workers if isinstance(source, FFmpegSource) else workers * 4
-    seg = max(params.chunk_frames, int(np.ceil(n / n_seg)))
-    bounds = [(a, min(n, a + seg)) for a in range(0, n, seg)]
+    if isinstance(source, FFmpegSource):  # a decoder seeks from a key frame: few segments
+        seg = max(params.chunk_frames, int(np.ceil(n / workers)))
+        bounds = [(a, min(n, a + seg)) for a in range(0, n, seg)]
+    else:
+        bounds = segment_bounds(n, workers, min_frames=params.chunk_frames)
     ctx = mp.get_context("fork" if "fork" in methods else "spawn")
     parts: dict[int, list[FrameResult]] = {}
     snaps: dict[int, np.ndarray] = {}
+    # the QC frames: read here afterwards where the source reads any frame cheaply (a
+    # mapped file, an array), not pickled back from the workers (25 MB for the GIF's 50)
+    reread = not isinstance(source, FFmpegSource)
+    sent_keep = frozenset() if reread else keep
     try:
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
             futs = [pool.submit(_track_segment, spec, a, b, bg, params, p, shape, head_side,
-                                neck_px, exp_area, exp_len, axes_px, keep) for a, b in bounds]
+                                neck_px, exp_area, exp_len, axes_px, sent_keep)
+                    for a, b in bounds]
             for fut in as_completed(futs):
                 start, out, sn = fut.result()
                 parts[start] = out
@@ -425,7 +440,26 @@ def _track_parallel(source, bg, params, p, shape, head_side, neck_px, exp_area, 
     finally:
         _FORK_SOURCE = None
     results = [r for a in sorted(parts) for r in parts[a]]
+    if reread:
+        snaps = {i: np.array(source.read(i)) for i in sorted(keep)}
     return results, snaps
+
+
+def segment_bounds(n_frames: int, workers: int, *, min_frames: int) -> list[tuple[int, int]]:
+    """Contiguous segments ``(start, stop)`` covering ``0..n_frames-1``, in order, each a
+    ``1/(2·workers)`` share of the frames left (at least ``min_frames``; a shorter rest
+    joins the segment before it): the first are long, the last short, so that the workers,
+    which take them in order, finish at about the same time (guided scheduling)."""
+    bounds: list[tuple[int, int]] = []
+    a = 0
+    while a < n_frames:
+        size = max(int(min_frames), int(np.ceil((n_frames - a) / (2 * workers))))
+        b = min(n_frames, a + size)
+        if n_frames - b < min_frames:
+            b = n_frames
+        bounds.append((a, b))
+        a = b
+    return bounds
 
 
 def _reason_summary(results: list[FrameResult]) -> str:
