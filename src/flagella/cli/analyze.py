@@ -14,7 +14,7 @@ from flagella.cli._common import (
 )
 from flagella.errors import InputError, ParameterError
 
-__all__ = ["register", "run", "options_of", "check_options"]
+__all__ = ["register", "run", "options_of", "check_options", "runs_batch"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -142,19 +142,32 @@ def check_options(args) -> Path:
     return out
 
 
+def _folders(args) -> list[str]:
+    """The inputs that are folders of inputs (not a video's image folder, not SpermQ)."""
+    from flagella.io.spermq import is_spermq_path
+    from flagella.workflow.inputs import is_video
+
+    return [p for p in args.inputs
+            if Path(p).is_dir() and not is_video(p) and not is_spermq_path(p)]
+
+
+def runs_batch(args) -> bool:
+    """True when the inputs are a batch (several, or a folder of them), which runs on a
+    Dask cluster; one input is analysed in this process."""
+    return not (len(args.inputs) == 1 and not _folders(args))
+
+
 def run(args) -> int:
     """Run the analysis; print where the outputs are."""
     import sys
 
-    from flagella.io.spermq import is_spermq_path
     from flagella.workflow.analysis import analyze_to_folder
     from flagella.workflow.batch import analyze_batch
-    from flagella.workflow.inputs import expand_inputs, is_video
+    from flagella.workflow.inputs import expand_inputs
 
     out = check_options(args)
     options = options_of(args)
-    folders = [p for p in args.inputs
-               if Path(p).is_dir() and not is_video(p) and not is_spermq_path(p)]
+    folders = _folders(args)
     if len(args.inputs) == 1 and not folders:
         s = analyze_to_folder(args.inputs[0], out, {**options, "quiet": args.quiet})
         rot = s.get("rotation_hz")

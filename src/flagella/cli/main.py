@@ -100,12 +100,18 @@ def _extreme_options(args) -> str:
 _DASK_COMMANDS = ("analyze", "fit", "sweep")
 
 
-def _interrupts(command: str):
-    """Quiet Ctrl-C for the commands that run a Dask cluster (else nothing)."""
+def _interrupts(args):
+    """Quiet Ctrl-C for the commands that run a Dask cluster (else nothing; ``analyze`` of
+    one input runs none: importing dask for it took 0.2 s)."""
     import contextlib
 
-    if command not in _DASK_COMMANDS:
+    if args.command not in _DASK_COMMANDS:
         return contextlib.nullcontext()
+    if args.command == "analyze":
+        from flagella.cli.analyze import runs_batch
+
+        if not runs_batch(args):
+            return contextlib.nullcontext()
     from flagella.cli._interrupt import quiet_interrupts
 
     return quiet_interrupts()
@@ -129,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
         from flagella.io.lock import output_lock
 
         # one run at a time per output folder: a second run into it is refused (exit 2)
-        with output_lock(getattr(args, "out", None)), _interrupts(args.command):
+        with output_lock(getattr(args, "out", None)), _interrupts(args):
             if args.command in _STRICT_FLOATS:
                 import numpy as np
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from flagella.io.atomic import write_text
 
-__all__ = ["write_report", "write_population_report"]
+__all__ = ["write_report", "write_population_report", "start_figures"]
 
 _CSS = """
 body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;
@@ -283,33 +283,88 @@ def _methods(s: dict) -> list[str]:
     return [f"<p>{t}</p>" for t in out]
 
 
+def _draw_figure(context, k: int) -> list[str] | None:
+    """Figure ``k`` of :data:`~flagella.report.figures.FIGURES` drawn and saved:
+    ``[file, ..., caption]`` (paths relative to the report), None when it does not apply.
+    ``context``: ``(result, out_dir, figure_format)``."""
+    import matplotlib.pyplot as plt
+
+    from flagella.report.figures import FIGURES, save_figure
+
+    result, out, figure_format = context
+    stem, caption, func = FIGURES[k]
+    fig = func(result)
+    if fig is None:
+        return None
+    try:
+        paths = save_figure(fig, out / "figures" / stem, figure_format=figure_format)
+    finally:
+        plt.close(fig)
+    return [p.relative_to(out).as_posix() for p in paths] + [caption]
+
+
+def start_figures(result, out_dir: str | os.PathLike, *, figure_format: str = "png"):
+    """Start drawing the report's figures into ``out_dir/figures/`` in a second process
+    (:class:`~flagella.tracking.figure_process.FigureProcess`, forked once matplotlib is
+    loaded here, so that it has it), which draws one figure after another while this
+    process writes other files; :func:`write_report` given it (``figures=``) then draws
+    the figures left here, so that the two processes end together. Close it (``with``)."""
+    import matplotlib.pyplot  # noqa: F401 - loaded before the fork: the child has it
+
+    from flagella.report.figures import FIGURES
+    from flagella.tracking.figure_process import FigureProcess
+
+    out = Path(out_dir)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    proc = FigureProcess(warm_up=False)
+    try:
+        proc.start_batch(_draw_figure, len(FIGURES), (result, out, figure_format))
+    except BaseException:
+        proc.abort()
+        raise
+    return proc
+
+
+def _finish_figures(proc, context) -> dict:
+    """This process's share of the batch :func:`start_figures` started, then every
+    figure's ``[file, ..., caption]`` (None where it does not apply) by index."""
+    mine = {}
+    try:
+        for k in proc.take():
+            mine[k] = _draw_figure(context, k)
+    except BaseException:
+        proc.abort()
+        raise
+    return proc.finish_batch(mine)
+
+
 def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None,
-                 figure_format: str = "png") -> Path:
+                 figure_format: str = "png", figures=None) -> Path:
     """Draw every figure into ``out_dir/figures/`` and write ``out_dir/report.html``.
 
     Each file is written atomically; the page refers to the PNGs by relative path.
     ``figure_format`` "svg" or "pdf" also writes each figure as a vector file with panel
-    letters (``figures/<name>.svg``), linked under its PNG.
+    letters (``figures/<name>.svg``), linked under its PNG. The figures are drawn by this
+    process and a second one, each taking the next figure until none is left (about half
+    the time on two cores); ``figures``: that second process, started earlier with
+    :func:`start_figures` (it has drawn meanwhile; the caller closes it), else one is
+    started here.
 
     Returns
     -------
     Path of report.html.
     """
-    import matplotlib.pyplot as plt
-
-    from flagella.report.figures import FIGURES, save_figure
+    from flagella.report.figures import FIGURES
 
     out = Path(out_dir)
-    figdir = out / "figures"
-    figdir.mkdir(parents=True, exist_ok=True)
-    items = []
-    for stem, caption, func in FIGURES:
-        fig = func(result)
-        if fig is None:
-            continue
-        paths = save_figure(fig, figdir / stem, figure_format=figure_format)
-        plt.close(fig)
-        items.append([p.relative_to(out).as_posix() for p in paths] + [caption])
+    proc = figures if figures is not None else start_figures(result, out,
+                                                             figure_format=figure_format)
+    try:
+        drawn = _finish_figures(proc, (result, out, figure_format))
+    finally:
+        if figures is None:
+            proc.close()
+    items = [drawn[k] for k in range(len(FIGURES)) if drawn.get(k) is not None]
     s = result.summary
     title = title or f"flagella analysis — {_source_label(s.get('source', ''))}"
     warn = "".join(f"<li class='warn'>{html.escape(w)}</li>" for w in s.get("warnings", []))

@@ -17,7 +17,7 @@ from flagella.io.outputs import (
     timeseries_table,
 )
 from flagella.io.results import write_results
-from flagella.report.html import write_report
+from flagella.report.html import start_figures, write_report
 from flagella.tracking.outputs import write_tracking_outputs
 
 __all__ = ["write_analysis_outputs"]
@@ -39,17 +39,28 @@ def write_analysis_outputs(result, out_dir: str | os.PathLike, *, report: bool =
     """
     out = Path(out_dir)
     with staged_output_dir(out, replaces=ANALYSIS_FILES) as stage:
-        if tracking is not None:
-            write_tracking_outputs(tracking, stage / "tracking")
-        write_json(stage / "summary.json", result.summary)
-        timeseries_table(result).to_csv(stage / "timeseries.csv", index=False,
-                                        float_format="%.6g")
-        steer = steering_table(result)
-        if steer is not None:
-            steer.to_csv(stage / "steering.csv", index=False, float_format="%.6g")
-        write_results(stage / "results.nc", result)
-        if report:
-            write_report(result, stage, figure_format=figure_format)
+        # the report's figures are drawn in a second process from now on, while the data
+        # files are written here; then this process draws the figures left
+        figures = start_figures(result, stage, figure_format=figure_format) if report else None
+        try:
+            if tracking is not None:
+                write_tracking_outputs(tracking, stage / "tracking")
+            write_json(stage / "summary.json", result.summary)
+            timeseries_table(result).to_csv(stage / "timeseries.csv", index=False,
+                                            float_format="%.6g")
+            steer = steering_table(result)
+            if steer is not None:
+                steer.to_csv(stage / "steering.csv", index=False, float_format="%.6g")
+            write_results(stage / "results.nc", result)
+            if report:
+                write_report(result, stage, figure_format=figure_format, figures=figures)
+        except BaseException:
+            if figures is not None:
+                figures.abort()
+            raise
+        finally:
+            if figures is not None:
+                figures.close()
     paths = {"summary": out / "summary.json", "timeseries": out / "timeseries.csv",
              "results": out / "results.nc"}
     if steer is not None:

@@ -1,4 +1,5 @@
-"""A second process that draws the tracking's contact sheet (the overlay GIF is drawn here).
+"""A second process that draws figures: the tracking's contact sheet (the overlay GIF is
+drawn here), or a report's figures, shared between the two processes.
 
 The contact sheet (matplotlib) is drawn beside the writing of the data files, on the other
 core, while this process writes them and then draws the overlay GIF (PIL, a tenth of a
@@ -14,6 +15,10 @@ process, which may not have children) the figures are drawn here, one after the 
 What the drawing needs travels through a pipe as :class:`FigureInput` (the recording, the
 quality table, the snapshots, the summary line): the drawing process never loads the
 tracker. An error there is raised by :meth:`FigureProcess.wait` in the caller.
+
+A batch (:meth:`FigureProcess.map`: a report's figures) sends its function and data once;
+the two processes then take the next figure from a counter they share until none is left,
+so that they finish together, and the caller receives every figure's result in order.
 """
 
 from __future__ import annotations
@@ -110,12 +115,29 @@ def _warm_up() -> None:
     _PREPARED[12] = sheet_axes(12)
 
 
-def _serve(conn) -> None:  # pragma: no cover - runs in the forked process
-    """The drawing process: warm up, then draw each job sent until None (or EOF)."""
-    try:
-        _warm_up()
-    except BaseException:  # noqa: BLE001 - the drawing itself will report it
-        pass
+def _run_batch(conn, counter, fn, n, context) -> None:  # pragma: no cover - forked
+    """Draw items ``fn(context, k)`` of a batch, taking the next ``k`` from the counter
+    both processes share, until none is left; send back ``{k: result}``."""
+    out = {}
+    while (k := _take(counter)) < n:
+        out[k] = fn(context, k)
+    conn.send(("batch", out))
+
+
+def _take(counter) -> int:
+    with counter.get_lock():
+        k = counter.value
+        counter.value = k + 1
+    return k
+
+
+def _serve(conn, counter, warm: bool) -> None:  # pragma: no cover - runs in the fork
+    """The drawing process: warm up, then run each job sent until None (or EOF)."""
+    if warm:
+        try:
+            _warm_up()
+        except BaseException:  # noqa: BLE001 - the drawing itself will report it
+            pass
     while True:
         try:
             job = conn.recv()
@@ -124,8 +146,11 @@ def _serve(conn) -> None:  # pragma: no cover - runs in the forked process
         if job is None:
             return
         try:
-            _draw(job)
-            conn.send(None)
+            if job[0] == "batch":
+                _run_batch(conn, counter, *job[1:])
+            else:
+                _draw(job[1:])
+                conn.send(None)
         except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
             try:
                 conn.send(exc)
@@ -140,33 +165,56 @@ def _can_fork() -> bool:
 class FigureProcess:
     """The drawing process (or, where this process cannot fork, drawing in place).
 
-    Use :meth:`draw` to hand it a result's figures, :meth:`wait` for them, :meth:`close`
-    (or ``with``) to end it.
+    Two kinds of work:
+
+    * the tracking's figures: :meth:`draw` hands it a result's contact sheet (the GIF is
+      drawn here), :meth:`wait` waits for it;
+    * a batch of figures both processes draw (a report's): :meth:`start_batch` sends
+      ``fn`` and its ``context`` once; both processes then take the next item from a
+      counter they share (:meth:`take` here) until none is left, so that they end together
+      whatever each figure costs; :meth:`finish_batch` returns every item's result.
+
+    :meth:`close` (or ``with``) ends it.
+
+    Parameters
+    ----------
+    warm_up : bool
+        Rehearse the tracking's contact sheet and make its panels while idle (what
+        ``flagella track`` draws at its end); False for a process that draws other
+        figures.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, warm_up: bool = True) -> None:
         self.proc = None
         self.conn = None
         self._pending = False
         self._gif = None
+        self._batch = None
+        self._local = True
+        self._next = 0
+        self._counter = None
         if _can_fork():
             ctx = mp.get_context("fork")
+            self._counter = ctx.Value("q", 0)
             self.conn, child = ctx.Pipe(duplex=True)
-            self.proc = ctx.Process(target=_serve, args=(child,), daemon=True,
-                                    name="flagella-figures")
+            self.proc = ctx.Process(target=_serve, args=(child, self._counter, warm_up),
+                                    daemon=True, name="flagella-figures")
             self.proc.start()
             child.close()
+
+    def _alive(self) -> bool:
+        return self.proc is not None and self.proc.is_alive()
 
     def draw(self, result, sheet: Path, gif: Path) -> None:
         """Draw ``result``'s contact sheet into ``sheet`` (there, or here at once) and its
         overlay into ``gif`` (here, in :meth:`wait`: PIL, a tenth of a second, so that
         both cores draw at the end)."""
         inp = FigureInput.of(result)
-        if self.proc is None or not self.proc.is_alive():
+        if not self._alive():
             _draw((inp, str(sheet)))
             _draw_gif((inp, str(gif)))
             return
-        self.conn.send((FigureInput.of(result, sheet_only=True), str(sheet)))
+        self.conn.send(("sheet", FigureInput.of(result, sheet_only=True), str(sheet)))
         self._pending = True
         self._gif = (inp, str(gif))
 
@@ -182,15 +230,83 @@ class FigureProcess:
         finally:
             self._receive()
 
-    def _receive(self) -> None:
-        """The drawing process's answer: None, or the exception it raised (raised here)."""
+    def _receive(self):
+        """The drawing process's answer (raised here when it is an exception)."""
         try:
-            err = self.conn.recv()
+            msg = self.conn.recv()
         except (EOFError, OSError):
-            err = RuntimeError("the process drawing the tracking figures died (exit code "
+            msg = RuntimeError("the process drawing the figures died (exit code "
                                f"{self.proc.exitcode})")
-        if err is not None:
-            raise err
+        if isinstance(msg, BaseException):
+            raise msg
+        return msg
+
+    # -------------------------------------------------------------- batches
+    def start_batch(self, fn, n: int, context) -> None:
+        """Start a batch of ``n`` items ``fn(context, k)`` (``fn`` a module-level function,
+        ``context`` picklable: sent once). Draw this process's share with :meth:`take`."""
+        if self._pending or self._batch is not None:
+            raise RuntimeError("the drawing process is busy: wait for its work first")
+        self._batch = (fn, int(n), context)
+        self._local = not self._alive()
+        self._next = 0
+        if not self._local:
+            self._counter.value = 0
+            self.conn.send(("batch", fn, int(n), context))
+
+    def take(self):
+        """The indices of the current batch left for this process, one at a time (each
+        item is drawn by exactly one of the two)."""
+        n = self._batch[1]
+        while True:
+            if self._local:
+                k, self._next = self._next, self._next + 1
+            else:
+                k = _take(self._counter)
+            if k >= n:
+                return
+            yield k
+
+    def finish_batch(self, mine: dict | None = None) -> dict:
+        """Every item's result, ``{k: fn(context, k)}``: ``mine`` (those drawn here with
+        :meth:`take`) and the drawing process's; raise what it raised."""
+        out = dict(mine or {})
+        try:
+            if not self._local:
+                _, theirs = self._receive()
+                out.update(theirs)
+        finally:
+            self._batch = None
+        return out
+
+    def map(self, fn, n: int, context) -> dict:
+        """Run a whole batch, this process drawing its share: ``{k: fn(context, k)}``."""
+        self.start_batch(fn, n, context)
+        mine = {}
+        try:
+            for k in self.take():
+                mine[k] = fn(context, k)
+        except BaseException:
+            if not self._local and self._batch is not None:
+                try:
+                    self._receive()  # let the drawing process finish its share first
+                except BaseException:  # noqa: BLE001 - the first error is the one raised
+                    pass
+                self._batch = None
+            raise
+        return self.finish_batch(mine)
+
+    def abort(self) -> None:
+        """End the drawing process now, whatever it is drawing (after an error here: the
+        files it was writing are left to the caller's staging folder to remove)."""
+        if self.proc is None:
+            return
+        self.proc.terminate()
+        self.proc.join(timeout=10)
+        self.conn.close()
+        self.proc = None
+        self._pending = False
+        self._batch = None
 
     def close(self) -> None:
         """End the drawing process."""
