@@ -36,3 +36,23 @@ def test_two_workers_give_one_process_midlines_and_qc_frames(default_movie):
     for t, fr in one.snapshots.items():
         np.testing.assert_array_equal(two.snapshots[t], fr)
         np.testing.assert_array_equal(fr, default_movie.frames[t])
+
+
+def test_modules_asked_for_are_imported_while_the_workers_track(default_movie):
+    """``preload_while_tracking``: imported in this process during the workers' tracking
+    (``flagella analyze VIDEO`` loads its analysis so), once; not with one process."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from flagella.tracking import TrackingParams, preload_while_tracking, "
+            "track_video\n"
+            "for workers in (1, 2, 2):\n"
+            "    preload_while_tracking('wave')\n"
+            "    if workers == 2 and 'wave' in sys.modules: del sys.modules['wave']\n"
+            f"    track_video({str(default_movie.path)!r}, progress=False,\n"
+            "                params=TrackingParams(n_workers=workers, chunk_frames=16))\n"
+            "    print(workers, 'wave' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split("\n")
+    assert out[:3] == ["1 False", "2 True", "2 True"], out

@@ -157,6 +157,22 @@ def runs_batch(args) -> bool:
     return not (len(args.inputs) == 1 and not _folders(args))
 
 
+#: What ``analyze`` of a video imports after tracking it (1.5 s): imported while the
+#: frames are tracked in worker processes instead (start-up).
+_AFTER_TRACKING = ("flagella.analysis.pipeline", "xarray")
+_REPORT = ("matplotlib.pyplot", "flagella.report.figures")
+
+
+def _preload_for_video(args) -> None:
+    """A video input: the analysis and the report are imported while it is tracked."""
+    from flagella.workflow.inputs import is_video
+
+    if is_video(args.inputs[0]):
+        from flagella.tracking import preload_while_tracking
+
+        preload_while_tracking(*_AFTER_TRACKING, *(() if args.no_report else _REPORT))
+
+
 def run(args) -> int:
     """Run the analysis; print where the outputs are."""
     import sys
@@ -169,6 +185,7 @@ def run(args) -> int:
     options = options_of(args)
     folders = _folders(args)
     if len(args.inputs) == 1 and not folders:
+        _preload_for_video(args)
         s = analyze_to_folder(args.inputs[0], out, {**options, "quiet": args.quiet})
         rot = s.get("rotation_hz")
         beat = s.get("beat_frequency_hz")

@@ -278,12 +278,14 @@ def track_frames(
                        head_side=head_side, params=params, progress=progress, y_axis=y_axis)
 
 
-def _preload(names=("pandas", "h5netcdf")) -> None:
+def _preload(names=("pandas", "h5netcdf")):
     """In a thread: numba's set-up (:func:`~flagella.tracking.background.warm_kernels`),
     needed first, while this thread reads and sorts the sampled frames (NumPy, without
     the GIL); then what the end of tracking needs (the quality table, the netCDF writer),
     while the background model's compiled kernels release the GIL: off the start-up's
-    critical path (0.4 s of numba's set-up, 0.3 s of imports)."""
+    critical path (0.4 s of numba's set-up, 0.3 s of imports). Returns the thread (joined
+    before worker processes are forked: a fork while a thread imports may copy its
+    locks held)."""
     import importlib
     import threading
 
@@ -300,11 +302,48 @@ def _preload(names=("pandas", "h5netcdf")) -> None:
             except Exception:  # noqa: BLE001 - imported (and reported) again where used
                 pass
 
-    threading.Thread(target=run, name="flagella-preload", daemon=True).start()
+    thread = threading.Thread(target=run, name="flagella-preload", daemon=True)
+    thread.start()
+    return thread
+
+
+#: Modules to import while the frames are tracked in worker processes (what the caller
+#: needs next): see :func:`preload_while_tracking`.
+_WHILE_TRACKING: list[str] = []
+
+
+def preload_while_tracking(*modules: str) -> None:
+    """Import ``modules`` in a thread of this process while the next recording's frames
+    are tracked in worker processes (this process only waits for them then), so that
+    what the caller needs after the tracking — ``flagella analyze VIDEO``'s analysis and
+    report, 1.5 s of imports — is loaded meanwhile, not after. Only with worker processes
+    (one process tracking has no idle time); the names are forgotten after that tracking.
+    The thread starts once the workers are forked and is joined before the tracking
+    returns (no process is forked while it imports)."""
+    _WHILE_TRACKING.extend(m for m in modules if m not in _WHILE_TRACKING)
+
+
+def _import_in_thread(names: list[str]):
+    """A started thread importing ``names`` (failures left to the caller's own import)."""
+    import importlib
+    import threading
+
+    def run():
+        for name in names:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001 - imported (and reported) again where used
+                pass
+
+    thread = threading.Thread(target=run, name="flagella-preload-next", daemon=True)
+    thread.start()
+    return thread
 
 
 def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis):
-    _preload()
+    preload = _preload()
+    then = list(_WHILE_TRACKING)  # imported while the workers track (if there are any)
+    _WHILE_TRACKING.clear()
     p, f = _resolve(source, pixel_size_um, fps)
     n = source.n_frames
     if n < 1:
@@ -393,8 +432,10 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
                 if bar is not None:
                     bar.update(len(chunk))
         else:
+            preload.join()
             results, snaps = _track_parallel(source, bg, params, p, shape, head_side, neck_px,
-                                             exp_area, exp_len, axes_px, keep, workers, bar)
+                                             exp_area, exp_len, axes_px, keep, workers, bar,
+                                             then)
     finally:
         if bar is not None:
             bar.close()
@@ -402,7 +443,7 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
 
 
 def _track_parallel(source, bg, params, p, shape, head_side, neck_px, exp_area, exp_len,
-                    axes_px, keep, workers, bar):
+                    axes_px, keep, workers, bar, then=()):
     global _FORK_SOURCE
     n = source.n_frames
     methods = mp.get_all_start_methods()
@@ -426,11 +467,15 @@ def _track_parallel(source, bg, params, p, shape, head_side, neck_px, exp_area, 
     # mapped file, an array), not pickled back from the workers (25 MB for the GIF's 50)
     reread = not isinstance(source, FFmpegSource)
     sent_keep = frozenset() if reread else keep
+    after = None
     try:
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
             futs = [pool.submit(_track_segment, spec, a, b, bg, params, p, shape, head_side,
                                 neck_px, exp_area, exp_len, axes_px, sent_keep)
                     for a, b in bounds]
+            # the workers are forked (at the first submit): this process only waits now
+            if then and ctx.get_start_method() == "fork":
+                after = _import_in_thread(list(then))
             for fut in as_completed(futs):
                 start, out, sn = fut.result()
                 parts[start] = out
@@ -439,6 +484,8 @@ def _track_parallel(source, bg, params, p, shape, head_side, neck_px, exp_area, 
                     bar.update(len(out))
     finally:
         _FORK_SOURCE = None
+        if after is not None:
+            after.join()
     results = [r for a in sorted(parts) for r in parts[a]]
     if reread:
         snaps = {i: np.array(source.read(i)) for i in sorted(keep)}

@@ -300,7 +300,6 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
         Unreadable input, options that cannot work for this recording (refused before the
         analysis where that can be known), a result that is not a beat.
     """
-    from flagella.analysis.pipeline import analyze as run_pipeline
     from flagella.io.recording import Recording
     from flagella.workflow.cost import check_analysis_cost, check_arclengths
     from flagella.workflow.inputs import load, metadata_conflicts, parse_frames, trim_frames
@@ -336,6 +335,10 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
         read_kw["frames"] = frames
         rec, tracking = load(recording, progress=say, progress_bars=progress_bars,
                              free_swimmer=free_swimmer, **read_kw)
+    # imported after a video is tracked: meanwhile, where the CLI asked for it
+    # (tracking.preload_while_tracking), in a thread while the workers track
+    from flagella.analysis.pipeline import analyze as run_pipeline
+
     p = analysis_params(params=params, **options)
     s0, ref = options.get("s0_um"), options.get("reference_s0_um")
     s0 = None if s0 is None else list(_as_number("s0_um", s0))
