@@ -46,3 +46,16 @@ def test_only_the_sheets_frames_are_sent(default_tracked):
     assert sorted(sent.snapshots) == figures.sheet_frames(result.recording.n_frames,
                                                           result.snapshots)
     assert len(sent.snapshots) == 12
+
+
+def test_a_process_that_does_not_fork_draws_here(default_tracked, tmp_path):
+    """``FigureProcess(fork=False)`` (``analyze``'s tracking figures, drawn while the other
+    core draws the report): no second process, the same files."""
+    result = default_tracked[0]
+    here = fp.FigureProcess(fork=False)
+    assert here.proc is None
+    here.draw(result, tmp_path / "a.png", tmp_path / "a.gif")
+    here.wait()
+    figures._contact_sheet(fp.FigureInput.of(result), tmp_path / "b.png")
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+    assert (tmp_path / "a.gif").is_file()

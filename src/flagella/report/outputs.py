@@ -18,6 +18,7 @@ from flagella.io.outputs import (
 )
 from flagella.io.results import write_results
 from flagella.report.html import start_figures, write_report
+from flagella.tracking.figure_process import FigureProcess
 from flagella.tracking.outputs import write_tracking_outputs
 
 __all__ = ["write_analysis_outputs"]
@@ -44,7 +45,10 @@ def write_analysis_outputs(result, out_dir: str | os.PathLike, *, report: bool =
         figures = start_figures(result, stage, figure_format=figure_format) if report else None
         try:
             if tracking is not None:
-                write_tracking_outputs(tracking, stage / "tracking")
+                # its contact sheet drawn here: the other core draws the report meanwhile
+                write_tracking_outputs(tracking, stage / "tracking",
+                                       figure_process=FigureProcess(fork=False)
+                                       if figures is not None else None)
             write_json(stage / "summary.json", result.summary)
             timeseries_table(result).to_csv(stage / "timeseries.csv", index=False,
                                             float_format="%.6g")

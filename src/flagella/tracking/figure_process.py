@@ -182,9 +182,12 @@ class FigureProcess:
         Rehearse the tracking's contact sheet and make its panels while idle (what
         ``flagella track`` draws at its end); False for a process that draws other
         figures.
+    fork : bool
+        False: no second process, everything drawn here (for a caller whose other core
+        is busy drawing already, as ``analyze``'s while the report's figures are drawn).
     """
 
-    def __init__(self, *, warm_up: bool = True) -> None:
+    def __init__(self, *, warm_up: bool = True, fork: bool = True) -> None:
         self.proc = None
         self.conn = None
         self._pending = False
@@ -193,7 +196,7 @@ class FigureProcess:
         self._local = True
         self._next = 0
         self._counter = None
-        if _can_fork():
+        if fork and _can_fork():
             ctx = mp.get_context("fork")
             self._counter = ctx.Value("q", 0)
             self.conn, child = ctx.Pipe(duplex=True)
