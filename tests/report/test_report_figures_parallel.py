@@ -3,10 +3,9 @@ one: the same files, byte for byte, the same page; a figure that fails reaches t
 and leaves no drawing process behind."""
 
 import multiprocessing as mp
-import subprocess
-import sys
 
 import pytest
+from tests._fresh import rerun_where_fork_is_unsafe
 
 from flagella.report import html
 from flagella.report.html import write_report
@@ -26,17 +25,10 @@ def _files(folder):
             for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
-def test_two_processes_draw_what_one_draws(result, tmp_path, monkeypatch):
+def test_two_processes_draw_what_one_draws(result, tmp_path, monkeypatch, request):
     if "fork" not in mp.get_all_start_methods():
         pytest.skip("the second drawing process needs the fork start method")
-    if not fp._can_fork():
-        # an earlier test in this worker loaded GNU OpenMP (pyMRAW does), after which this
-        # process draws in place: the same check in a fresh interpreter
-        name = f"{__file__}::test_two_processes_draw_what_one_draws"
-        run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:xdist",
-                              "-p", "no:cacheprovider", name],
-                             capture_output=True, text=True, timeout=600)
-        assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-2000:]
+    if rerun_where_fork_is_unsafe(request):
         return
     shared = []
     real_map = fp.FigureProcess.finish_batch

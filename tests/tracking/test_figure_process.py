@@ -5,6 +5,7 @@ sent to it."""
 import multiprocessing as mp
 
 import pytest
+from tests._fresh import rerun_where_fork_is_unsafe
 
 from flagella.tracking import figure_process as fp
 from flagella.tracking import figures
@@ -21,9 +22,11 @@ def test_a_sheet_drawn_into_panels_made_ahead_is_the_same_image(default_tracked,
 
 
 def test_the_drawing_process_draws_what_drawing_here_draws(default_tracked, tmp_path,
-                                                           monkeypatch):
+                                                           monkeypatch, request):
     if "fork" not in mp.get_all_start_methods():
         pytest.skip("the drawing process needs the fork start method")
+    if rerun_where_fork_is_unsafe(request):
+        return
     result = default_tracked[0]
     with fp.FigureProcess() as proc:
         assert proc.proc is not None
