@@ -1,7 +1,5 @@
 """``python -m flagella`` runs the command line."""
 
-import sys
+from flagella.cli.main import console
 
-from flagella.cli.main import main
-
-sys.exit(main())
+console()

@@ -22,7 +22,7 @@ import threading
 from flagella import __version__
 from flagella.errors import FlagellaError
 
-__all__ = ["main", "build_parser", "COMMANDS", "Terminated"]
+__all__ = ["main", "console", "build_parser", "COMMANDS", "Terminated"]
 
 #: Sub-command modules, in the order ``flagella --help`` lists them.
 COMMANDS = ("demo", "analyze", "track", "theory", "simulate", "sweep", "fit")
@@ -176,5 +176,35 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, old)
 
 
+def console() -> None:
+    """The ``flagella`` console script and ``python -m flagella``: :func:`main`, then the
+    process ends at once with its exit code (:func:`exit_now`)."""
+    exit_now(main())
+
+
+def exit_now(code: int) -> None:
+    """End the process with ``code`` once everything an exit must do is done: the other
+    non-daemon threads joined, the exit handlers run (:mod:`atexit`: multiprocessing's
+    children, logging, Dask, ``weakref.finalize``), stdout and stderr flushed. What is
+    skipped is the interpreter's teardown of every module loaded, which writes nothing and
+    took 0.3–0.7 s after a tracking or an analysis (numba's compiled code, SciPy,
+    matplotlib, xarray) on one core. Every output is closed and in place when
+    :func:`main` returns (written to a staging name, moved in)."""
+    import atexit
+    import os
+
+    here = threading.current_thread()
+    for t in threading.enumerate():
+        if t is not here and not t.daemon:
+            t.join()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing left to write
+            pass
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()
