@@ -7,7 +7,14 @@ simulations"; Suppl. Fig. 6; docs/fitting.md).
 * :mod:`~flagella.fitting.evaluate` — one model run, measured like the recording.
 * :mod:`~flagella.fitting.optimize` — batched Levenberg–Marquardt.
 * :mod:`~flagella.fitting.objective` — whitened residuals against the targets.
-* :mod:`~flagella.fitting.fit` — set-up, the two stages, model selection, intervals, report.
+* :mod:`~flagella.fitting.fit` — :func:`fit_model`: the steps below in turn.
+* :mod:`~flagella.fitting.problem` — what every stage needs: targets, scatter, beat rate,
+  start, the fixed and fitted parameters.
+* :mod:`~flagella.fitting.stages` — stage 1 (modes, C1) and stage 2 (every target), the ψ
+  scan, the optimiser's calls.
+* :mod:`~flagella.fitting.extension_choice` — the extensions chosen by AIC at the optimum.
+* :mod:`~flagella.fitting.summary`, :mod:`~flagella.fitting.result` — intervals, targets
+  beside what was reached, warnings; :class:`FitResult`.
 * :mod:`~flagella.fitting.selection` — AIC over the model extensions.
 * :mod:`~flagella.fitting.uncertainty` — intervals, bounds, identifiable pairs.
 * :mod:`~flagella.fitting.budget` — conflicts between targets, the rotation budget.
@@ -26,7 +33,7 @@ __all__ = ["FitResult", "analyse_simulation", "crop_from_arclength", "fit_model"
 
 # imported when first used (PEP 562), so that ``flagella.fitting.parameters`` (which the
 # command-line parser reads) does not load the whole fit and analysis at start-up
-_WHERE = {"FitResult": "fit", "fit_model": "fit", "mode_distance": "fit",
+_WHERE = {"FitResult": "result", "fit_model": "fit", "mode_distance": "result",
           "analyse_simulation": "simulated", "crop_from_arclength": "simulated"}
 
 

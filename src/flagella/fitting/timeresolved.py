@@ -125,7 +125,7 @@ def fit_time_resolved(exp, fit, su, *, client=None) -> dict:
     exp : AnalysisResult
     fit : FitResult
         The global fit (its ``params``).
-    su : fitting.fit._Setup
+    su : fitting.problem.FitProblem
         The global fit's targets and evaluation spec.
     client : dask.distributed.Client, optional
 
