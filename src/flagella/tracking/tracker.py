@@ -287,9 +287,6 @@ def _preload(names=("pandas", "h5netcdf")):
     critical path (0.4 s of numba's set-up, 0.3 s of imports). Returns the thread (joined
     before worker processes are forked: a fork while a thread imports may copy its
     locks held)."""
-    import importlib
-    import threading
-
     from flagella.tracking.background import warm_kernels
 
     def run():
@@ -297,13 +294,27 @@ def _preload(names=("pandas", "h5netcdf")):
             warm_kernels()
         except Exception:  # noqa: BLE001 - loaded (and reported) again where used
             pass
-        for name in names:
-            try:
-                importlib.import_module(name)
-            except Exception:  # noqa: BLE001 - imported (and reported) again where used
-                pass
+        _import_quietly(names)
 
-    thread = threading.Thread(target=run, name="flagella-preload", daemon=True)
+    return _started_thread(run, "flagella-preload")
+
+
+def _import_quietly(names) -> None:
+    """Import ``names`` (a failure is left to the caller's own import, which reports it)."""
+    import importlib
+
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except Exception:  # noqa: BLE001 - imported (and reported) again where used
+            pass
+
+
+def _started_thread(target, name: str):
+    """A started daemon thread running ``target``."""
+    import threading
+
+    thread = threading.Thread(target=target, name=name, daemon=True)
     thread.start()
     return thread
 
@@ -326,19 +337,7 @@ def preload_while_tracking(*modules: str) -> None:
 
 def _import_in_thread(names: list[str]):
     """A started thread importing ``names`` (failures left to the caller's own import)."""
-    import importlib
-    import threading
-
-    def run():
-        for name in names:
-            try:
-                importlib.import_module(name)
-            except Exception:  # noqa: BLE001 - imported (and reported) again where used
-                pass
-
-    thread = threading.Thread(target=run, name="flagella-preload-next", daemon=True)
-    thread.start()
-    return thread
+    return _started_thread(lambda: _import_quietly(names), "flagella-preload-next")
 
 
 def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis):

@@ -409,6 +409,6 @@ def analyze_to_folder(path: str | os.PathLike, out: str | os.PathLike,
 
 
 def _stderr_warning(msg: str) -> None:
-    import sys
+    from flagella.workflow.progress import write_line
 
-    print(f"WARNING: {msg}", file=sys.stderr, flush=True)
+    write_line(f"WARNING: {msg}")

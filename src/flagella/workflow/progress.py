@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 
-__all__ = ["printer", "bars_wanted", "silent"]
+__all__ = ["printer", "bars_wanted", "silent", "write_line"]
 
 
 def silent(msg: str) -> None:
@@ -17,9 +17,17 @@ def printer(prefix: str, *, quiet: bool = False) -> Callable[[str], None]:
 
     def say(msg: str) -> None:
         if not quiet:
-            print(f"{prefix}: {msg}", file=sys.stderr, flush=True)
+            write_line(f"{prefix}: {msg}")
 
     return say
+
+
+def write_line(text: str) -> None:
+    """``text`` and its newline written to stderr in one write (``print`` writes them in two:
+    a batch's worker process stopped between them, as by Ctrl-C, left half a line that the
+    next process's line then continued)."""
+    sys.stderr.write(f"{text}\n")
+    sys.stderr.flush()
 
 
 def bars_wanted(*, quiet: bool = False, stream=None) -> bool:
