@@ -6,7 +6,15 @@ recordings are frozen dataclasses; files are read only).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+
+# Reading a Photron file (pyMRAW's parallel numba kernels) under numba's default threading
+# layer starts GNU OpenMP, after which the process may not fork: flagella then spawns its
+# tracking workers and draws its figures in place (tests/io/test_photron_openmp.py checks
+# that path in a fresh interpreter). Elsewhere the workqueue layer keeps the suite's
+# processes forkable whatever ran before in them; set before numba is imported.
+os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 
 import pytest
 
