@@ -19,7 +19,7 @@ def _chromium():
 @pytest.fixture(scope="module")
 def demo_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo")
-    assert main(["demo", "--out", str(out), "--duration-s", "8", "--quiet"]) == 0
+    assert main(["demo", "--out", str(out), "--duration-s", "4", "--quiet"]) == 0
     return out
 
 
