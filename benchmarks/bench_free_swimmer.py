@@ -36,23 +36,12 @@ SHAPE = (256, 320)
 
 
 def _rms_per_frame(mid_um, truth_um):
-    from scipy.interpolate import CubicSpline
-    from scipy.spatial import cKDTree
+    """r.m.s. distance (µm) of each frame's tracked points to its true midline; NaN where
+    the frame is not tracked."""
+    from flagella.synthetic.tracking_errors import distances_to_truth
 
-    out = np.full(len(mid_um), np.nan)
-    for t, m in enumerate(mid_um):
-        m = m[np.isfinite(m).all(axis=1)]
-        true = truth_um[t]
-        if not len(m) or not np.isfinite(true).all():
-            continue
-        u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(true, axis=0).T))])
-        cs = CubicSpline(u, true)
-        uu = np.arange(-3.0, u[-1], 0.005)
-        dense = cs(np.clip(uu, 0, None))
-        t0 = cs(0.0, 1) / np.linalg.norm(cs(0.0, 1))
-        dense[uu < 0] = true[0] + uu[uu < 0, None] * t0
-        out[t] = np.sqrt(np.mean(cKDTree(dense).query(m)[0] ** 2))
-    return out
+    return np.array([np.sqrt(np.mean(d**2)) if len(d) else np.nan
+                     for d in distances_to_truth(mid_um, truth_um)])
 
 
 def _scenes():

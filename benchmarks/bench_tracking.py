@@ -142,23 +142,11 @@ def _rms_error(mid_um, truth_um, origin, step=10) -> float:
     """r.m.s. distance (µm) of tracked points to the true midline, every ``step`` frames
     (the truth extended straight 3 µm before its first point, where the neck is)."""
     import numpy as np
-    from scipy.interpolate import CubicSpline
-    from scipy.spatial import cKDTree
 
-    d_all = []
-    for t in range(0, mid_um.shape[0], step):
-        m = mid_um[t][np.isfinite(mid_um[t]).all(axis=1)] + origin
-        if len(m) == 0:
-            continue
-        true = truth_um[t]
-        u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(true, axis=0).T))])
-        cs = CubicSpline(u, true)
-        uu = np.arange(-3.0, u[-1], 0.005)
-        dense = cs(np.clip(uu, 0, None))
-        t0 = cs(0.0, 1) / np.linalg.norm(cs(0.0, 1))
-        dense[uu < 0] = true[0] + uu[uu < 0, None] * t0
-        d_all.append(cKDTree(dense).query(m)[0])
-    d = np.concatenate(d_all)
+    from flagella.synthetic.tracking_errors import distances_to_truth
+
+    d = np.concatenate(distances_to_truth(mid_um + origin, truth_um,
+                                          frames=range(0, mid_um.shape[0], step)))
     return float(np.sqrt(np.mean(d**2)))
 
 

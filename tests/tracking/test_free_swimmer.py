@@ -12,8 +12,8 @@ import json
 
 import numpy as np
 import pytest
-from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
+from tracking_truth import dense_true_curve
 
 from flagella.synthetic.free_swimmer import simulate_free_swimmer
 from flagella.synthetic.microscope import render_frames, write_tiff
@@ -38,16 +38,9 @@ def _per_frame_rms(mid_um, truth_um):
     out = np.full(len(mid_um), np.nan)
     for t, m in enumerate(mid_um):
         m = m[np.isfinite(m).all(axis=1)]
-        if not len(m):
-            continue
-        true = truth_um[t]
-        u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(true, axis=0).T))])
-        cs = CubicSpline(u, true)
-        uu = np.arange(-3.0, u[-1], 0.005)
-        dense = cs(np.clip(uu, 0, None))
-        t0 = cs(0.0, 1) / np.linalg.norm(cs(0.0, 1))
-        dense[uu < 0] = true[0] + uu[uu < 0, None] * t0
-        out[t] = np.sqrt(np.mean(cKDTree(dense).query(m)[0] ** 2))
+        if len(m):
+            out[t] = np.sqrt(np.mean(cKDTree(dense_true_curve(truth_um[t])[1]).query(m)[0]
+                                     ** 2))
     return out
 
 

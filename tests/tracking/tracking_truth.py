@@ -35,6 +35,20 @@ def make_movie(duration_s=0.5, *, seed=0, shape=SHAPE, pixel_size_um=PIXEL_UM, b
     return SimpleNamespace(syn=syn, origin=origin, frames=frames, pixel_size_um=pixel_size_um)
 
 
+def dense_true_curve(true):
+    """Arclengths (from −3 µm, every 0.005 µm) and points of a true midline (M, 2): the
+    spline through it, extended straight back from the neck along its first tangent."""
+    u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(true, axis=0).T))])
+    cs = CubicSpline(u, true)
+    uu = np.arange(-3.0, u[-1] + 1e-9, 0.005)
+    dense = cs(np.clip(uu, 0, None))
+    t0 = cs(0.0, 1)
+    t0 = t0 / np.linalg.norm(t0)
+    back = uu < 0
+    dense[back] = true[0] + uu[back, None] * t0
+    return uu, dense
+
+
 class Truth:
     """Dense true curves (extended straight back from the neck along the body axis)."""
 
@@ -42,14 +56,7 @@ class Truth:
         self.syn = syn
         self.curves = []
         for true in syn.midlines_true_um:
-            u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(true, axis=0).T))])
-            cs = CubicSpline(u, true)
-            uu = np.arange(-3.0, u[-1] + 1e-9, 0.005)
-            dense = cs(np.clip(uu, 0, None))
-            t0 = cs(0.0, 1)
-            t0 = t0 / np.linalg.norm(t0)
-            back = uu < 0
-            dense[back] = true[0] + uu[back, None] * t0
+            uu, dense = dense_true_curve(true)
             self.curves.append((uu, dense, cKDTree(dense)))
         self.length_um = float(syn.beat.length_um)
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from flagella.errors import ParameterError
 from flagella.io.recording import Recording
-from flagella.synthetic.waveforms import TimeFunction, _eval
+from flagella.synthetic.waveforms import TimeFunction, _eval, shapes_from_curvature
 from flagella.theory.drag import DEFAULT_DRAG, Drag
 
 __all__ = ["BalancedBeat", "BalancedRecording", "balanced_recording", "own_k2_beat"]
@@ -133,13 +133,8 @@ def _body_shape(beat: BalancedBeat, t: np.ndarray, s: np.ndarray):
     tt, ss = t[:, None], s[None, :]
     ang = (c0 * ss + beat.c1_per_um * (np.sin(k * ss - w * tt) + np.sin(w * tt)) / k
            + c2 * (np.sin(k2 * ss - 2 * w * tt + phi) - np.sin(phi - 2 * w * tt)) / k2)
-    ds = np.diff(s)[None, :]
-    cx, cy = np.cos(ang), np.sin(ang)
-    x = np.concatenate([np.zeros((len(t), 1)), np.cumsum(0.5 * (cx[:, 1:] + cx[:, :-1]) * ds,
-                                                         axis=1)], axis=1)
-    y = np.concatenate([np.zeros((len(t), 1)), np.cumsum(0.5 * (cy[:, 1:] + cy[:, :-1]) * ds,
-                                                         axis=1)], axis=1)
-    return np.stack([x + beat.head_offset_um, y], axis=-1), ang
+    origin = np.tile([beat.head_offset_um, 0.0], (len(t), 1))
+    return shapes_from_curvature(ang, s, origin, np.zeros(len(t))), ang
 
 
 def balanced_recording(

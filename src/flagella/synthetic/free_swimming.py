@@ -35,7 +35,7 @@ import numpy as np
 
 from flagella.errors import ParameterError
 from flagella.io.recording import Recording
-from flagella.synthetic.waveforms import SyntheticBeat, _tangent_angle
+from flagella.synthetic.waveforms import SyntheticBeat, _tangent_angle, shapes_from_curvature
 
 __all__ = ["FreeSwimmer", "SyntheticFreeSwimmer", "body_frame_shapes", "free_swimmer",
            "rotation_about"]
@@ -127,14 +127,9 @@ def body_frame_shapes(cell: FreeSwimmer, s_um: np.ndarray, t_s: np.ndarray) -> n
     fine = np.linspace(0.0, s[-1], max(4 * len(s), 801))
     psi = _tangent_angle(fine, t, cell.beat)
     psi = psi - psi.mean(axis=1, keepdims=True)  # the head yaws: the mean direction is +x
-    d = np.diff(fine)[None, :]
-    cx, cy = np.cos(psi), np.sin(psi)
-    x = np.concatenate([np.zeros((len(t), 1)), np.cumsum(0.5 * (cx[:, 1:] + cx[:, :-1]) * d,
-                                                         axis=1)], axis=1)
-    y = np.concatenate([np.zeros((len(t), 1)), np.cumsum(0.5 * (cy[:, 1:] + cy[:, :-1]) * d,
-                                                         axis=1)], axis=1)
-    xs = np.stack([np.interp(s, fine, row) for row in x])
-    ys = np.stack([np.interp(s, fine, row) for row in y])
+    pts = shapes_from_curvature(psi, fine, np.zeros((len(t), 2)), np.zeros(len(t)))
+    xs = np.stack([np.interp(s, fine, row) for row in pts[..., 0]])
+    ys = np.stack([np.interp(s, fine, row) for row in pts[..., 1]])
     k = 2 * np.pi / cell.beat.wavelength_um
     zs = (cell.out_of_plane_um * (s / s[-1])[None, :]
           * np.sin(k * s[None, :] - w * t[:, None] + cell.out_of_plane_phase_rad))

@@ -23,7 +23,48 @@ from flagella.analysis.curvature import curvature_three_point
 from flagella.analysis.resample import resample_midlines
 from flagella.synthetic.waveforms import curvature_wave
 
-__all__ = ["compare_to_truth"]
+__all__ = ["compare_to_truth", "distances_to_truth", "true_curve"]
+
+
+def true_curve(true_um: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A true midline, dense: arclengths (from −3 µm, every 0.005 µm) and points (the
+    spline through ``true_um``, (M, 2) µm, extended 3 µm straight back from its first
+    point along its tangent, where the neck and head are)."""
+    u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(true_um, axis=0).T))])
+    cs = CubicSpline(u, true_um)
+    uu = np.arange(-3.0, u[-1] + 1e-9, 0.005)
+    dense = cs(np.clip(uu, 0, None))
+    t0 = cs(0.0, 1)
+    t0 = t0 / np.linalg.norm(t0)
+    dense[uu < 0] = true_um[0] + uu[uu < 0, None] * t0
+    return uu, dense
+
+
+def distances_to_truth(mid_um: np.ndarray, truth_um: np.ndarray, *,
+                       frames=None) -> list[np.ndarray]:
+    """Distances (µm) of each frame's tracked points to its :func:`true_curve`.
+
+    Parameters
+    ----------
+    mid_um, truth_um : ndarray, shape (T, N, 2) and (T, M, 2), µm, in the same frame
+    frames : iterable of int, optional
+        Default every frame.
+
+    Returns
+    -------
+    list of ndarray
+        One per frame asked (empty where the frame is not tracked or its truth is not
+        finite).
+    """
+    out = []
+    for t in range(len(mid_um)) if frames is None else frames:
+        m = mid_um[t][np.isfinite(mid_um[t]).all(axis=1)]
+        true = truth_um[t]
+        if not len(m) or not np.isfinite(true).all():
+            out.append(np.empty(0))
+            continue
+        out.append(cKDTree(true_curve(true)[1]).query(m)[0])
+    return out
 
 
 def _curvature_09(mid_um: np.ndarray):
@@ -60,14 +101,7 @@ def compare_to_truth(result, synthetic, *, origin_um, frames=None) -> dict:
     dists, lengths, head_err, kerr = [], [], [], []
     length_true = float(synthetic.beat.length_um)
     for k, t in enumerate(idx):
-        true = synthetic.midlines_true_um[t]
-        u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(true, axis=0).T))])
-        cs = CubicSpline(u, true)
-        uu = np.arange(-3.0, u[-1] + 1e-9, 0.005)
-        dense = cs(np.clip(uu, 0, None))
-        t0 = cs(0.0, 1)
-        t0 = t0 / np.linalg.norm(t0)
-        dense[uu < 0] = true[0] + uu[uu < 0, None] * t0
+        uu, dense = true_curve(synthetic.midlines_true_um[t])
         tree = cKDTree(dense)
         m = mid[t][np.isfinite(mid[t]).all(axis=1)]
         if len(m) == 0:

@@ -407,12 +407,9 @@ def _band_angles(s: np.ndarray, theta: np.ndarray, t: np.ndarray, *, c0, c1, c2,
 
 def _body_shapes(psi: np.ndarray, s_fine: np.ndarray, arm_um: float, every: int) -> np.ndarray:
     """Body-frame points (first at (arm, 0)) from ψ on a fine grid, sampled every ``every``."""
-    ds = np.diff(s_fine)[None, :]
-    x = np.concatenate([np.zeros((psi.shape[0], 1)),
-                        np.cumsum(0.5 * (np.cos(psi[:, 1:]) + np.cos(psi[:, :-1])) * ds, 1)], 1)
-    y = np.concatenate([np.zeros((psi.shape[0], 1)),
-                        np.cumsum(0.5 * (np.sin(psi[:, 1:]) + np.sin(psi[:, :-1])) * ds, 1)], 1)
-    return np.stack([x[:, ::every] + arm_um, y[:, ::every]], axis=2)
+    n = psi.shape[0]
+    pts = shapes_from_curvature(psi, s_fine, np.tile([arm_um, 0.0], (n, 1)), np.zeros(n))
+    return pts[:, ::every]
 
 
 def phase_locked_cell(
