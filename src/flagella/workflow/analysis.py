@@ -300,41 +300,14 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
         Unreadable input, options that cannot work for this recording (refused before the
         analysis where that can be known), a result that is not a beat.
     """
-    from flagella.io.recording import Recording
     from flagella.workflow.cost import check_analysis_cost, check_arclengths
-    from flagella.workflow.inputs import load, metadata_conflicts, parse_frames, trim_frames
+    from flagella.workflow.free_swimmer import add_free_swimming, in_plane_recording
 
-    unknown = set(options) - set(_PARAM_FIELDS) - set(_READ_FIELDS)
-    if unknown:
-        import difflib
-
-        name = sorted(unknown)[0]
-        near = difflib.get_close_matches(name, [*_PARAM_FIELDS, *_READ_FIELDS], n=1)
-        from flagella.errors import ParameterError
-
-        raise ParameterError(f"analyze: unknown option {name!r}"
-                             + (f"; did you mean {near[0]!r}?" if near else ""))
+    _check_option_names(options)
     say = progress or (lambda msg: None)
     warn = warn or (lambda msg: None)
-    frames = options.get("frames")
-    if isinstance(frames, str):
-        frames = parse_frames(frames)
-    recording, tracking = _tracked(recording)
-    if isinstance(recording, Recording):
-        if options.get("fps") is not None:
-            notes = metadata_conflicts(recording.source, fps=options["fps"],
-                                       file_fps=recording.fps)
-            recording = recording.with_fps(options["fps"])
-            if notes:
-                recording = replace(recording, meta={
-                    **recording.meta, "warnings": [*recording.meta.get("warnings", []),
-                                                   *notes]})
-        rec = trim_frames(recording, frames)
-    else:
-        read_kw = {k: options[k] for k in _READ_FIELDS if options.get(k) is not None}
-        read_kw["frames"] = frames
-        rec, tracking = load(recording, progress=say, progress_bars=progress_bars,
-                             free_swimmer=free_swimmer, **read_kw)
+    rec, tracking = _recording_of(recording, options, say=say, progress_bars=progress_bars,
+                                  free_swimmer=free_swimmer)
     # imported after a video is tracked: meanwhile, where the CLI asked for it
     # (tracking.preload_while_tracking), in a thread while the workers track
     from flagella.analysis.pipeline import analyze as run_pipeline
@@ -343,17 +316,8 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
     s0, ref = options.get("s0_um"), options.get("reference_s0_um")
     s0 = None if s0 is None else list(_as_number("s0_um", s0))
     ref = None if ref is None else float(ref)
-    if tether_um is not None:
-        if not rec.has_positions:
-            from flagella.errors import ParameterError
-
-            raise ParameterError(f"{rec.source}: a tether point (--tether) applies to midlines "
-                                 "(positions); this recording is a curvature kymograph, which "
-                                 "has no positions to turn about it: leave it out")
-        tether_um = (float(tether_um[0]), float(tether_um[1]))
+    tether_um = _tether_of(rec, tether_um)
     stimulus_s = None if stimulus_s is None else float(stimulus_s)
-    from flagella.workflow.free_swimmer import add_free_swimming, in_plane_recording
-
     if rec.has_z:
         say("3D: beat plane")
     plane, geom = in_plane_recording(rec, p)  # issue 22: a 3D cell's beat plane
@@ -368,18 +332,81 @@ def analyze(recording, *, params=None, tether_um=None, stimulus_s: float | None 
         say("free swimming")
         res = add_free_swimming(res, rec, geom, free_swimmer=free_swimmer, theory=theory,
                                 warn=quiet)
-    if rec.meta.get("defects"):  # what the reader found in the input and did about it
-        d = {k: v for k, v in rec.meta["defects"].items() if k != "z_roughness_per_bin_um"}
-        res = replace(res, summary={**res.summary, "input_defects": d})
-    res = _with_context(res, tracking)
-    read_notes = [n for n in rec.meta.get("warnings", [])
-                  if n not in res.summary.get("warnings", [])]
-    if read_notes:
-        res = replace(res, summary={**res.summary,
-                                    "warnings": [*read_notes, *res.summary.get("warnings", [])]})
+    res = _with_read_warnings(_with_context(_with_defects(res, rec), tracking), rec)
     for n in dict.fromkeys(res.summary.get("warnings", [])):  # each once, on the console too
         warn(n)
     return Analysis(result=res, tracking=tracking)
+
+
+def _check_option_names(options) -> None:
+    """Refuse an option ``analyze`` does not know, naming the nearest one."""
+    unknown = set(options) - set(_PARAM_FIELDS) - set(_READ_FIELDS)
+    if unknown:
+        import difflib
+
+        from flagella.errors import ParameterError
+
+        name = sorted(unknown)[0]
+        near = difflib.get_close_matches(name, [*_PARAM_FIELDS, *_READ_FIELDS], n=1)
+        raise ParameterError(f"analyze: unknown option {name!r}"
+                             + (f"; did you mean {near[0]!r}?" if near else ""))
+
+
+def _recording_of(recording, options, *, say, progress_bars: bool, free_swimmer: bool):
+    """The recording to analyse and its tracking (None unless a video or a Tracking): a
+    Recording with ``fps`` and ``frames`` applied (a conflicting frame rate noted), or an
+    input path read (a video tracked) with the reading options."""
+    from flagella.io.recording import Recording
+    from flagella.workflow.inputs import load, metadata_conflicts, parse_frames, trim_frames
+
+    frames = options.get("frames")
+    if isinstance(frames, str):
+        frames = parse_frames(frames)
+    recording, tracking = _tracked(recording)
+    if not isinstance(recording, Recording):
+        read_kw = {k: options[k] for k in _READ_FIELDS if options.get(k) is not None}
+        read_kw["frames"] = frames
+        return load(recording, progress=say, progress_bars=progress_bars,
+                    free_swimmer=free_swimmer, **read_kw)
+    if options.get("fps") is not None:
+        notes = metadata_conflicts(recording.source, fps=options["fps"],
+                                   file_fps=recording.fps)
+        recording = recording.with_fps(options["fps"])
+        if notes:
+            recording = replace(recording, meta={
+                **recording.meta, "warnings": [*recording.meta.get("warnings", []), *notes]})
+    return trim_frames(recording, frames), tracking
+
+
+def _tether_of(rec, tether_um):
+    """The tether point given (µm, as floats), refused for a kymograph; None if not given."""
+    if tether_um is None:
+        return None
+    if not rec.has_positions:
+        from flagella.errors import ParameterError
+
+        raise ParameterError(f"{rec.source}: a tether point (--tether) applies to midlines "
+                             "(positions); this recording is a curvature kymograph, which "
+                             "has no positions to turn about it: leave it out")
+    return (float(tether_um[0]), float(tether_um[1]))
+
+
+def _with_defects(res, rec):
+    """The summary with what the reader found in the input and did about it."""
+    if not rec.meta.get("defects"):
+        return res
+    d = {k: v for k, v in rec.meta["defects"].items() if k != "z_roughness_per_bin_um"}
+    return replace(res, summary={**res.summary, "input_defects": d})
+
+
+def _with_read_warnings(res, rec):
+    """The summary's warnings with the reader's first (each once)."""
+    read_notes = [n for n in rec.meta.get("warnings", [])
+                  if n not in res.summary.get("warnings", [])]
+    if not read_notes:
+        return res
+    return replace(res, summary={**res.summary,
+                                 "warnings": [*read_notes, *res.summary.get("warnings", [])]})
 
 
 def analyze_to_folder(path: str | os.PathLike, out: str | os.PathLike,
