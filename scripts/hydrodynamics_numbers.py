@@ -20,12 +20,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import time
 from pathlib import Path
 
 import numpy as np
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "human_tethered"
+DATA = Path(os.environ.get("FLAGELLA_DATA")
+     or Path(__file__).resolve().parents[1] / ".." / "shared" / "data") / "human_tethered"
 MODES = [("rft", None), ("stokeslet", None), ("wall", 1.0), ("wall", 2.0), ("wall", 5.0)]
 
 

@@ -31,11 +31,13 @@ Run: python scripts/independent_free_swimming_checks.py
 # ruff: noqa: E702
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "free_swimming_3d"
+DATA = Path(os.environ.get("FLAGELLA_DATA")
+     or Path(__file__).resolve().parents[1] / ".." / "shared" / "data") / "free_swimming_3d"
 CELLS = {"human": "human_SpermQ-MF_0.5s", "sea urchin": "sea_urchin_SpermQ-MF_first_second"}
 FPS = 500.0
 

@@ -4,12 +4,14 @@
 mean rotation over whole beats from the junction angle, and an RFT torque balance (no head,
 ratio 1.81) written from scratch. Run: python scripts/independent_real_cell_checks.py
 """
+import os
 from pathlib import Path
 
 import numpy as np
 from scipy.signal import butter, filtfilt, hilbert
 
-p = (Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "human_tethered"
+p = (Path(os.environ.get("FLAGELLA_DATA")
+     or Path(__file__).resolve().parents[1] / ".." / "shared" / "data") / "human_tethered"
      / "Skeletonexpnt002Cell1_first_half" / "trajectory.xyz")
 lines = open(p).read().split("\n")
 frames = []; i = 0
