@@ -10,7 +10,9 @@ The recording is rendered by :mod:`flagella.synthetic.microscope` (the tethered 
 :func:`flagella.synthetic.synthetic_recording`, SNR 10, uneven background) into an ImageJ
 TIFF, cached in ``$FLAGELLA_BENCH_CACHE`` (default: the system's temporary folder) by its
 frame count and the renderer's source, so that repeated runs and ``run.py --against``
-track the same file. Every command is run as a fresh process, timed from its start to its
+track the same file. The package's bytecode is written first (``compileall``, as an installed
+wheel has it: this machine sets ``PYTHONDONTWRITEBYTECODE``, so an editable checkout would
+otherwise compile its source in every command). Every command is run as a fresh process, timed from its start to its
 exit (wall; CPU of the process and its children; peak memory summed over the process and
 its children, sampled every 50 ms, as PSS — shared pages split between the processes
 sharing them — and RSS), one after the other in this run:
@@ -196,8 +198,24 @@ def _line(name: str, r: dict, n: int) -> str:
             f"peak memory {r['peak_pss_mb']:5.0f} MB PSS ({r['peak_rss_mb']:5.0f} MB RSS)")
 
 
+def _compile_bytecode() -> Path:
+    """Write the bytecode (``__pycache__``) of the ``flagella`` under test, as ``pip
+    install`` does when it installs the wheel, and as Python does on a first run. Where
+    ``PYTHONDONTWRITEBYTECODE`` is set (this machine sets it), an editable checkout has
+    none, and every command compiled the package's 40,000 lines again (~1 CPU-s)."""
+    py = sys.executable
+    pkg = subprocess.run([py, "-c", "import flagella, os; print(os.path.dirname("
+                          "flagella.__file__))"], check=True, capture_output=True,
+                         text=True).stdout.strip()
+    subprocess.run([py, "-m", "compileall", "-q", pkg], check=True)
+    return Path(pkg)
+
+
 def _warm_up(tmp: Path) -> None:
-    """Compile (and cache) the numba kernels of the code under test on a short video."""
+    """Write the package's bytecode and compile (and cache) the numba kernels of the code under
+    test on a short video."""
+    print(f"bytecode of {_compile_bytecode()} written (as an installed wheel has it)",
+          flush=True)
     short = recording(200)
     subprocess.run(_commands(short, tmp / "warm")["track"], check=True,
                    stdout=subprocess.DEVNULL)

@@ -7,6 +7,7 @@ matplotlib Figure, or None when the data it needs are unavailable (e.g. no posit
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import contextmanager
 
 import matplotlib
 
@@ -52,7 +53,7 @@ def save_figure(fig, stem_path, *, figure_format: str = "png", dpi: int = 100) -
                              f"got {figure_format!r}")
     stem = Path(stem_path)
     png = stem.with_suffix(".png")
-    with atomic_path(png) as tmp:
+    with atomic_path(png) as tmp, _laid_out_once(fig, dpi):
         # zlib level 1: the same pixels, encoded in a third of the time (files ~8 % larger)
         fig.savefig(tmp, dpi=dpi, format="png", pil_kwargs={"compress_level": 1})
     paths = [png]
@@ -63,6 +64,30 @@ def save_figure(fig, stem_path, *, figure_format: str = "png", dpi: int = 100) -
             fig.savefig(tmp, format=fmt)
         paths.append(vec)
     return paths
+
+
+@contextmanager
+def _laid_out_once(fig, dpi: float):
+    """``fig`` laid out by its layout engine (constrained layout) at ``dpi``, then saved
+    with the engine off. ``savefig`` with an engine draws the figure twice (once without
+    output, to lay it out, then for the file): this draws it once, to the same pixels,
+    in ~10 % less time. The engine is restored afterwards (a vector file saved next, with
+    panel letters, is laid out again)."""
+    engine = fig.get_layout_engine()
+    if engine is None or not fig.axes:
+        yield
+        return
+    own_dpi = fig.dpi
+    fig.dpi = dpi  # as savefig sets it while it draws
+    try:
+        engine.execute(fig)
+    finally:
+        fig.dpi = own_dpi
+    fig.set_layout_engine(None)  # None: savefig then draws once ("none" keeps a placeholder)
+    try:
+        yield
+    finally:
+        fig.set_layout_engine(engine)
 
 
 #: Settings that keep the text of SVG and PDF files as text (editable in a drawing program,
