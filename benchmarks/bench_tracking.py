@@ -12,10 +12,10 @@ TIFF, cached in ``$FLAGELLA_BENCH_CACHE`` (default: the system's temporary folde
 frame count and the renderer's source, so that repeated runs and ``run.py --against``
 track the same file. The package's bytecode is written first (``compileall``, as an installed
 wheel has it: this machine sets ``PYTHONDONTWRITEBYTECODE``, so an editable checkout would
-otherwise compile its source in every command). Every command is run as a fresh process, timed from its start to its
-exit (wall; CPU of the process and its children; peak memory summed over the process and
-its children, sampled every 50 ms, as PSS — shared pages split between the processes
-sharing them — and RSS), one after the other in this run:
+otherwise compile its source in every command). Every command is run as a fresh process,
+timed from its start to its exit (wall; CPU of the process and its children; peak memory
+summed over the process and its children, sampled every 50 ms, as PSS — shared pages split
+between the processes sharing them — and RSS), one after the other in this run:
 
 * ``naive``: ``python benchmarks/naive_skeletonizer.py VIDEO --out D``;
 * ``track``: ``python -m flagella track VIDEO --out D --quiet`` (its defaults);
