@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from flagella.errors import InputError
-from flagella.io.atomic import _clean, atomic_path
+from flagella.io.atomic import _clean
+from flagella.io.netcdf import write_netcdf
 from flagella.io.recording import Recording
 
 __all__ = ["result_to_dataset", "write_results", "read_results", "read_results_recording"]
@@ -30,6 +31,14 @@ def result_to_dataset(result):  # -> xr.Dataset
     """Convert an :class:`~flagella.analysis.pipeline.AnalysisResult` to an xarray Dataset."""
     import xarray as xr
 
+    v, c, attrs = _result_parts(result)
+    return xr.Dataset({k_: xr.Variable(*val) for k_, val in v.items()},
+                      coords={k_: xr.Variable(*val) for k_, val in c.items()}, attrs=attrs)
+
+
+def _result_parts(result) -> tuple[dict, dict, dict]:
+    """What results.nc holds: ``(data_vars, coords, attrs)``, each variable as xarray's
+    ``(dims, values, attrs)`` tuple."""
     r = result
     rec = r.recording
     k = r.kymograph
@@ -134,16 +143,16 @@ def result_to_dataset(result):  # -> xr.Dataset
         "summary_json": json.dumps(_clean(r.summary), default=float),
         "conventions": "um, s, nN; curvature 1/um CCW positive; frequencies Hz",
     }
-    return xr.Dataset({k_: xr.Variable(*val) for k_, val in v.items()},
-                      coords={k_: xr.Variable(*val) for k_, val in c.items()}, attrs=attrs)
+    return v, c, attrs
 
 
 def write_results(path: str | os.PathLike, result) -> Path:
-    """Write an analysis result to ``path`` (``.nc``) atomically."""
-    ds = result_to_dataset(result)
-    with atomic_path(path, suffix=".nc") as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-    return Path(path)
+    """Write an analysis result to ``path`` (``.nc``) atomically: the file
+    ``result_to_dataset(result).to_netcdf(path, engine="h5netcdf")`` writes, through
+    :func:`flagella.io.netcdf.write_netcdf` (without xarray's writer, which imports
+    dask)."""
+    v, c, attrs = _result_parts(result)
+    return write_netcdf(path, v, c, attrs)
 
 
 def read_results(path: str | os.PathLike):  # -> xr.Dataset

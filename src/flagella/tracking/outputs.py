@@ -24,8 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from flagella.io.atomic import atomic_path, write_json, write_text
+from flagella.io.atomic import write_json, write_text
 from flagella.io.midlines import write_midline_csv
+from flagella.io.netcdf import write_netcdf
 from flagella.tracking.coordinates import coordinates_text, signs_text
 from flagella.tracking.figure_process import FigureProcess
 from flagella.tracking.figures import contact_sheet_figure
@@ -107,37 +108,11 @@ def tracking_dataset(result):
 
 
 def write_tracking_netcdf(result, path: str | os.PathLike) -> Path:
-    """Write :func:`tracking_dataset` as NetCDF-4 through h5netcdf directly (atomically).
-
-    The file is what ``tracking_dataset(result).to_netcdf(path, engine="h5netcdf")``
-    writes — dimension coordinates, ``time_s`` named in each frame variable's
-    ``coordinates``, NaN as the ``_FillValue`` of floats — without importing xarray (and
-    the dask it loads), which took longer than the tracking of a short recording.
-    """
-    import h5netcdf
-    import h5py
-
-    data_vars, coords, attrs = _dataset_parts(result)
-    path = Path(path)
-    with atomic_path(path) as tmp, h5netcdf.File(tmp, "w") as f:
-        f.dimensions = {name: len(v[1]) for name, v in coords.items() if v[0] == (name,)}
-        for group, is_coord in ((coords, True), (data_vars, False)):
-            for name, (dims, values, vattrs) in group.items():
-                values = np.asarray(values)
-                if values.dtype == object:
-                    var = f.create_variable(name, dims, dtype=h5py.string_dtype())
-                    var[...] = values.astype(str).astype(object)
-                else:
-                    fill = np.nan if np.issubdtype(values.dtype, np.floating) else None
-                    var = f.create_variable(name, dims, dtype=values.dtype, data=values,
-                                            fillvalue=fill)
-                for k, v in vattrs.items():
-                    var.attrs[k] = v
-                if not is_coord and "frame" in dims:
-                    var.attrs["coordinates"] = "time_s"
-        for k, v in attrs.items():
-            f.attrs[k] = v
-    return path
+    """Write :func:`tracking_dataset` as NetCDF-4 (atomically) through
+    :func:`flagella.io.netcdf.write_netcdf`: the file ``tracking_dataset(result).to_netcdf(
+    path, engine="h5netcdf")`` writes, without importing xarray (and the dask it loads),
+    which took longer than the tracking of a short recording."""
+    return write_netcdf(path, *_dataset_parts(result))
 
 
 def tracking_summary(result, files: dict[str, Path] | None = None) -> dict:
