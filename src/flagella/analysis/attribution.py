@@ -449,7 +449,7 @@ def _mean_ci(per_beat: np.ndarray, level: float = 0.95, centre: float | None = N
              ) -> tuple[float, list | None]:
     """Mean over beats and a Student-t interval over blocks of 4 beats (≥ 3 blocks), else
     over single beats; the interval about ``centre`` when given."""
-    from scipy.stats import t as student_t
+    from scipy.special import stdtrit  # Student's t quantile
 
     mean = float(np.mean(per_beat)) if centre is None else float(centre)
     block = 4 if len(per_beat) >= 12 else 1
@@ -457,7 +457,7 @@ def _mean_ci(per_beat: np.ndarray, level: float = 0.95, centre: float | None = N
     if nb < 3:
         return mean, None
     means = per_beat[: nb * block].reshape(nb, block).mean(axis=1)
-    h = float(student_t.ppf(0.5 + level / 2, nb - 1) * np.std(means, ddof=1) / np.sqrt(nb))
+    h = float(stdtrit(nb - 1, 0.5 + level / 2) * np.std(means, ddof=1) / np.sqrt(nb))
     return mean, [mean - h, mean + h]
 
 

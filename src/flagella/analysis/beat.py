@@ -54,9 +54,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import correlate1d
-from scipy.stats import t as student_t
+from scipy.special import stdtrit  # Student's t quantile, as scipy.stats.t.ppf
 
-from flagella.analysis.spectral import fundamental_frequency
+from flagella.analysis.spectral import band_prominence, fundamental_frequency
 from flagella.errors import AnalysisError, InputError
 
 __all__ = ["BeatPhase", "beat_phase", "beat_rate_blocks"]
@@ -132,21 +132,6 @@ def analytic_fundamental(x: np.ndarray, *, fps: float, f_pk_hz: float) -> np.nda
     h = _band_filter(xp.shape[0], fps, f_pk_hz)
     z = np.fft.ifft(np.fft.fft(xp, axis=0) * h[:, None], axis=0)
     return z[pad : pad + n]
-
-
-def _prominence(x: np.ndarray, fps: float, f_pk: float) -> float:
-    """Band power density near f_pk over the median in its flanks (1: no peak)."""
-    from scipy.signal import welch
-
-    nper = int(min(x.shape[0], max(16, round(4 * fps / f_pk))))
-    f, p = welch(x, fs=fps, nperseg=nper, axis=0)
-    p = p.sum(axis=1)
-    peak = (f >= 0.85 * f_pk) & (f <= 1.15 * f_pk)
-    flank = ((f >= 0.4 * f_pk) & (f <= 0.7 * f_pk)) | ((f >= 1.35 * f_pk) & (f <= 1.7 * f_pk))
-    if not peak.any() or not flank.any():
-        return np.inf
-    bg = float(np.median(p[flank]))
-    return float(p[peak].max() / bg) if bg > 0 else np.inf
 
 
 def _project(x: np.ndarray, z: np.ndarray, zsum: np.ndarray, *, fps: float, f_pk: float
@@ -244,7 +229,7 @@ def beat_rate_blocks(phase_rad: np.ndarray, *, fps: float, block_frames: int,
     rates = np.diff(th[edges]) / np.diff(edges) * fps / (2 * np.pi)
     mean = float((th[b] - th[a]) / (b - a) * fps / (2 * np.pi))
     se = float(np.std(rates, ddof=1) / np.sqrt(n_blocks))
-    q = float(student_t.ppf(0.5 + level / 2, n_blocks - 1))
+    q = float(stdtrit(n_blocks - 1, 0.5 + level / 2))
     return mean, (mean - q * se, mean + q * se), rates
 
 
@@ -312,7 +297,7 @@ def beat_phase(
     x = c - c.mean(axis=0)
     f_pk = (fundamental_frequency(x, fps=fps, min_hz=min_hz, max_hz=max_hz, source=source)
             if peak_hz is None else float(peak_hz))
-    prom = _prominence(x, fps, f_pk)
+    prom = band_prominence(x, fps=fps, f_pk_hz=f_pk)
     if prom < min_prominence:
         raise AnalysisError(
             f"{source}: no beat: the curvature's fundamental band at {f_pk:.2f} Hz stands only "

@@ -34,13 +34,13 @@ HUMAN_SPERM_BEAT_HZ = (10.0, 40.0)
 
 def _strongest_hz(x: np.ndarray, fps: float) -> float | None:
     """Frequency of the largest peak of the Welch spectrum of x above 0.5 Hz, Hz."""
-    from scipy.signal import welch
+    from flagella.analysis.spectral import welch_psd
 
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
     if len(x) < 16:
         return None
-    f, p = welch(x - x.mean(), fs=fps, nperseg=min(len(x), 512))
+    f, p = welch_psd(x - x.mean(), fps=fps, nperseg=min(len(x), 512))
     keep = f > 0.5
     if not keep.any() or not np.any(p[keep] > 0):
         return None

@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import t as student_t
+from scipy.special import stdtrit  # Student's t quantile, as scipy.stats.t.ppf
 
 from flagella.analysis.spectral import (
     fundamental_frequency,
@@ -315,7 +315,7 @@ def window_mean_se(x: np.ndarray, *, lag: int, factor: float | None = None
 
 
 def _tq(dof: float, level: float) -> float:
-    return float(student_t.ppf(0.5 + level / 2, dof))
+    return float(stdtrit(dof, 0.5 + level / 2))
 
 
 def amplitude_from_power(
@@ -499,7 +499,7 @@ def bootstrap_interval(estimate: float, replicates: np.ndarray, *, level: float 
     lies outside the central ``level`` of its own replicates: the bootstrap does not
     describe this estimator), None. Invariant under monotone maps (e.g. k → 2π/k).
     """
-    from scipy.stats import norm
+    from scipy.special import ndtr, ndtri  # the normal cdf and quantile
 
     r = np.asarray(replicates, dtype=float)
     r = r[np.isfinite(r)]
@@ -508,11 +508,11 @@ def bootstrap_interval(estimate: float, replicates: np.ndarray, *, level: float 
         return None
     frac = (np.sum(r < est) + 0.5 * np.sum(r == est)) / len(r)
     frac = min(max(frac, 0.5 / len(r)), 1 - 0.5 / len(r))
-    z0 = float(norm.ppf(frac))
-    zl = float(norm.ppf(0.5 + level / 2))
+    z0 = float(ndtri(frac))
+    zl = float(ndtri(0.5 + level / 2))
     if abs(z0) > zl:
         return None
-    q = norm.cdf([2 * z0 - zl, 2 * z0 + zl])
+    q = ndtr(np.array([2 * z0 - zl, 2 * z0 + zl]))
     lo, hi = np.quantile(r, q)
     return (float(min(lo, est)), float(max(hi, est)))  # quantiles are discrete: ≤ 1 step
 

@@ -195,7 +195,7 @@ def mean_path_curvature(path_um: np.ndarray, phase_rad: np.ndarray, *,
         ``path_curvature_per_um``, ``path_curvature_ci95_per_um`` (None with fewer than 3
         blocks), ``path_length_um``, ``n_blocks``, ``block_beats``.
     """
-    from scipy.stats import t as student
+    from scipy.special import stdtrit  # Student's t quantile
 
     p = np.asarray(path_um, float)[:, :2]
     ok = np.isfinite(p).all(axis=1)
@@ -215,7 +215,7 @@ def mean_path_curvature(path_um: np.ndarray, phase_rad: np.ndarray, *,
     ci = None
     if len(vals) >= 3:  # centred on the whole path's value, spread of the blocks
         se = float(np.std(vals, ddof=1) / np.sqrt(len(vals)))
-        q = float(student.ppf(0.5 + level / 2, len(vals) - 1))
+        q = float(stdtrit(len(vals) - 1, 0.5 + level / 2))
         ci = [turn / length - q * se, turn / length + q * se]
     return {"path_curvature_per_um": turn / length if length > 0 else None,
             "path_curvature_ci95_per_um": ci, "path_length_um": length,

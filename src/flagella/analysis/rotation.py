@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import fftconvolve
 
 from flagella.errors import InputError
 
@@ -215,9 +214,17 @@ def smoothed_rotation_angle(angle_rad: np.ndarray, *, fps: float, sigma_s: float
     x = np.arange(-radius, radius + 1)
     kernel = np.exp(-0.5 * (x / sigma) ** 2)
     kernel /= kernel.sum()
-    smooth = fftconvolve(np.pad(ext, radius, mode="edge"), kernel, mode="valid")
+    smooth = _convolve_valid(np.pad(ext, radius, mode="edge"), kernel)
     return smooth[pad : pad + len(a)]
 
+
+
+def _convolve_valid(a: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    """``scipy.signal.fftconvolve(a, kernel, mode="valid")`` (``len(a) >= len(kernel)``)
+    by numpy's FFT (``scipy.signal`` costs 0.5–1 CPU-s to import)."""
+    n = len(a) + len(kernel) - 1
+    full = np.fft.irfft(np.fft.rfft(a, n) * np.fft.rfft(kernel, n), n)
+    return full[len(kernel) - 1 : len(a)]
 
 def rotation_uncertainty(
     angle_rad: np.ndarray, *, fps: float, sigma_s: float = 1.0, level: float = 0.95,
@@ -240,7 +247,7 @@ def rotation_uncertainty(
     mean_half_width_hz : float
         Half-width (``level``, normal quantile) of the interval of the mean rotation.
     """
-    from scipy.stats import norm
+    from scipy.special import ndtri  # the normal quantile
 
     a = np.asarray(angle_rad, dtype=float)
     sigma = sigma_s * fps
@@ -252,7 +259,7 @@ def rotation_uncertainty(
     se = np.sqrt(var * gp2) * fps / (2 * np.pi)
     duration = (len(a) - 1) / fps if len(a) > 1 else np.inf
     se_mean = np.sqrt(2 * var) / (2 * np.pi * duration)
-    return float(se), float(norm.ppf(0.5 + level / 2) * se_mean)
+    return float(se), float(ndtri(0.5 + level / 2) * se_mean)
 
 
 #: How the recommended mean rotation is defined (written into summary.json).
@@ -294,7 +301,7 @@ def whole_beat_rotation(angle_rad: np.ndarray, *, fps: float, beat_hz: float | N
         ``definition``, and ``window`` (the BeatWindows, not written to JSON); None when
         fewer than 2 whole beats fit.
     """
-    from scipy.stats import norm
+    from scipy.special import ndtri  # the normal quantile
 
     from flagella.analysis.beat_windows import (
         linear_phase,
@@ -323,7 +330,7 @@ def whole_beat_rotation(angle_rad: np.ndarray, *, fps: float, beat_hz: float | N
             alt.append(float(window_rates_hz(w, a)[0]))
     se_jitter = float(window_noise_gain(win)[0]) * angle_jitter_rad(a, th)
     se = float(np.hypot(se_jitter, np.std(alt + [om])))
-    hw = float(norm.ppf(0.5 + level / 2) * se)
+    hw = float(ndtri(0.5 + level / 2) * se)
     return {"mean_hz": om, "ci95": [om - hw, om + hw],
             "window_s": [float(x) for x in win.span_s[0]], "n_beats": n_beats,
             "definition": WHOLE_BEAT_DEFINITION, "window": win}

@@ -24,7 +24,9 @@ from flagella.errors import AnalysisError, InputError
 
 __all__ = [
     "Spectrogram",
+    "band_prominence",
     "power_spectrum",
+    "welch_psd",
     "fundamental_frequency",
     "harmonic_amplitudes",
     "spectrogram",
@@ -63,6 +65,82 @@ def power_spectrum(
     psd = (np.abs(spec) ** 2) / (fps * np.sum(w**2))
     psd[1:] *= 2.0
     return np.fft.rfftfreq(n, 1.0 / fps), psd
+
+
+def welch_psd(x: np.ndarray, *, fps: float, nperseg: int, axis: int = 0,
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Welch's averaged periodogram: ``scipy.signal.welch(x, fs=fps, nperseg=nperseg,
+    axis=axis)`` with its defaults (periodic Hann window, half-overlapping segments, each
+    segment's mean removed, one-sided density, the segments' mean).
+
+    Computed here because importing ``scipy.signal`` imports ``scipy.stats``, ``optimize``
+    and ``interpolate`` (0.5–1 CPU-s in every command); ``tests/analysis/test_spectral_welch.py``
+    checks it against ``scipy.signal.welch``.
+
+    Parameters
+    ----------
+    x : ndarray
+        Series along ``axis`` (any units u).
+    fps : float
+        Sampling rate, Hz.
+    nperseg : int
+        Segment length, samples (2 to the series' length).
+    axis : int
+        The time axis.
+
+    Returns
+    -------
+    freq_hz : ndarray, shape (nperseg // 2 + 1,)
+    psd : ndarray
+        u²/Hz, ``x``'s shape with ``axis`` replaced by the frequencies.
+    """
+    a = np.moveaxis(np.asarray(x, dtype=float), axis, -1)
+    n = a.shape[-1]
+    nperseg = int(nperseg)
+    if not 2 <= nperseg <= n:
+        raise InputError(f"welch_psd: segments of {nperseg} samples for a series of {n}")
+    step = nperseg - nperseg // 2
+    starts = step * np.arange((n - nperseg) // step + 1)
+    seg = a[..., starts[:, None] + np.arange(nperseg)]  # (..., segments, nperseg)
+    seg = seg - seg.mean(axis=-1, keepdims=True)
+    w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
+    p = np.abs(np.fft.rfft(seg * w, axis=-1)) ** 2 / (fps * np.sum(w * w))
+    p[..., 1 : None if nperseg % 2 else -1] *= 2.0
+    return np.fft.rfftfreq(nperseg, 1.0 / fps), np.moveaxis(p.mean(axis=-2), -1, axis)
+
+
+def band_prominence(x: np.ndarray, *, fps: float, f_pk_hz: float) -> float:
+    """How far a band stands above the spectrum around it: the largest Welch density
+    (segments of four periods) in ``f_pk_hz`` ± 15 % over the median density in the flanks
+    [0.4, 0.7] and [1.35, 1.7] × ``f_pk_hz``, the densities summed over the columns.
+
+    A beat gives hundreds; noise or a random walk about 1; a signal with no power 0; too
+    short a series to have flanks inf (not refused for want of a spectrum).
+
+    Parameters
+    ----------
+    x : ndarray, shape (T,) or (T, M)
+        Series (e.g. curvature at M arclengths), mean removed or not.
+    fps : float
+        Frame rate, Hz.
+    f_pk_hz : float
+        Centre of the band, Hz.
+    """
+    x = np.asarray(x, dtype=float)
+    x = x[:, None] if x.ndim == 1 else x
+    nper = int(min(x.shape[0], max(16, round(4 * fps / f_pk_hz))))
+    f, p = welch_psd(x, fps=fps, nperseg=nper, axis=0)
+    p = p.sum(axis=1)
+    peak = (f >= 0.85 * f_pk_hz) & (f <= 1.15 * f_pk_hz)
+    flank = (((f >= 0.4 * f_pk_hz) & (f <= 0.7 * f_pk_hz))
+             | ((f >= 1.35 * f_pk_hz) & (f <= 1.7 * f_pk_hz)))
+    if not peak.any() or not flank.any():
+        return np.inf
+    bg = float(np.median(p[flank]))
+    top = float(p[peak].max())
+    if bg <= 0:
+        return np.inf if top > 0 else 0.0
+    return top / bg
 
 
 def _refine_peak(freqs: np.ndarray, mag: np.ndarray, i: np.ndarray) -> np.ndarray:

@@ -30,7 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.stats import chi2
+from scipy.special import chdtrc  # chi-squared survival, as scipy.stats.chi2.sf
 
 from flagella.analysis.beat_windows import (
     BeatWindows,
@@ -408,6 +408,6 @@ def _varies(y: np.ndarray, se: np.ndarray) -> tuple[bool | None, float | None]:
     if ok.sum() < 3:
         return None, None
     x2 = float(np.sum(((y[ok] - y[ok].mean()) / se[ok]) ** 2))
-    p = float(chi2.sf(x2, ok.sum() - 1))
+    p = float(chdtrc(ok.sum() - 1, x2))
     return bool(p < 0.05), p
 

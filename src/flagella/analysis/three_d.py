@@ -401,7 +401,7 @@ def rolling_rate(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float, *,
         ``rolling_hz`` (None when not resolvable), ``rolling_ci95_hz``, ``rolling_note``,
         ``per_beat_hz``.
     """
-    from scipy.stats import t as student
+    from scipy.special import stdtrit  # Student's t quantile
 
     beats = whole_beats(phase_rad)
     rho = geom.roll_angle_rad
@@ -432,7 +432,7 @@ def rolling_rate(geom: ThreeDGeometry, phase_rad: np.ndarray, fps: float, *,
     mean = float(whole_beat_mean(np.gradient(rho) * fps, np.maximum.accumulate(phase_rad))
                  / (2 * np.pi))
     se = float(np.std(rates, ddof=1) / np.sqrt(len(rates)))
-    q = float(student.ppf(0.5 + level / 2, len(rates) - 1))
+    q = float(stdtrit(len(rates) - 1, 0.5 + level / 2))
     out.update(rolling_hz=mean, rolling_ci95_hz=[mean - q * se, mean + q * se],
                per_beat_hz=rates.tolist(),
                rolling_note=("right-handed about the swimming direction (counter-clockwise "

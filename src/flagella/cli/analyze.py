@@ -159,7 +159,7 @@ def runs_batch(args) -> bool:
 
 #: What ``analyze`` of a video imports after tracking it (1.5 s): imported while the
 #: frames are tracked in worker processes instead (start-up).
-_AFTER_TRACKING = ("flagella.analysis.pipeline", "xarray")
+_AFTER_TRACKING = ("flagella.analysis.pipeline",)
 _REPORT = ("matplotlib.pyplot", "flagella.report.figures")
 
 

@@ -1,12 +1,7 @@
-"""Checks made before any work starts, and loud checks of what an analysis found.
-
-Before the work: an output folder that can be written (:func:`check_output_dir`), a size
-that fits memory (:func:`check_allocation`), numbers that are finite and in range
-(:func:`positive_number`). After the analysis (called by ``flagella analyze`` before it
-writes anything): is there a beat at all (:func:`beat_prominence`), is the cell tethered
-(:func:`head_excursion_um`), were the requested arclengths used (:func:`check_result`).
-These checks use the curvature kymograph and the midlines only, not the harmonic
-estimator, so they stay valid whatever estimator the analysis uses.
+"""Checks made before any work starts: an output folder that can be written
+(:func:`check_output_dir`), a size that fits memory (:func:`check_allocation`), numbers
+that are finite and in range (:func:`positive_number`). The checks of what an analysis
+found are :mod:`flagella.analysis.checks`.
 """
 
 from __future__ import annotations
@@ -16,20 +11,14 @@ import os
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
-from flagella.errors import AnalysisError, InputError, ParameterError
+from flagella.errors import InputError, ParameterError
 from flagella.io.atomic import sweep_stale
 
 __all__ = [
     "COORDINATE_LIMIT_UM",
     "CURVATURE_LIMIT_PER_UM",
-    "MIN_BEAT_PROMINENCE",
-    "beat_prominence",
     "check_allocation",
     "check_output_dir",
-    "check_result",
-    "head_excursion_um",
     "memory_limit_bytes",
     "positive_number",
 ]
@@ -38,11 +27,6 @@ __all__ = [
 COORDINATE_LIMIT_UM = 1e6
 #: Largest curvature accepted, 1/µm (a bend radius of 10 nm, far below optical resolution).
 CURVATURE_LIMIT_PER_UM = 100.0
-#: A beat's fundamental must stand this many times above the spectrum around it.
-MIN_BEAT_PROMINENCE = 5.0
-#: A first tracked point farther than this from the tether (µm, and farther than half the
-#: tracked length) is not the neck of a tethered cell.
-MAX_TETHER_DISTANCE_UM = 20.0
 
 
 def memory_limit_bytes() -> int:
@@ -134,113 +118,3 @@ def check_output_dir(out, *, flag: str = "--out") -> Path:
     return p
 
 
-def beat_prominence(result) -> float:
-    """How far the fundamental stands above the spectrum around it (ratio of spectral
-    densities, 1: no peak), from the curvature at the reference arclength.
-
-    Welch spectrum (windows of 4 periods) of C(s_ref, t); the power density in
-    f0 ± 15 % over the median density in the flanks [0.4 f0, 0.7 f0] ∪ [1.35 f0, 1.7 f0].
-    A beat gives hundreds; a random walk or noise about 1.
-    """
-    from scipy.signal import welch
-
-    k = result.kymograph
-    fps = float(result.recording.fps)
-    f0 = float(result.fundamental_hz)
-    c = np.asarray(k.curvature_per_um, dtype=float)
-    if not (math.isfinite(f0) and f0 > 0) or c.shape[0] < 8:
-        return 0.0
-    j = int(np.argmin(np.abs(np.asarray(k.s_um) - float(result.reference_s0_um))))
-    x = c[:, j] - c[:, j].mean()
-    if not np.any(x):
-        return 0.0
-    nper = int(min(len(x), max(16, round(4 * fps / f0))))
-    f, p = welch(x, fs=fps, nperseg=nper)
-    peak = (f >= 0.85 * f0) & (f <= 1.15 * f0)
-    flank = ((f >= 0.4 * f0) & (f <= 0.7 * f0)) | ((f >= 1.35 * f0) & (f <= 1.7 * f0))
-    if not peak.any() or not flank.any():
-        return math.inf  # too short to tell: do not refuse
-    bg = float(np.median(p[flank]))
-    top = float(p[peak].max())
-    if bg <= 0:
-        return math.inf if top > 0 else 0.0
-    return top / bg
-
-
-def head_excursion_um(result) -> float | None:
-    """Median distance (µm) of the first tracked point from the tether (None: no midlines).
-
-    About the head + neck length (5–10 µm) for a tethered cell; the radius of the path for a
-    free swimmer analysed as tethered.
-    """
-    rec = result.recording
-    tether = result.tether_um
-    if not rec.has_positions or tether is None:
-        return None
-    m = rec.midlines_um
-    first = np.full((m.shape[0], 2), np.nan)
-    ok = np.isfinite(m).all(axis=2)
-    idx = np.argmax(ok, axis=1)
-    has = ok.any(axis=1)
-    first[has] = m[np.flatnonzero(has), idx[has]]
-    d = np.linalg.norm(first[has] - np.asarray(tether, dtype=float), axis=1)
-    return float(np.median(d)) if len(d) else None
-
-
-def check_result(result, *, s0_um=None, reference_s0_um=None, tethered: bool = True) -> list:
-    """Refuse or flag an analysis result before it is written.
-
-    Parameters
-    ----------
-    result : AnalysisResult
-    s0_um, reference_s0_um : float or sequence of float, optional
-        What the user asked for (``--s0-um``, ``--reference-s0-um``); refused when the
-        analysis could not use it (beyond the tracked flagellum).
-    tethered : bool
-        False when the user said the cell swims freely (``--free-swimmer``): a large head
-        excursion is then expected and only noted.
-
-    Raises
-    ------
-    ParameterError
-        An arclength asked for lies beyond the tracked flagellum.
-    AnalysisError
-        No beat (the fundamental does not stand out of the spectrum), or the cell is not
-        tethered (and ``tethered`` is True).
-
-    Returns
-    -------
-    list of str
-        Loud warnings to print and to add to the summary.
-    """
-    src = result.recording.source
-    length = float(np.max(result.kymograph.s_um)) if len(result.kymograph.s_um) else 0.0
-    used = [float(s) for s in result.spectrograms]
-    for s0 in (s0_um or ()):
-        if not any(abs(float(s0) - u) < 1e-9 for u in used):
-            raise ParameterError(
-                f"--s0-um {s0:g}: beyond the tracked flagellum of {src} (arclengths 0–"
-                f"{length:.1f} µm are analysed); choose values within it")
-    if reference_s0_um is not None and abs(float(result.reference_s0_um)
-                                           - float(reference_s0_um)) > 1e-9:
-        raise ParameterError(
-            f"--reference-s0-um {reference_s0_um:g}: not available for {src} (beyond the "
-            f"tracked flagellum, 0–{length:.1f} µm, or not among --s0-um)")
-    prom = beat_prominence(result)
-    if prom < MIN_BEAT_PROMINENCE:
-        raise AnalysisError(
-            f"{src}: NOT A BEAT: the curvature at s0 = {result.reference_s0_um:g} µm has no "
-            f"periodic component (the 'fundamental' at {result.fundamental_hz:.3g} Hz stands "
-            f"only {prom:.2g}× above the spectrum around it; a beat gives > "
-            f"{MIN_BEAT_PROMINENCE:g}×); nothing written")
-    notes = []
-    r = head_excursion_um(result)
-    if r is not None and r > max(MAX_TETHER_DISTANCE_UM, 0.5 * length):
-        msg = (f"{src}: NOT A TETHERED CELL: the first tracked point lies {r:.0f} µm from the "
-               f"tether point (a tethered cell's neck is < {MAX_TETHER_DISTANCE_UM:g} µm from "
-               "it); the head moves, so the rotation about a fixed tether is meaningless")
-        if tethered:
-            raise AnalysisError(msg + "; pass --free-swimmer to analyse the beat anyway "
-                                "(the summary then says tethered: false)")
-        notes.append(msg)
-    return notes

@@ -198,7 +198,7 @@ def analysis_params(*, params=None, **options):
 
 def _checked(res, *, s0_um, reference_s0_um, free_swimmer: bool, warn):
     """Refuse a result that is not a beat / used other arclengths; the ``checks`` block."""
-    from flagella.io.validate import beat_prominence, check_result, head_excursion_um
+    from flagella.analysis.checks import beat_prominence, check_result, head_excursion_um
 
     notes = check_result(res, s0_um=s0_um, reference_s0_um=reference_s0_um,
                          tethered=not free_swimmer)

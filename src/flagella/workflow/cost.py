@@ -49,7 +49,8 @@ def tracked_length_bound_um(rec) -> float:
 def check_arclengths(rec, *, s0_um=None, reference_s0_um=None, ds_um: float = 0.9) -> None:
     """Refuse, right after reading and before the analysis, ``s0_um`` / ``reference_s0_um``
     (µm) beyond :func:`tracked_length_bound_um`. Values just inside the bound that the
-    analysis then cannot use are refused after it (:func:`flagella.io.validate.check_result`)."""
+    analysis then cannot use are refused after it
+    (:func:`flagella.analysis.checks.check_result`)."""
     bound = tracked_length_bound_um(rec) + ds_um
     shown = bound - ds_um
     for flag, vals in (("--s0-um", s0_um), ("--reference-s0-um", reference_s0_um)):
