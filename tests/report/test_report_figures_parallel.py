@@ -65,3 +65,21 @@ def test_a_figure_that_fails_is_raised_and_ends_the_drawing(result, tmp_path, mo
     with pytest.raises(ValueError, match="no figure today"):
         write_report(result, tmp_path / "r")
     assert started and started[0].proc is None  # closed, or ended
+
+
+def test_drawn_slowest_first_shown_in_order(result, tmp_path):
+    """Every figure is drawn once, the named slow ones first; the page shows them in
+    FIGURES' order whatever order they were drawn in."""
+    import re
+
+    from flagella.report import figures
+
+    order = html.draw_order()
+    assert sorted(order) == list(range(len(figures.FIGURES)))
+    stems = [f[0] for f in figures.FIGURES]
+    assert set(html._SLOWEST_FIRST) <= set(stems)  # a renamed figure is not dropped
+    assert [stems[k] for k in order[:len(html._SLOWEST_FIRST)]] == list(html._SLOWEST_FIRST)
+    page = write_report(result, tmp_path / "r").read_text()
+    shown = re.findall(r"src='figures/([a-z0-9_]+)\.png'", page)
+    assert len(shown) >= 15
+    assert shown == [s for s in stems if s in shown]

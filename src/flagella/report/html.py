@@ -303,6 +303,30 @@ def _draw_figure(context, k: int) -> list[str] | None:
     return [p.relative_to(out).as_posix() for p in paths] + [caption]
 
 
+#: The report's slowest figures (CPU-s on 2,000 frames, 0.3–0.6 each), drawn first; the
+#: page shows every figure in :data:`~flagella.report.figures.FIGURES`' order. Drawn
+#: slowest first, the two processes that share them end within a small figure (~0.15 s)
+#: of each other rather than one waiting for the other's last large one.
+_SLOWEST_FIRST = ("limit_cycle", "modes", "rotation_by_harmonic", "second_harmonic_time",
+                  "kymograph", "correlation", "spectrogram", "steering", "rotation",
+                  "harmonics_along_s")
+
+
+def draw_order() -> list[int]:
+    """The indices of :data:`~flagella.report.figures.FIGURES` in the order they are
+    drawn: the slowest first, then the others in their order."""
+    from flagella.report.figures import FIGURES
+
+    stems = [f[0] for f in FIGURES]
+    first = [stems.index(s) for s in _SLOWEST_FIRST if s in stems]
+    return first + [k for k in range(len(stems)) if k not in first]
+
+
+def _draw_nth(context, n: int):
+    """The ``n``-th figure to draw (:func:`draw_order`): :func:`_draw_figure`."""
+    return _draw_figure(context, draw_order()[n])
+
+
 def start_figures(result, out_dir: str | os.PathLike, *, figure_format: str = "png"):
     """Start drawing the report's figures into ``out_dir/figures/`` in a second process
     (:class:`~flagella.tracking.figure_process.FigureProcess`, forked once matplotlib is
@@ -318,7 +342,7 @@ def start_figures(result, out_dir: str | os.PathLike, *, figure_format: str = "p
     (out / "figures").mkdir(parents=True, exist_ok=True)
     proc = FigureProcess(warm_up=False)
     try:
-        proc.start_batch(_draw_figure, len(FIGURES), (result, out, figure_format))
+        proc.start_batch(_draw_nth, len(FIGURES), (result, out, figure_format))
     except BaseException:
         proc.abort()
         raise
@@ -327,15 +351,17 @@ def start_figures(result, out_dir: str | os.PathLike, *, figure_format: str = "p
 
 def _finish_figures(proc, context) -> dict:
     """This process's share of the batch :func:`start_figures` started, then every
-    figure's ``[file, ..., caption]`` (None where it does not apply) by index."""
+    figure's ``[file, ..., caption]`` (None where it does not apply) by its index in
+    :data:`~flagella.report.figures.FIGURES`."""
     mine = {}
     try:
-        for k in proc.take():
-            mine[k] = _draw_figure(context, k)
+        for n in proc.take():
+            mine[n] = _draw_nth(context, n)
     except BaseException:
         proc.abort()
         raise
-    return proc.finish_batch(mine)
+    order = draw_order()
+    return {order[n]: v for n, v in proc.finish_batch(mine).items()}
 
 
 def write_report(result, out_dir: str | os.PathLike, *, title: str | None = None,
