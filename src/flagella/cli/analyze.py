@@ -164,13 +164,16 @@ _REPORT = ("matplotlib.pyplot", "flagella.report.figures")
 
 
 def _preload_for_video(args) -> None:
-    """A video input: the analysis and the report are imported while it is tracked."""
+    """A video input: the analysis and the report are imported while it is tracked, and
+    its contact sheet and overlay GIF are drawn on the other core while it is analysed
+    (by a process forked when the tracking ends)."""
     from flagella.workflow.inputs import is_video
 
     if is_video(args.inputs[0]):
-        from flagella.tracking import preload_while_tracking
+        from flagella.tracking import draw_after_tracking, preload_while_tracking
 
         preload_while_tracking(*_AFTER_TRACKING, *(() if args.no_report else _REPORT))
+        draw_after_tracking()
 
 
 def run(args) -> int:

@@ -22,8 +22,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_path", "current_umask", "share_mode", "sweep_stale", "write_json",
-           "write_text"]
+__all__ = ["atomic_path", "current_umask", "share_mode", "sweep_stale", "write_bytes",
+           "write_json", "write_text"]
 
 #: Marker in temporary file names (followed by the writer's process id and host tag).
 TMP_TAG = ".tmp-"
@@ -92,6 +92,13 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
+
+
+def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically and return the path."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:

@@ -29,7 +29,7 @@ _WHERE = {
     "longest_path": "skeleton", "skeleton": "skeleton",
     "hysteresis_mask": "threshold", "threshold_search": "threshold",
     "TrackingResult": "tracker", "track_frames": "tracker", "track_video": "tracker",
-    "preload_while_tracking": "tracker",
+    "preload_while_tracking": "tracker", "draw_after_tracking": "tracker",
 }
 
 __all__ = sorted(_WHERE)

@@ -77,6 +77,20 @@ def _draw(job) -> None:
     _contact_sheet(inp, Path(sheet), prepared=_PREPARED.pop(n, None))
 
 
+def _draw_images(job) -> tuple[bytes, bytes]:
+    """The contact sheet and the overlay GIF drawn into memory: (PNG, GIF) bytes."""
+    import io
+
+    from flagella.tracking.figures import _contact_sheet, _overlay_gif, sheet_frames
+
+    (inp,) = job
+    n = len(sheet_frames(inp.recording.n_frames, inp.snapshots))
+    png, gif = io.BytesIO(), io.BytesIO()
+    _contact_sheet(inp, png, prepared=_PREPARED.pop(n, None))
+    _overlay_gif(inp, gif)
+    return png.getvalue(), gif.getvalue()
+
+
 def _draw_gif(job) -> None:
     from flagella.tracking.figures import _overlay_gif
 
@@ -148,6 +162,8 @@ def _serve(conn, counter, warm: bool) -> None:  # pragma: no cover - runs in the
         try:
             if job[0] == "batch":
                 _run_batch(conn, counter, *job[1:])
+            elif job[0] == "images":
+                conn.send(_draw_images(job[1:]))
             else:
                 _draw(job[1:])
                 conn.send(None)
@@ -192,7 +208,7 @@ class FigureProcess:
     def __init__(self, *, warm_up: bool = True, fork: bool = True) -> None:
         self.proc = None
         self.conn = None
-        self._pending = False
+        self._pending: str | None = None  # "sheet" or "images" handed over
         self._gif = None
         self._batch = None
         self._local = True
@@ -220,15 +236,35 @@ class FigureProcess:
             _draw_gif((inp, str(gif)))
             return
         self.conn.send(("sheet", FigureInput.of(result, sheet_only=True), str(sheet)))
-        self._pending = True
+        self._pending = "sheet"
         self._gif = (inp, str(gif))
+
+    def draw_in_memory(self, result) -> bool:
+        """Hand ``result``'s contact sheet and overlay GIF to the drawing process, to be
+        drawn into memory while this process goes on (for a caller that does not know
+        yet where they go: ``flagella analyze VIDEO`` analyses the recording meanwhile);
+        :meth:`drawn_images` returns them. False (nothing handed over) where there is no
+        drawing process or it is busy."""
+        if not self._alive() or self._pending or self._batch is not None:
+            return False
+        self.conn.send(("images", FigureInput.of(result)))
+        self._pending = "images"
+        return True
+
+    def drawn_images(self) -> tuple[bytes, bytes]:
+        """The (PNG, GIF) bytes :meth:`draw_in_memory` handed over; raise what the
+        drawing raised."""
+        if self._pending != "images":
+            raise RuntimeError("no images were handed to the drawing process")
+        self._pending = None
+        return self._receive()
 
     def wait(self) -> None:
         """Draw the overlay GIF here, then wait for the contact sheet :meth:`draw` handed
         over; raise what either drawing raised."""
-        if not self._pending:
+        if self._pending != "sheet":
             return
-        self._pending = False
+        self._pending = None
         gif, self._gif = self._gif, None
         try:
             _draw_gif(gif)
@@ -310,7 +346,7 @@ class FigureProcess:
         self.proc.join(timeout=10)
         self.conn.close()
         self.proc = None
-        self._pending = False
+        self._pending = None
         self._batch = None
 
     def close(self) -> None:

@@ -16,7 +16,7 @@ process (:mod:`~flagella.tracking.figure_process`) while the data files are writ
 
 from __future__ import annotations
 
-from pathlib import Path
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -165,17 +165,30 @@ def contact_sheet_figure(result, *, prepared=None):
     return fig
 
 
-def _contact_sheet(result, path: Path, *, prepared=None) -> None:
+@contextmanager
+def _output(path):
+    """``path`` itself when it is a binary stream (``io.BytesIO``: drawn into memory),
+    else a temporary file moved onto it when complete."""
+    if hasattr(path, "write"):
+        yield path
+    else:
+        with atomic_path(path) as tmp:
+            yield tmp
+
+
+def _contact_sheet(result, path, *, prepared=None) -> None:
+    """The contact sheet written into ``path`` (a file, or a binary stream)."""
     fig = contact_sheet_figure(result, prepared=prepared)
-    with atomic_path(path) as tmp:
+    with _output(path) as out:
         # zlib level 1: the noisy frames hardly compress, level 6 took 5x as long
-        fig.savefig(tmp, format="png", pil_kwargs={"compress_level": 1})
+        fig.savefig(out, format="png", pil_kwargs={"compress_level": 1})
 
 
 _GREYS = 254  # grey levels of the overlay GIF's palette (then red and cyan)
 
 
-def _overlay_gif(result, path: Path) -> None:
+def _overlay_gif(result, path) -> None:
+    """The overlay GIF written into ``path`` (a file, or a binary stream)."""
     from PIL import Image, ImageDraw
 
     rec = result.recording
@@ -213,6 +226,6 @@ def _overlay_gif(result, path: Path) -> None:
             hx, hy = (hx - c0 + 0.5) * scale, (hy - r0 + 0.5) * scale
             draw.ellipse([hx - 2, hy - 2, hx + 2, hy + 2], outline=_GREYS + 1)
         images.append(im)
-    with atomic_path(path) as tmp:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+    with _output(path) as out:
+        images[0].save(out, format="GIF", save_all=True, append_images=images[1:],
                        duration=20, loop=0, optimize=False)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flagella.io.atomic import write_json, write_text
+from flagella.io.atomic import write_bytes, write_json, write_text
 from flagella.io.midlines import write_midline_csv
 from flagella.io.netcdf import write_netcdf
 from flagella.tracking.coordinates import coordinates_text, signs_text
@@ -189,7 +189,6 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike, *,
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    rec = result.recording
     paths = {
         "midlines": out / "midlines.csv",
         "netcdf": out / "tracking.nc",
@@ -198,21 +197,52 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike, *,
         "contact_sheet": out / "tracking_contact_sheet.png",
         "overlay": out / "tracking_overlay.gif",
     }
+    if not result.snapshots:
+        paths.pop("contact_sheet")
+        paths.pop("overlay")
+    if getattr(result, "drawing", None) is not None:
+        _write_with_drawn(result, paths)
+    else:
+        _write_with_drawing(result, paths, figure_process)
+    write_json(paths["summary"], tracking_summary(result, paths))
+    return paths
+
+
+def _write_data_files(result, paths: dict) -> None:
+    rec = result.recording
+    write_midline_csv(paths["midlines"], rec.midlines_um, fps=rec.fps, head_um=rec.head_um)
+    write_tracking_netcdf(result, paths["netcdf"])
+    write_text(paths["quality"], result.quality.to_csv(index=False, float_format="%.6g"))
+
+
+def _write_with_drawn(result, paths: dict) -> None:
+    """The data files, then the contact sheet and GIF the result's drawing process has
+    drawn into memory meanwhile (:func:`~flagella.tracking.tracker.draw_after_tracking`);
+    the process is ended."""
+    proc, result.drawing = result.drawing, None
+    try:
+        _write_data_files(result, paths)
+        png, gif = proc.drawn_images()
+    except BaseException:
+        proc.abort()
+        raise
+    proc.close()
+    write_bytes(paths["contact_sheet"], png)
+    write_bytes(paths["overlay"], gif)
+
+
+def _write_with_drawing(result, paths: dict, figure_process) -> None:
+    """The data files here while ``figure_process`` (or one started now) draws the
+    contact sheet and this process then the GIF."""
     own = None
+    figures = None
     if result.snapshots:
         figures = figure_process
         if figures is None:
             figures = own = FigureProcess()
         figures.draw(result, paths["contact_sheet"], paths["overlay"])
-    else:
-        figures = None
-        paths.pop("contact_sheet")
-        paths.pop("overlay")
     try:
-        write_midline_csv(paths["midlines"], rec.midlines_um, fps=rec.fps,
-                          head_um=rec.head_um)
-        write_tracking_netcdf(result, paths["netcdf"])
-        write_text(paths["quality"], result.quality.to_csv(index=False, float_format="%.6g"))
+        _write_data_files(result, paths)
     finally:
         try:
             if figures is not None:
@@ -220,5 +250,3 @@ def write_tracking_outputs(result, out_dir: str | os.PathLike, *,
         finally:
             if own is not None:
                 own.close()
-    write_json(paths["summary"], tracking_summary(result, paths))
-    return paths

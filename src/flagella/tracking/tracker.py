@@ -74,6 +74,11 @@ class TrackingResult:
         ~50).
     source_name : str
         The recording's name as given (its path), used in messages.
+    drawing : FigureProcess or None
+        The process drawing the contact sheet and the overlay GIF into memory since the
+        tracking ended (where the caller asked for it: :func:`draw_after_tracking`, as
+        ``flagella analyze VIDEO`` does); :func:`~flagella.tracking.outputs.
+        write_tracking_outputs` writes what it drew and ends it.
     """
 
     recording: Recording
@@ -82,6 +87,7 @@ class TrackingResult:
     background: Background
     snapshots: dict = field(default_factory=dict, repr=False)
     source_name: str = "<array>"
+    drawing: object | None = field(default=None, repr=False, compare=False)
 
     @property
     def n_tracked(self) -> int:
@@ -242,9 +248,16 @@ def track_video(
             f"head_side must be one of left, right, top, bottom or None, got {head_side!r}"
         )
     own = not isinstance(path_or_source, VideoSource)
-    source = open_video(path_or_source) if own else path_or_source
+    try:
+        source = open_video(path_or_source) if own else path_or_source
+    except BaseException:
+        _discard_drawing()
+        raise
     try:
         return _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis)
+    except BaseException:
+        _discard_drawing()
+        raise
     finally:
         if own:
             source.close()
@@ -439,7 +452,52 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     finally:
         if bar is not None:
             bar.close()
-    return _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, y_axis)
+    result = _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px,
+                       y_axis)
+    _hand_over_figures(result)
+    return result
+
+
+#: The drawing process the next tracking hands its figures to: see
+#: :func:`draw_after_tracking`.
+_DRAW_AFTER: list = []
+
+
+def draw_after_tracking(figure_process=None) -> None:
+    """Have the next recording tracked hand its contact sheet and overlay GIF to a
+    drawing process as soon as its result is assembled: they are drawn into memory there
+    while the caller goes on (``flagella analyze VIDEO`` analyses the recording meanwhile,
+    on the other core), and :func:`~flagella.tracking.outputs.write_tracking_outputs`
+    writes them. ``figure_process``: a started
+    :class:`~flagella.tracking.figure_process.FigureProcess`; default: one forked when
+    the tracking ends (it inherits what this process has imported by then, matplotlib
+    included where the report was preloaded). The result's ``drawing`` holds the process;
+    a tracking that fails ends it."""
+    _discard_drawing()
+    _DRAW_AFTER.append(figure_process)
+
+
+def _discard_drawing() -> None:
+    while _DRAW_AFTER:
+        proc = _DRAW_AFTER.pop()
+        if proc is not None:
+            proc.close()
+
+
+def _hand_over_figures(result) -> None:
+    if not _DRAW_AFTER:
+        return
+    proc = _DRAW_AFTER.pop()
+    if proc is None and result.snapshots:
+        from flagella.tracking.figure_process import FigureProcess
+
+        proc = FigureProcess(warm_up=False)
+    if proc is None:
+        return
+    if result.snapshots and proc.draw_in_memory(result):
+        result.drawing = proc
+    else:
+        proc.close()
 
 
 def _track_parallel(source, bg, params, p, shape, head_side, neck_px, exp_area, exp_len,
