@@ -82,8 +82,34 @@ def _renderer_key() -> str:
     return hashlib.sha1(src.encode()).hexdigest()[:10]
 
 
+#: This checkout's package: the benchmark's own machinery (rendering the recording,
+#: measuring the accuracy against its truth) runs on it whatever tree is under test.
+OWN_SRC = HERE.parent / "src"
+
+
+def _own(*args: str) -> str:
+    """Run this script's helper (``--recording N``, ``--accuracy ...``) in a process whose
+    ``flagella`` is this checkout's (``run.py --against`` puts the other tree's ``src``
+    first on ``PYTHONPATH``): every tree tracks the same file, rendered by the same code,
+    and is measured by the same code. Returns its last line of output."""
+    env = {**os.environ,
+           "PYTHONPATH": str(OWN_SRC) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    r = subprocess.run([sys.executable, str(Path(__file__).resolve()), *args], env=env,
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"bench_tracking {' '.join(args)} failed:\n{r.stderr[-3000:]}")
+    if r.stderr.strip():
+        print(r.stderr.strip(), flush=True)
+    return r.stdout.strip().splitlines()[-1]
+
+
 def recording(n_frames: int) -> Path:
-    """The cached rendered recording of ``n_frames`` frames (rendered when missing)."""
+    """The cached rendered recording of ``n_frames`` frames (rendered when missing, by
+    this checkout's renderer)."""
+    return Path(_own("--recording", str(n_frames)))
+
+
+def _recording_here(n_frames: int) -> Path:
     cache = Path(os.environ.get("FLAGELLA_BENCH_CACHE", tempfile.gettempdir()))
     cache.mkdir(parents=True, exist_ok=True)
     path = cache / f"flagella-bench-{n_frames}-{_renderer_key()}.tif"
@@ -222,7 +248,6 @@ def _warm_up(tmp: Path) -> None:
 
 
 def end_to_end(video: Path, n: int, tmp: Path, repeat: int) -> dict:
-    import numpy as np
 
     cmds = _commands(video, tmp)
     best: dict[str, dict] = {}
@@ -238,8 +263,10 @@ def end_to_end(video: Path, n: int, tmp: Path, repeat: int) -> dict:
         out[name] = {"wall_s": r["wall_s"], "cpu_s": r["cpu_s"], "fps": n / r["wall_s"],
                      "fps_per_cpu_s": n / max(r["cpu_s"], 1e-9),
                      "peak_rss_mb": r["peak_rss_mb"], "peak_pss_mb": r["peak_pss_mb"]}
-    acc_t = accuracy(_read_midline_csv(tmp / "track" / "midlines.csv"), video)
-    acc_n = accuracy(np.load(tmp / "naive" / "midlines.npz")["midlines_um"], video)
+    acc_t = json.loads(_own("--accuracy", "csv", str(tmp / "track" / "midlines.csv"),
+                            str(video)))
+    acc_n = json.loads(_own("--accuracy", "npz", str(tmp / "naive" / "midlines.npz"),
+                            str(video)))
     out["track"].update(acc_t)
     out["naive"].update(acc_n)
     for name, a in (("track", acc_t), ("naive", acc_n)):
@@ -295,5 +322,22 @@ def main() -> dict:
     return out
 
 
+def _helper(argv: list[str]) -> None:
+    """``--recording N``: print the recording's path (rendered when missing);
+    ``--accuracy csv|npz MIDLINES VIDEO``: print the accuracy of those midlines (JSON)."""
+    import numpy as np
+
+    if argv[0] == "--recording":
+        print(_recording_here(int(argv[1])))
+        return
+    kind, midlines, video = argv[1:4]
+    mid = (_read_midline_csv(Path(midlines)) if kind == "csv"
+           else np.load(midlines)["midlines_um"])
+    print(json.dumps(accuracy(mid, Path(video))))
+
+
 if __name__ == "__main__":
-    main()
+    if len(sys.argv) > 1 and sys.argv[1] in ("--recording", "--accuracy"):
+        _helper(sys.argv[1:])
+    else:
+        main()
