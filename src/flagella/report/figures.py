@@ -103,16 +103,46 @@ def _few_ticks(axis, n: int = 5) -> None:
     axis.set_major_locator(MaxNLocator(nbins=n))
 
 
-def _legend_below(ax, **kw):
-    """The axes' legend under it, outside the data (constrained layout makes room)."""
-    return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), fontsize=7,
+def _legend_below(ax, *, gap_in: float | None = None, **kw):
+    """The axes' legend under it, outside the data: ``gap_in`` inches below the panel
+    (room for its tick labels and axis label, in a figure of :func:`_fixed_margins`),
+    else 22 % of the panel's height (constrained layout makes room)."""
+    y = -0.22
+    if gap_in is not None:
+        y = -gap_in / (ax.get_position().height * ax.figure.get_size_inches()[1])
+    return ax.legend(loc="upper center", bbox_to_anchor=(0.5, y), fontsize=7,
                      frameon=False, **kw)
+
+
+def _legend_right(ax, **kw):
+    """The axes' legend to its right, outside the data (the figure keeps a margin for
+    it: ``_fixed_margins(fig, right=...)``)."""
+    return ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False,
+                     borderaxespad=0.2, **kw)
 
 
 def _legend_above(ax, **kw):
     """The axes' legend over it, outside the data (in place of a title)."""
     return ax.legend(loc="lower left", bbox_to_anchor=(0, 1.0), fontsize=7, frameon=False,
                      borderaxespad=0.2, **kw)
+
+def _fixed_margins(fig, *, left: float = 0.85, right: float = 0.2, bottom: float = 0.6,
+                   top: float = 0.35, wspace: float = 0.0, hspace: float = 0.0) -> None:
+    """Margins and the gaps between panels in inches, in place of constrained layout: the
+    layout measured every tick label twice per figure, half of a figure's drawing time
+    (issue 23). Defaults fit one panel with tick labels and an axis label on the left and
+    at the bottom and a title on top; ``wspace``/``hspace``: the gaps between the columns /
+    rows of the figure's grid of panels. ``tests/report/test_figures_journal.py`` checks
+    the figures drawn this way for clipped and overlapping text and for legends over the
+    data, on the demo and on the real cell. Call it before adding colour bars (which take
+    their room from the panels as placed here)."""
+    w, h = fig.get_size_inches()
+    nrows, ncols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    aw = (w - left - right - (ncols - 1) * wspace) / ncols  # a panel's mean width
+    ah = (h - bottom - top - (nrows - 1) * hspace) / nrows
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h,
+                        top=1 - top / h, wspace=wspace / aw, hspace=hspace / ah)
+
 
 _BLUE, _RED, _GREEN, _GREY = "#1f77b4", "#d62728", "#2ca02c", "#7f7f7f"
 
@@ -154,7 +184,8 @@ _S0_LINES = "dashed: the arclengths s0 of the spectra and spectrograms"
 def fig_curvature_traces(res):
     """Fig. 1d: curvature at the spectrogram arclengths over 0.5 s."""
     seg = _segment(res, 0.5)
-    fig, ax = plt.subplots(figsize=(7, 3), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7, 3))
+    _fixed_margins(fig, right=1.45)
     for col, s0 in zip((_BLUE, _RED, _GREEN, _GREY), res.spectrograms, strict=False):
         j = int(np.argmin(np.abs(res.kymograph.s_um - s0)))
         ax.plot(res.time_s[seg], res.kymograph.curvature_per_um[seg, j], color=col,
@@ -162,13 +193,14 @@ def fig_curvature_traces(res):
     ax.set_xlabel("time (s)")
     ax.set_ylabel("curvature (1/µm)")
     ax.set_title("Curvature at fixed arclength (Fig. 1d)", fontsize=10)
-    ax.legend(fontsize=8)
+    _legend_right(ax, fontsize=8)
     return fig
 
 
 def fig_spectra(res):
     """Fig. 1e: power spectra of the curvature with ω0 and its harmonics marked."""
-    fig, ax = plt.subplots(figsize=(7, 3), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7, 3.3))
+    _fixed_margins(fig, bottom=0.95)
     f, psd = res.spectra["freq_hz"], res.spectra["psd"]
     for i, (col, s0) in enumerate(zip((_BLUE, _RED, _GREEN), res.spectra["s0_um"],
                                       strict=False)):
@@ -183,15 +215,17 @@ def fig_spectra(res):
     beat = getattr(res, "beat", None)
     rate = (f"; beat rate {beat.beat_frequency_hz:.2f} Hz" if beat is not None else "")
     ax.set_title(f"Power spectrum (Fig. 1e): spectral peak {f0:.2f} Hz{rate}", fontsize=10)
-    _unique_legend(ax, fontsize=8)
+    fig.legend(*_unique_entries(ax), loc="lower center", ncol=3, fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))
     return fig
 
 
-def _unique_legend(ax, **kw):
-    """The axes' legend with one entry per label (lines that share a label share a key)."""
+def _unique_entries(ax) -> tuple[list, list]:
+    """The axes' legend handles and labels, one per label (lines that share a label share
+    a key)."""
     handles, labels = ax.get_legend_handles_labels()
     first = dict(zip(labels, handles, strict=True))
-    return ax.legend(list(first.values()), list(first), **kw)
+    return list(first.values()), list(first)
 
 
 def fig_spectrogram(res):
@@ -228,7 +262,8 @@ def fig_spectrogram(res):
 def fig_modes(res):
     """Fig. 2a and Suppl. Fig. 2: shape modes and their significance against noise."""
     m = res.modes
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    _fixed_margins(fig, bottom=1.05, wspace=1.0, right=0.5)
     s = res.kymograph.s_um
     # a mode holding < 0.1 % of the variance is noise (e.g. beyond the rank of the data)
     drawn = [n for n in range(min(3, m.modes.shape[1])) if m.variance_fraction[n] >= 1e-3]
@@ -237,7 +272,7 @@ def fig_modes(res):
                      label=f"Γ{n + 1} ({100 * m.variance_fraction[n]:.1f} %)")
     axes[0].set_xlabel("arclength s (µm)")
     axes[0].set_ylabel("Γn(s)")
-    _legend_below(axes[0], ncol=3)
+    _legend_below(axes[0], gap_in=0.5, ncol=3)
     axes[0].set_title("Principal shape modes (Fig. 2a)", fontsize=10)
     rank = np.arange(1, len(m.eigenvalues) + 1)
     axes[1].semilogy(rank, m.eigenvalues, "ko-", ms=3, label="data")
@@ -248,14 +283,15 @@ def fig_modes(res):
     axes[1].set_xlabel("mode rank n")
     axes[1].set_ylabel("eigenvalue σn ((1/µm)²)")
     axes[1].set_title(f"{m.n_significant} significant modes (Suppl. Fig. 2)", fontsize=10)
-    _legend_below(axes[1], ncol=2)
+    _legend_below(axes[1], gap_in=0.5, ncol=2)
     return fig
 
 
 def fig_mode_amplitudes(res):
     """Fig. 2b: mode amplitudes χ1(t), χ2(t) over a few beats."""
     seg = _segment(res, 0.25)
-    fig, ax = plt.subplots(figsize=(7, 3), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7, 3))
+    _fixed_margins(fig)
     a = res.modes.amplitudes
     ax.plot(res.time_s[seg], a[seg, 0], color=_BLUE, label="χ1")
     if a.shape[1] > 1:
@@ -272,7 +308,8 @@ def fig_limit_cycle(res):
     lc = res.limit_cycle
     if lc is None:
         return None
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    _fixed_margins(fig, wspace=1.9, right=0.15)
     e = lc.chi1_edges
     im = axes[0].imshow(lc.hist.T, origin="lower", extent=[e[0], e[-1], e[0], e[-1]],
                         cmap="viridis")
@@ -402,7 +439,8 @@ def fig_c0_ratio(res):
     """Suppl. Fig. 5: distribution of |C0|/|C2| over the spectrogram windows."""
     sp = res.spectrograms[res.reference_s0_um]
     ratio = np.abs(sp.c0) / sp.c2
-    fig, ax = plt.subplots(figsize=(6, 3), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(6, 3))
+    _fixed_margins(fig)
     ax.hist(ratio, bins=30, density=True, color=_GREY)
     ax.axvline(np.median(ratio), color=_RED, label=f"median {np.median(ratio):.2f}")
     ax.set_xlabel("|C0| / |C2|")
@@ -417,7 +455,8 @@ def fig_power(res):
     pw = res.power
     if pw is None:
         return None
-    fig, ax = plt.subplots(figsize=(7, 3.2), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    _fixed_margins(fig)
     ax.plot(pw.s_um, pw.total_fw_per_um, color=_BLUE, label=r"total $P_\mathrm{d}$")
     ax.plot(pw.s_um, pw.normal_fw_per_um, color=_GREEN, ls="--", label="normal velocity")
     ax.plot(pw.s_um, pw.tangential_fw_per_um, color=_RED, ls="--", label="tangential velocity")
@@ -438,7 +477,8 @@ def fig_snapshots(res):
     fps = res.recording.fps
     step = max(1, int(round(0.004 * fps)))
     n = min(len(pts), int(round(1.0 / max(res.fundamental_hz, 1e-3) * fps)) + 1)
-    fig, ax = plt.subplots(figsize=(5, 5), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(5, 5))
+    _fixed_margins(fig)
     for i, t in enumerate(range(0, n, step)):
         ax.plot(pts[t, :, 0], pts[t, :, 1], color=plt.cm.viridis(i / max(n // step, 1)),
                 lw=1)
