@@ -160,7 +160,8 @@ def fig_kymograph(res):
     t = res.time_s[seg]
     s = res.kymograph.s_um
     lim = np.percentile(np.abs(c), 99) or 1.0
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True, constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    _fixed_margins(fig, bottom=0.85, wspace=0.25, right=0.95)
     for ax, data, title in ((axes[0], c, "Curvature C(s,t) (Fig. 1c, Suppl. 1a)"),
                             (axes[1], rec, f"Rebuilt from {max(res.modes.n_significant, 1)} "
                                            "significant modes (Suppl. 1b)")):
@@ -172,9 +173,9 @@ def fig_kymograph(res):
             ax.axhline(res.spectrograms[s0].s0_um, color="k", lw=0.6, ls="--",
                        label=_S0_LINES)
     axes[0].set_ylabel("arclength s (µm)")
-    fig.colorbar(im, ax=axes, label="curvature (1/µm)")
-    fig.legend(handles=axes[0].get_lines()[:1], loc="outside lower left", fontsize=7,
-               frameon=False)
+    fig.colorbar(im, ax=axes, label="curvature (1/µm)", fraction=0.03, pad=0.015)
+    fig.legend(handles=axes[0].get_lines()[:1], loc="lower left", fontsize=7,
+               frameon=False, bbox_to_anchor=(0.0, 0.0))
     return fig
 
 
@@ -344,7 +345,8 @@ def fig_rotation(res):
     if res.rotation_hz is None:
         return None
     sp = res.spectrograms[res.reference_s0_um]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), constrained_layout=True)
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6.6))
+    _fixed_margins(fig, bottom=1.0, hspace=1.45, right=0.15)
     rot = res.summary.get("rotation_hz") or {}
     band = 1.96 * res.rotation_se_hz if res.rotation_se_hz else None
     lo_hi = [np.nanmin(res.rotation_hz), np.nanmax(res.rotation_hz), 0.0]
@@ -366,7 +368,7 @@ def fig_rotation(res):
         if _visible_band(np.array([rot["mean"]]), 0.5 * (hi - lo), shown_range=shown):
             axes[0].fill_between([w0, w1], lo, hi, color="k", alpha=0.1, lw=0,
                                  label="95 % interval of the mean")
-    _legend_below(axes[0], ncol=2)
+    _legend_below(axes[0], gap_in=0.5, ncol=2)
     axes[0].axhline(0, color=_GREY, lw=0.5)
     axes[0].set_xlabel("time (s)")
     axes[0].set_ylabel("Ω (Hz, CCW +)")
@@ -390,7 +392,7 @@ def fig_rotation(res):
                       + f", φ0 = {phi0:.2f} rad", fontsize=10)
     axes[1].set_xlabel("time (s)")
     axes[1].set_ylabel("normalised (by RMS)")
-    _legend_below(axes[1], ncol=3)
+    _legend_below(axes[1], gap_in=0.5, ncol=3)
     return fig
 
 
