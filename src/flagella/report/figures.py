@@ -126,6 +126,7 @@ def _legend_above(ax, **kw):
     return ax.legend(loc="lower left", bbox_to_anchor=(0, 1.0), fontsize=7, frameon=False,
                      borderaxespad=0.2, **kw)
 
+
 def _fixed_margins(fig, *, left: float = 0.85, right: float = 0.2, bottom: float = 0.6,
                    top: float = 0.35, wspace: float = 0.0, hspace: float = 0.0) -> None:
     """Margins and the gaps between panels in inches, in place of constrained layout: the

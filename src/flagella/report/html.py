@@ -303,13 +303,14 @@ def _draw_figure(context, k: int) -> list[str] | None:
     return [p.relative_to(out).as_posix() for p in paths] + [caption]
 
 
-#: The report's slowest figures (CPU-s on 2,000 frames, 0.3–0.6 each), drawn first; the
-#: page shows every figure in :data:`~flagella.report.figures.FIGURES`' order. Drawn
-#: slowest first, the two processes that share them end within a small figure (~0.15 s)
-#: of each other rather than one waiting for the other's last large one.
-_SLOWEST_FIRST = ("limit_cycle", "modes", "rotation_by_harmonic", "second_harmonic_time",
-                  "kymograph", "correlation", "spectrogram", "steering", "rotation",
-                  "harmonics_along_s")
+#: The report's slowest figures, slowest first (0.15–0.4 CPU-s each on the benchmark's
+#: 2,000 frames; those with constrained layout cost most), drawn first; the page shows
+#: every figure in :data:`~flagella.report.figures.FIGURES`' order. Drawn slowest first,
+#: the two processes that share them end within a small figure (~0.1 s) of each other
+#: rather than one waiting for the other's last large one.
+_SLOWEST_FIRST = ("rotation_by_harmonic", "spectrogram", "steering", "harmonics_along_s",
+                  "second_harmonic_time", "correlation", "theory", "modes", "kymograph",
+                  "estimator_stability")
 
 
 def draw_order() -> list[int]:

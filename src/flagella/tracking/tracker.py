@@ -248,18 +248,15 @@ def track_video(
             f"head_side must be one of left, right, top, bottom or None, got {head_side!r}"
         )
     own = not isinstance(path_or_source, VideoSource)
+    source = None
     try:
         source = open_video(path_or_source) if own else path_or_source
-    except BaseException:
-        _discard_drawing()
-        raise
-    try:
         return _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis)
     except BaseException:
-        _discard_drawing()
+        _discard_drawing()  # a drawing process asked for is not left waiting
         raise
     finally:
-        if own:
+        if own and source is not None:
             source.close()
 
 
@@ -485,16 +482,20 @@ def _discard_drawing() -> None:
 
 
 def _hand_over_figures(result) -> None:
+    """``result``'s figures to the drawing process :func:`draw_after_tracking` asked for
+    (forked now where none was given); ``result.drawing`` holds it."""
     if not _DRAW_AFTER:
         return
     proc = _DRAW_AFTER.pop()
-    if proc is None and result.snapshots:
+    if not result.snapshots:  # nothing to draw
+        if proc is not None:
+            proc.close()
+        return
+    if proc is None:
         from flagella.tracking.figure_process import FigureProcess
 
         proc = FigureProcess(warm_up=False)
-    if proc is None:
-        return
-    if result.snapshots and proc.draw_in_memory(result):
+    if proc.draw_in_memory(result):
         result.drawing = proc
     else:
         proc.close()
