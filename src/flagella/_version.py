@@ -1,12 +1,13 @@
-"""The installed package's version (the lowest layer: any module may read it)."""
+"""The package's version (the lowest layer: any module may read it).
+
+The one place it is written: ``pyproject.toml`` reads it from here (setuptools' dynamic
+``attr``, parsed without importing), so the installed metadata and ``__version__`` cannot
+differ. A constant, not ``importlib.metadata.version``: that scans the installed
+distributions, 0.08 s at every start of the command line.
+"""
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("flagella")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0"
+__version__ = "0.1.0"
 
 __all__ = ["__version__"]

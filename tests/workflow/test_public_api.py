@@ -43,3 +43,13 @@ def test_predict_rotation_from_numbers_needs_them_all():
     with pytest.raises(flagella.ParameterError, match="give .*beat_hz"):
         flagella.predict_rotation(c1_per_um=0.1, c2_per_um=0.03, phi_rad=1.0,
                                   wavelength_um=45.0, length_um=40.0)
+
+
+def test_the_version_is_the_installed_metadata():
+    """``flagella.__version__`` (a constant in ``_version.py``) is what the installed
+    distribution says (pyproject reads it from there): the two cannot drift apart."""
+    from importlib.metadata import version
+
+    import flagella
+
+    assert flagella.__version__ == version("flagella")

@@ -341,13 +341,8 @@ def start_figures(result, out_dir: str | os.PathLike, *, figure_format: str = "p
 
     out = Path(out_dir)
     (out / "figures").mkdir(parents=True, exist_ok=True)
-    proc = FigureProcess(warm_up=False)
-    try:
-        proc.start_batch(_draw_nth, len(FIGURES), (result, out, figure_format))
-    except BaseException:
-        proc.abort()
-        raise
-    return proc
+    # forked with the batch: the result is inherited, not sent through the pipe
+    return FigureProcess.drawing_batch(_draw_nth, len(FIGURES), (result, out, figure_format))
 
 
 def _finish_figures(proc, context) -> dict:

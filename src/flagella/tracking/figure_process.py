@@ -145,13 +145,16 @@ def _take(counter) -> int:
     return k
 
 
-def _serve(conn, counter, warm: bool) -> None:  # pragma: no cover - runs in the fork
-    """The drawing process: warm up, then run each job sent until None (or EOF)."""
+def _serve(conn, counter, warm: bool, first=None) -> None:  # pragma: no cover - forked
+    """The drawing process: warm up (or run ``first``, the job it was forked with), then
+    run each job sent until None (or EOF)."""
     if warm:
         try:
             _warm_up()
         except BaseException:  # noqa: BLE001 - the drawing itself will report it
             pass
+    if first is not None:
+        _run_job(conn, counter, first)
     while True:
         try:
             job = conn.recv()
@@ -159,19 +162,25 @@ def _serve(conn, counter, warm: bool) -> None:  # pragma: no cover - runs in the
             return
         if job is None:
             return
+        _run_job(conn, counter, job)
+
+
+def _run_job(conn, counter, job) -> None:  # pragma: no cover - runs in the fork
+    """Run one job (a batch, a drawing into memory or a contact sheet into its file) and
+    send back its answer, or the exception it raised."""
+    try:
+        if job[0] == "batch":
+            _run_batch(conn, counter, *job[1:])
+        elif job[0] == "images":
+            conn.send(_draw_images(job[1:]))
+        else:
+            _draw(job[1:])
+            conn.send(None)
+    except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
         try:
-            if job[0] == "batch":
-                _run_batch(conn, counter, *job[1:])
-            elif job[0] == "images":
-                conn.send(_draw_images(job[1:]))
-            else:
-                _draw(job[1:])
-                conn.send(None)
-        except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
-            try:
-                conn.send(exc)
-            except Exception:  # noqa: BLE001 - an exception that does not pickle
-                conn.send(RuntimeError(f"{type(exc).__name__}: {exc}"))
+            conn.send(exc)
+        except Exception:  # noqa: BLE001 - an exception that does not pickle
+            conn.send(RuntimeError(f"{type(exc).__name__}: {exc}"))
 
 
 def _can_fork() -> bool:
@@ -203,9 +212,13 @@ class FigureProcess:
     fork : bool
         False: no second process, everything drawn here (for a caller whose other core
         is busy drawing already, as ``analyze``'s while the report's figures are drawn).
+
+    :meth:`drawing_images` and :meth:`drawing_batch` fork a process that starts on its
+    work at once, with the data it draws inherited by the fork rather than sent through
+    the pipe (the overlay GIF's 50 frames are 26 MB).
     """
 
-    def __init__(self, *, warm_up: bool = True, fork: bool = True) -> None:
+    def __init__(self, *, warm_up: bool = True, fork: bool = True, _job=None) -> None:
         self.proc = None
         self.conn = None
         self._pending: str | None = None  # "sheet" or "images" handed over
@@ -218,10 +231,33 @@ class FigureProcess:
             ctx = mp.get_context("fork")
             self._counter = ctx.Value("q", 0)
             self.conn, child = ctx.Pipe(duplex=True)
-            self.proc = ctx.Process(target=_serve, args=(child, self._counter, warm_up),
+            self.proc = ctx.Process(target=_serve,
+                                    args=(child, self._counter, warm_up, _job),
                                     daemon=True, name="flagella-figures")
             self.proc.start()
             child.close()
+
+    @classmethod
+    def drawing_images(cls, result) -> FigureProcess | None:
+        """A process forked now to draw ``result``'s contact sheet and overlay GIF into
+        memory (as :meth:`draw_in_memory`, the data inherited, not sent);
+        :meth:`drawn_images` returns them. None where this process cannot fork."""
+        if not _can_fork():
+            return None
+        proc = cls(warm_up=False, _job=("images", FigureInput.of(result)))
+        proc._pending = "images"
+        return proc
+
+    @classmethod
+    def drawing_batch(cls, fn, n: int, context) -> FigureProcess:
+        """A process forked now on a batch (as :meth:`start_batch`, ``fn`` and ``context``
+        inherited, not sent); where this process cannot fork, the whole batch is left to
+        :meth:`take` here."""
+        job = ("batch", fn, int(n), context)
+        proc = cls(warm_up=False, _job=job if _can_fork() else None)
+        proc._batch = job[1:]
+        proc._local = not proc._alive()
+        return proc
 
     def _alive(self) -> bool:
         return self.proc is not None and self.proc.is_alive()

@@ -289,14 +289,14 @@ def track_frames(
                        head_side=head_side, params=params, progress=progress, y_axis=y_axis)
 
 
-def _preload(names=("pandas", "h5netcdf")):
+def _preload():
     """In a thread: numba's set-up (:func:`~flagella.tracking.background.warm_kernels`),
     needed first, while this thread reads and sorts the sampled frames (NumPy, without
-    the GIL); then what the end of tracking needs (the quality table, the netCDF writer),
-    while the background model's compiled kernels release the GIL: off the start-up's
-    critical path (0.4 s of numba's set-up, 0.3 s of imports). Returns the thread (joined
-    before worker processes are forked: a fork while a thread imports may copy its
-    locks held)."""
+    the GIL). Returns the thread (joined before worker processes are forked: a fork while
+    a thread imports may copy its locks held). What the end of tracking imports (the
+    quality table's pandas, the netCDF writer) is left to the workers' time
+    (:data:`_AT_THE_END`): imported here, beside the background model, it held the GIL
+    the model's Python needs and started the workers 0.19 s later (median of 8 runs)."""
     from flagella.tracking.background import warm_kernels
 
     def run():
@@ -304,9 +304,13 @@ def _preload(names=("pandas", "h5netcdf")):
             warm_kernels()
         except Exception:  # noqa: BLE001 - loaded (and reported) again where used
             pass
-        _import_quietly(names)
 
     return _started_thread(run, "flagella-preload")
+
+
+#: What the end of tracking imports (the quality table, the netCDF writer): imported
+#: while the workers track (:func:`preload_while_tracking`).
+_AT_THE_END = ("pandas", "h5netcdf")
 
 
 def _import_quietly(names) -> None:
@@ -352,7 +356,8 @@ def _import_in_thread(names: list[str]):
 
 def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis):
     preload = _preload()
-    then = list(_WHILE_TRACKING)  # imported while the workers track (if there are any)
+    # imported while the workers track (if there are any)
+    then = [*_WHILE_TRACKING, *(m for m in _AT_THE_END if m not in _WHILE_TRACKING)]
     _WHILE_TRACKING.clear()
     p, f = _resolve(source, pixel_size_um, fps)
     n = source.n_frames
@@ -491,11 +496,11 @@ def _hand_over_figures(result) -> None:
         if proc is not None:
             proc.close()
         return
-    if proc is None:
+    if proc is None:  # forked now, with the result: the fork inherits what it draws
         from flagella.tracking.figure_process import FigureProcess
 
-        proc = FigureProcess(warm_up=False)
-    if proc.draw_in_memory(result):
+        result.drawing = FigureProcess.drawing_images(result)
+    elif proc.draw_in_memory(result):
         result.drawing = proc
     else:
         proc.close()
@@ -631,7 +636,7 @@ def _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px, 
                   np.median([r.head.semi_major_px for r in results if r.tracked])) * p
         tether, _ = estimate_tether(head, axis, default_offset_um=float(offset))
         tether_method = "least squares (head centres and axes)"
-    import pandas as pd  # imported meanwhile (_preload)
+    import pandas as pd  # imported meanwhile (_AT_THE_END)
 
     q = pd.DataFrame({
         "frame": np.arange(n),
