@@ -13,9 +13,11 @@ frame count and the renderer's source, so that repeated runs and ``run.py --agai
 track the same file. The package's bytecode is written first (``compileall``, as an installed
 wheel has it: this machine sets ``PYTHONDONTWRITEBYTECODE``, so an editable checkout would
 otherwise compile its source in every command). Every command is run as a fresh process,
-timed from its start to its exit (wall; CPU of the process and its children; peak memory
-summed over the process and its children, sampled every 50 ms, as PSS — shared pages split
-between the processes sharing them — and RSS), one after the other in this run:
+timed from its start to its exit (wall; CPU of the process and its children), one after
+the other in this run; then run once more for its peak memory, summed over the process
+and its children, sampled every 50 ms, as PSS — shared pages split between the processes
+sharing them — and RSS (not in the timed runs: the sampling itself takes a core's
+seventh):
 
 * ``naive``: ``python benchmarks/naive_skeletonizer.py VIDEO --out D``;
 * ``track``: ``python -m flagella track VIDEO --out D --quiet`` (its defaults);
@@ -142,28 +144,36 @@ def _tree_memory(proc) -> tuple[int, int]:
     return rss, pss
 
 
-def run_timed(cmd: list[str], *, env: dict | None = None) -> dict:
-    """Run ``cmd``; wall s, CPU s (it and its children), peak summed RSS (MB), stdout."""
+def run_timed(cmd: list[str], *, env: dict | None = None, memory: bool = False) -> dict:
+    """Run ``cmd``; wall s, CPU s (it and its children), stdout, and with ``memory`` its
+    peak summed RSS and PSS (MB; else NaN). The memory is sampled every 50 ms from
+    ``/proc``: the kernel walks every page of every process for PSS, about 1 CPU-s in a
+    7-s ``analyze`` of five processes on this 2-core machine, so a timed run is not
+    sampled (the sampling slowed ``analyze`` by ~0.5 s, and the multi-process commands
+    more than the naive baseline's one process)."""
     import psutil
 
     t0 = time.perf_counter()
     before = os.times()
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
-    ps = psutil.Process(p.pid)
     peak = peak_pss = 0
-    while p.poll() is None:
-        rss, pss = _tree_memory(ps)
-        peak, peak_pss = max(peak, rss), max(peak_pss, pss)
-        time.sleep(0.05)
+    if memory:
+        ps = psutil.Process(p.pid)
+        while p.poll() is None:
+            rss, pss = _tree_memory(ps)
+            peak, peak_pss = max(peak, rss), max(peak_pss, pss)
+            time.sleep(0.05)
+    out, err = p.communicate()
     wall = time.perf_counter() - t0
     after = os.times()
-    out, err = p.communicate()
     if p.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}):\n{err.decode()[-3000:]}")
     cpu = (after.children_user - before.children_user
            + after.children_system - before.children_system)
-    return {"wall_s": wall, "cpu_s": cpu, "peak_rss_mb": peak / 2**20,
-            "peak_pss_mb": peak_pss / 2**20, "stdout": out.decode()}
+    nan = float("nan")
+    return {"wall_s": wall, "cpu_s": cpu,
+            "peak_rss_mb": peak / 2**20 if memory else nan,
+            "peak_pss_mb": peak_pss / 2**20 if memory else nan, "stdout": out.decode()}
 
 
 def _rms_error(mid_um, truth_um, origin, step=10) -> float:
@@ -257,6 +267,10 @@ def end_to_end(video: Path, n: int, tmp: Path, repeat: int) -> dict:
             r = run_timed(cmd)
             if name not in best or r["wall_s"] < best[name]["wall_s"]:
                 best[name] = r
+    for name, cmd in cmds.items():  # the peak memory: a run of its own, sampled
+        shutil.rmtree(tmp / name, ignore_errors=True)
+        m = run_timed(cmd, memory=True)
+        best[name].update(peak_rss_mb=m["peak_rss_mb"], peak_pss_mb=m["peak_pss_mb"])
     out: dict = {}
     for name, r in best.items():
         print(_line(name, r, n), flush=True)
@@ -310,7 +324,7 @@ def main() -> dict:
         long_n = int(os.environ.get("FLAGELLA_BENCH_LONG", "0"))
         if long_n:
             long_video = recording(long_n)
-            r = run_timed(_commands(long_video, tmp)["track"])
+            r = run_timed(_commands(long_video, tmp)["track"], memory=True)
             print(_line(f"track {long_n}", r, long_n), flush=True)
             print(f"peak memory (PSS / RSS summed over the processes): "
                   f"{out['track']['peak_pss_mb']:.0f} / {out['track']['peak_rss_mb']:.0f} MB "
