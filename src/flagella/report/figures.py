@@ -131,7 +131,9 @@ def _fixed_margins(fig, *, left: float = 0.85, right: float = 0.2, bottom: float
                    top: float = 0.35, wspace: float = 0.0, hspace: float = 0.0) -> None:
     """Margins and the gaps between panels in inches, in place of constrained layout: the
     layout measured every tick label twice per figure, half of a figure's drawing time
-    (issue 23). Defaults fit one panel with tick labels and an axis label on the left and
+    (issue 23). Every report figure but the stimulus comparison is laid out so; where a
+    margin holds words whose width follows the data (the theory figure's labels),
+    :func:`_text_width_in` measures them. Defaults fit one panel with tick labels and an axis label on the left and
     at the bottom and a title on top; ``wspace``/``hspace``: the gaps between the columns /
     rows of the figure's grid of panels. ``tests/report/test_figures_journal.py`` checks
     the figures drawn this way for clipped and overlapping text and for legends over the
@@ -146,6 +148,18 @@ def _fixed_margins(fig, *, left: float = 0.85, right: float = 0.2, bottom: float
 
 
 _BLUE, _RED, _GREEN, _GREY = "#1f77b4", "#d62728", "#2ca02c", "#7f7f7f"
+
+
+def _text_width_in(fig, texts, *, fontsize: float) -> float:
+    """The widest of ``texts`` (one line each) in inches, at ``fontsize`` points in the
+    default font, measured by ``fig``'s renderer (its text metrics are then cached for the
+    drawing): margins for tick labels that are words, whose width follows the data."""
+    from matplotlib.font_manager import FontProperties
+
+    r = fig.canvas.get_renderer()
+    fp = FontProperties(size=fontsize)
+    return max(r.get_text_width_height_descent(t, fp, ismath=False)[0]
+               for t in texts) / fig.dpi
 
 
 def _segment(res, seconds: float) -> slice:
@@ -233,14 +247,20 @@ def _unique_entries(ax) -> tuple[list, list]:
 def fig_spectrogram(res):
     """Suppl. Fig. 3: spectrogram at the reference arclength, with the rotation below."""
     sp = res.spectrograms[res.reference_s0_um]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True, constrained_layout=True,
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True,
                              gridspec_kw={"height_ratios": [2, 1]})
+    # on the right the colour bar of the upper panel (both panels keep one width), at the
+    # foot the legend of its lines
+    _fixed_margins(fig, left=1.0, right=1.2, bottom=0.8, top=0.35, hspace=0.2)
     fmax = min(sp.freq_hz[-1], 4.5 * res.fundamental_hz)
     keep = sp.freq_hz <= fmax
     im = axes[0].imshow(np.log10(sp.power[:, keep].T + 1e-6), aspect="auto", origin="lower",
                         extent=[sp.time_s[0], sp.time_s[-1], 0, sp.freq_hz[keep][-1]],
                         cmap="magma", vmin=-4, vmax=0)
-    fig.colorbar(im, ax=axes[0], label="log10 power (normalised)")
+    w, _ = fig.get_size_inches()
+    box = axes[0].get_position()
+    cax = fig.add_axes((box.x1 + 0.15 / w, box.y0, 0.15 / w, box.height))
+    fig.colorbar(im, cax=cax, label="log10 power (normalised)")
     # cyan: seen on the dark background and on the bright bands alike
     axes[0].plot(sp.time_s, sp.fundamental_hz, color="c", lw=0.8,
                  label="fundamental ω0/2π of each window")
@@ -256,7 +276,7 @@ def fig_spectrogram(res):
         axes[1].plot(sp.time_s, sp.c2, color=_RED)
         axes[1].set_ylabel("C2 (1/µm)")
     axes[1].set_xlabel("time (s)")
-    fig.legend(handles=axes[0].get_lines(), loc="outside lower center", fontsize=7,
+    fig.legend(handles=axes[0].get_lines(), loc="lower center", fontsize=7,
                frameon=False, ncol=2)
     return fig
 
@@ -401,7 +421,8 @@ def fig_correlation(res):
     """Suppl. Fig. 4: Ω/ω0 against C2 sin(φ + φ0) at each s0, and R(φ0)."""
     if res.correlation is None:
         return None
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    _fixed_margins(fig, left=1.0, right=0.15, bottom=1.1, top=0.5, wspace=1.0)
     phi0 = res.correlation.phi0_rad
     for col, (s0, sp) in zip((_BLUE, _RED, _GREEN), res.spectrograms.items(), strict=False):
         om = np.interp(sp.time_s, res.time_s, res.rotation_hz) / sp.fundamental_hz
@@ -412,7 +433,7 @@ def fig_correlation(res):
     axes[0].set_ylabel("Ω/ω0")
     _few_ticks(axes[0].xaxis)
     _few_ticks(axes[0].yaxis)
-    _legend_below(axes[0], ncol=2)
+    _legend_below(axes[0], gap_in=0.5, ncol=2)
     cor = res.summary.get("correlation") or {}
     rc = cor.get("R_centred")
     axes[0].set_title("R (eq. 6) at two arclengths, φ0 from the reference (Suppl. Fig. 4)"
@@ -431,7 +452,7 @@ def fig_correlation(res):
     if cor.get("R_constant_rotation") is not None:  # a point at φ0: never under the 95 % line
         axes[1].plot([phi0], [cor["R_constant_rotation"]], "D", color=_BLUE, ms=5,
                      label=f"a constant rotation, at φ0: R = {cor['R_constant_rotation']:.2f}")
-    _legend_below(axes[1], ncol=2)
+    _legend_below(axes[1], gap_in=0.5, ncol=2)
     axes[1].set_xlabel("φ0 (rad)")
     axes[1].set_ylabel("R(φ0)")
     axes[1].set_title(f"Choice of φ0: R = {res.correlation.R:.2f}, {note}", fontsize=9)
@@ -587,7 +608,11 @@ def fig_theory(res):
     values = [rot["mean"]] + [pred[k] for k in keys]
     colours = [_BLUE] + [_GREEN if k == rec else _GREY for k in keys]
     lim = _axis_limit(values)
-    fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(labels) + 1.4), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(labels) + 1.4))
+    # the labels' own width on the left (up to 4.8 in: the longest prediction recommended)
+    # on top the title and (vector files) the panel letter, 4 % of the panel above it
+    _fixed_margins(fig, left=_text_width_in(fig, labels, fontsize=8) + 0.2, right=0.2,
+                   bottom=0.55, top=0.5)
     y = np.arange(len(labels))[::-1]
     shown = np.clip(values, -lim, lim)
     ax.barh(y, shown, color=colours)
@@ -614,15 +639,23 @@ def fig_second_harmonic_time(res):
     """C2(t) and φ(t) per window with 95 % bands (noise), and Ω(t) with its band."""
     sp = res.spectrograms[res.reference_s0_um]
     n = 3 if res.rotation_hz is not None else 2
-    fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n), sharex=True)
+    # room above the first panel and between the panels for the legends over them
+    _fixed_margins(fig, left=1.0, right=0.15, bottom=0.55, top=0.6, hspace=0.4)
     sh = res.summary["second_harmonic"]
-    axes[0].plot(sp.time_s, sp.c2, color=_RED, lw=1)
-    if sp.c2_se is not None:
+    lo, hi = sh["ci95_per_um"]
+    shown = float(np.ptp([np.nanmin(sp.c2), np.nanmax(sp.c2), lo, hi,
+                          sh["noise_floor_per_um"]]))
+    # a band thinner than the line is not drawn; the line's entry says so (as fig_rotation)
+    thin = sp.c2_se is not None and not _visible_band(sp.c2, 1.96 * sp.c2_se,
+                                                      shown_range=shown)
+    axes[0].plot(sp.time_s, sp.c2, color=_RED, lw=1, label="C2 per window" + (
+        " (its 95 % band is thinner than the line)" if thin else ""))
+    if sp.c2_se is not None and not thin:
         axes[0].fill_between(sp.time_s, np.maximum(sp.c2 - 1.96 * sp.c2_se, 0),
                              sp.c2 + 1.96 * sp.c2_se, color=_RED, alpha=0.25, lw=0,
                              label="95 % band per window")
     axes[0].axhline(sh["amplitude_per_um"], color="k", lw=0.8, label="recording C2")
-    lo, hi = sh["ci95_per_um"]
     axes[0].axhspan(lo, hi, color="k", alpha=0.1, label="its 95 % interval")
     axes[0].axhline(sh["noise_floor_per_um"], color=_GREY, ls=":", label="noise floor")
     axes[0].set_ylabel("C2 (1/µm)")
@@ -656,7 +689,8 @@ def fig_harmonics_along_s(res):
     pr = res.profile
     if pr is None:
         return None
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    _fixed_margins(fig, left=0.75, right=0.15, bottom=1.1, top=0.5, wspace=0.8)
     s = pr.s_um
     for y, ci, col, lab in ((pr.c1_per_um, pr.c1_ci95_per_um, _BLUE, "C1"),
                             (pr.c2_per_um, pr.c2_ci95_per_um, _RED, "C2")):
@@ -666,7 +700,7 @@ def fig_harmonics_along_s(res):
     axes[0].plot(s, pr.noise_floor_per_um, color=_GREY, ls=":", label="noise floor (C2)")
     axes[0].set_xlabel("s (µm)")
     axes[0].set_ylabel("amplitude (1/µm)")
-    _legend_below(axes[0], ncol=3)
+    _legend_below(axes[0], gap_in=0.5, ncol=3)
 
     def lam(v, ci):
         if v is None:
@@ -686,7 +720,7 @@ def fig_harmonics_along_s(res):
     axes[1].set_ylabel("φ(s) = local phase + k1·s (rad)")
     axes[1].set_title("Second-harmonic phase along s (eq. 5's single k: constant φ)",
                       fontsize=9)
-    _legend_below(axes[1], ncol=2)
+    _legend_below(axes[1], gap_in=0.5, ncol=2)
     return fig
 
 
@@ -700,8 +734,8 @@ def fig_estimator_stability(res):
     if not st:
         return None
     fig, (ax, side) = plt.subplots(1, 2, figsize=(7.5, 3.6), sharey=True,
-                                   constrained_layout=True,
                                    gridspec_kw={"width_ratios": [4, 1]})
+    _fixed_margins(fig, left=0.85, right=0.15, bottom=1.1, top=0.35, wspace=0.2)
     ax.plot(st["n_modes"], st["c2_modes_per_um"], "o-", color=_RED, ms=4,
             label="from the first n modes")
     n_sig = res.modes.n_significant
@@ -712,7 +746,7 @@ def fig_estimator_stability(res):
     ax.set_ylabel("noise-corrected C2 (1/µm)")
     ax.set_title(f"Stability of C2 at s0 = {res.reference_s0_um:g} µm against the estimator",
                  fontsize=10)
-    _legend_below(ax, ncol=2)
+    _legend_below(ax, gap_in=0.5, ncol=2)
     side.plot([0], [st["c2_raw_per_um"]], "s", color="k", ms=6)
     side.plot([1], [st["c2_smoothed_per_um"]], "o", color=_BLUE, ms=6)
     side.set_xlim(-0.6, 1.6)
@@ -731,7 +765,8 @@ def fig_rotation_by_harmonic(res):
         return None
     segs = a.segments
     n = 3 if segs else 2
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), constrained_layout=True)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6))
+    _fixed_margins(fig, left=1.0, right=0.15, bottom=0.55, top=0.35, wspace=1.0)
     keys = list(a.rotation_hz)
     vals = np.array([a.rotation_hz[k] for k in keys])
     err = np.array([[v - (a.ci95_hz[k] or [v, v])[0], (a.ci95_hz[k] or [v, v])[1] - v]
@@ -781,7 +816,9 @@ def fig_steering(res):
     from flagella.analysis.steering import DRIVER_LABELS
 
     t = st.windows.time_s
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 5.6), sharex=True, constrained_layout=True)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 5.6), sharex=True)
+    # the legends right of the panels: the drivers' names and r, p in a fixed format
+    _fixed_margins(fig, left=0.85, right=3.75, bottom=0.55, top=0.35, hspace=0.25)
     a1.errorbar(t, st.rotation_hz, yerr=1.96 * st.rotation_se_hz, color="k", marker="o",
                 ms=3, lw=1, capsize=2, label="measured Ω (95 % band)")
     colours = {"mean_curvature": _GREEN, "junction_angle": "#9467bd",

@@ -303,14 +303,14 @@ def _draw_figure(context, k: int) -> list[str] | None:
     return [p.relative_to(out).as_posix() for p in paths] + [caption]
 
 
-#: The report's slowest figures, slowest first (0.15–0.4 CPU-s each on the benchmark's
-#: 2,000 frames; those with constrained layout cost most), drawn first; the page shows
-#: every figure in :data:`~flagella.report.figures.FIGURES`' order. Drawn slowest first,
-#: the two processes that share them end within a small figure (~0.1 s) of each other
-#: rather than one waiting for the other's last large one.
-_SLOWEST_FIRST = ("rotation_by_harmonic", "spectrogram", "steering", "harmonics_along_s",
-                  "second_harmonic_time", "correlation", "theory", "modes", "kymograph",
-                  "estimator_stability")
+#: The report's slowest figures, slowest first (0.15–0.22 CPU-s each on the benchmark's
+#: 2,000 frames, best of three), drawn first; the page shows every figure in
+#: :data:`~flagella.report.figures.FIGURES`' order. Drawn slowest first, the two processes
+#: that share them end within a small figure (~0.1 s) of each other rather than one
+#: waiting for the other's last large one.
+_SLOWEST_FIRST = ("rotation_by_harmonic", "steering", "kymograph", "modes",
+                  "second_harmonic_time", "limit_cycle", "harmonics_along_s", "rotation",
+                  "correlation", "spectrogram", "theory")
 
 
 def draw_order() -> list[int]:
