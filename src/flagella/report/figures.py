@@ -133,12 +133,13 @@ def _fixed_margins(fig, *, left: float = 0.85, right: float = 0.2, bottom: float
     layout measured every tick label twice per figure, half of a figure's drawing time
     (issue 23). Every report figure but the stimulus comparison is laid out so; where a
     margin holds words whose width follows the data (the theory figure's labels),
-    :func:`_text_width_in` measures them. Defaults fit one panel with tick labels and an axis label on the left and
-    at the bottom and a title on top; ``wspace``/``hspace``: the gaps between the columns /
-    rows of the figure's grid of panels. ``tests/report/test_figures_journal.py`` checks
-    the figures drawn this way for clipped and overlapping text and for legends over the
-    data, on the demo and on the real cell. Call it before adding colour bars (which take
-    their room from the panels as placed here)."""
+    :func:`_text_width_in` measures them. Defaults fit one panel with tick labels and an
+    axis label on the left and at the bottom and a title on top; ``wspace``/``hspace``:
+    the gaps between the columns / rows of the figure's grid of panels.
+    ``tests/report/test_figures_journal.py`` checks the figures drawn this way for clipped
+    and overlapping text and for legends over the data, on the demo and on the real cell.
+    Call it before adding colour bars (which take their room from the panels as placed
+    here)."""
     w, h = fig.get_size_inches()
     nrows, ncols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
     aw = (w - left - right - (ncols - 1) * wspace) / ncols  # a panel's mean width
