@@ -149,8 +149,9 @@ def run_timed(cmd: list[str], *, env: dict | None = None, memory: bool = False) 
     peak summed RSS and PSS (MB; else NaN). The memory is sampled every 50 ms from
     ``/proc``: the kernel walks every page of every process for PSS, about 1 CPU-s in a
     7-s ``analyze`` of five processes on this 2-core machine, so a timed run is not
-    sampled (the sampling slowed ``analyze`` by ~0.5 s, and the multi-process commands
-    more than the naive baseline's one process)."""
+    sampled (the sampling slowed ``analyze`` by ~0.4 s, best of four alternated runs 5.54
+    against 5.91 s, and the multi-process commands more than the naive baseline's one
+    process)."""
     import psutil
 
     t0 = time.perf_counter()
