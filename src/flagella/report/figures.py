@@ -767,7 +767,8 @@ def fig_rotation_by_harmonic(res):
     segs = a.segments
     n = 3 if segs else 2
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6))
-    _fixed_margins(fig, left=1.0, right=0.15, bottom=0.55, top=0.35, wspace=1.0)
+    # the legends under the panels: inside, "best" could still sit on a bar
+    _fixed_margins(fig, left=1.0, right=0.15, bottom=0.95, top=0.35, wspace=1.0)
     keys = list(a.rotation_hz)
     vals = np.array([a.rotation_hz[k] for k in keys])
     err = np.array([[v - (a.ci95_hz[k] or [v, v])[0], (a.ci95_hz[k] or [v, v])[1] - v]
@@ -781,7 +782,7 @@ def fig_rotation_by_harmonic(res):
     if bal is not None:
         ax.axvline(bal, color="k", ls="--", lw=0.8,
                    label=f"balance on the tracked shapes {bal:+.3f} Hz")
-        ax.legend(fontsize=7, loc="best")
+        _legend_below(ax, gap_in=0.5)
     ax.axvline(0, color="k", lw=0.5)
     ax.set_yticks(y, [f"bands {k}" for k in keys], fontsize=8)
     ax.set_xlabel("Ω of the rebuilt shapes (Hz, CCW +)")
@@ -804,7 +805,7 @@ def fig_rotation_by_harmonic(res):
         ax.set_xticks(x, [f"{g['start_s']:.1f}–{g['end_s']:.1f} s" for g in segs], fontsize=8)
         ax.set_ylabel("Ω of the rebuilt shapes (Hz)")
         ax.set_title("the split over the recording", fontsize=9)
-        ax.legend(fontsize=7)
+        _legend_below(ax, gap_in=0.5)  # one column: two wide entries fit the panel
     return fig
 
 
