@@ -196,10 +196,11 @@ class FigureProcess:
 
     * the tracking's figures: :meth:`draw` hands it a result's contact sheet (the GIF is
       drawn here), :meth:`wait` waits for it;
-    * a batch of figures both processes draw (a report's): :meth:`start_batch` sends
-      ``fn`` and its ``context`` once; both processes then take the next item from a
-      counter they share (:meth:`take` here) until none is left, so that they end together
-      whatever each figure costs; :meth:`finish_batch` returns every item's result.
+    * a batch of figures both processes draw (a report's): :meth:`drawing_batch` forks
+      the process with ``fn`` and its ``context``; both processes then take the next item
+      from a counter they share (:meth:`take` here) until none is left, so that they end
+      together whatever each figure costs; :meth:`finish_batch` returns every item's
+      result.
 
     :meth:`close` (or ``with``) ends it.
 
@@ -250,9 +251,10 @@ class FigureProcess:
 
     @classmethod
     def drawing_batch(cls, fn, n: int, context) -> FigureProcess:
-        """A process forked now on a batch (as :meth:`start_batch`, ``fn`` and ``context``
-        inherited, not sent); where this process cannot fork, the whole batch is left to
-        :meth:`take` here."""
+        """A process forked now on a batch of ``n`` items ``fn(context, k)``, ``fn`` and
+        ``context`` inherited by the fork (not sent); draw this process's share with
+        :meth:`take`, then :meth:`finish_batch`. Where this process cannot fork, the whole
+        batch is left to :meth:`take` here."""
         job = ("batch", fn, int(n), context)
         proc = cls(warm_up=False, _job=job if _can_fork() else None)
         proc._batch = job[1:]
@@ -319,18 +321,6 @@ class FigureProcess:
         return msg
 
     # -------------------------------------------------------------- batches
-    def start_batch(self, fn, n: int, context) -> None:
-        """Start a batch of ``n`` items ``fn(context, k)`` (``fn`` a module-level function,
-        ``context`` picklable: sent once). Draw this process's share with :meth:`take`."""
-        if self._pending or self._batch is not None:
-            raise RuntimeError("the drawing process is busy: wait for its work first")
-        self._batch = (fn, int(n), context)
-        self._local = not self._alive()
-        self._next = 0
-        if not self._local:
-            self._counter.value = 0
-            self.conn.send(("batch", fn, int(n), context))
-
     def take(self):
         """The indices of the current batch left for this process, one at a time (each
         item is drawn by exactly one of the two)."""
@@ -355,23 +345,6 @@ class FigureProcess:
         finally:
             self._batch = None
         return out
-
-    def map(self, fn, n: int, context) -> dict:
-        """Run a whole batch, this process drawing its share: ``{k: fn(context, k)}``."""
-        self.start_batch(fn, n, context)
-        mine = {}
-        try:
-            for k in self.take():
-                mine[k] = fn(context, k)
-        except BaseException:
-            if not self._local and self._batch is not None:
-                try:
-                    self._receive()  # let the drawing process finish its share first
-                except BaseException:  # noqa: BLE001 - the first error is the one raised
-                    pass
-                self._batch = None
-            raise
-        return self.finish_batch(mine)
 
     def abort(self) -> None:
         """End the drawing process now, whatever it is drawing (after an error here: the

@@ -289,13 +289,13 @@ def track_frames(
                        head_side=head_side, params=params, progress=progress, y_axis=y_axis)
 
 
-def _preload():
+def _preload(names=()):
     """In a thread: numba's set-up (:func:`~flagella.tracking.background.warm_kernels`),
     needed first, while this thread reads and sorts the sampled frames (NumPy, without
-    the GIL). Returns the thread (joined before worker processes are forked: a fork while
-    a thread imports may copy its locks held). What the end of tracking imports (the
-    quality table's pandas, the netCDF writer) is left to the workers' time
-    (:data:`_AT_THE_END`): imported here, beside the background model, it held the GIL
+    the GIL), then ``names`` imported. Returns the thread (joined before worker processes
+    are forked: a fork while a thread imports may copy its locks held). With worker
+    processes, what the end of tracking imports (:data:`_AT_THE_END`) is left to the
+    workers' time instead: imported here, beside the background model, it held the GIL
     the model's Python needs and started the workers 0.19 s later (median of 8 runs)."""
     from flagella.tracking.background import warm_kernels
 
@@ -304,12 +304,13 @@ def _preload():
             warm_kernels()
         except Exception:  # noqa: BLE001 - loaded (and reported) again where used
             pass
+        _import_quietly(names)
 
     return _started_thread(run, "flagella-preload")
 
 
 #: What the end of tracking imports (the quality table, the netCDF writer): imported
-#: while the workers track (:func:`preload_while_tracking`).
+#: while the workers track, or by :func:`_preload` where one process tracks.
 _AT_THE_END = ("pandas", "h5netcdf")
 
 
@@ -354,9 +355,24 @@ def _import_in_thread(names: list[str]):
     return _started_thread(lambda: _import_quietly(names), "flagella-preload-next")
 
 
+def _workers(source, params) -> int:
+    """The processes that track ``source``: 1 where the frames run through one tracker (a
+    free swimmer's identity runs through them in order; a recording shorter than two
+    chunks; in-memory frames where forking is unsafe), else ``params``' workers."""
+    if params.free_swimmer or source.n_frames < 2 * params.chunk_frames:
+        return 1
+    workers = params.resolved_workers()
+    if (params.n_workers is None and workers > 1 and not fork_is_safe()
+            and (source.path is None or isinstance(source, ArraySource))):
+        return 1  # in-memory frames reach workers only by fork
+    return workers
+
+
 def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_axis):
-    preload = _preload()
-    # imported while the workers track (if there are any)
+    workers = _workers(source, params)
+    # what the end of tracking imports: while the workers track, or (one process: no
+    # workers' time) in the start-up's thread
+    preload = _preload(() if workers > 1 else _AT_THE_END)
     then = [*_WHILE_TRACKING, *(m for m in _AT_THE_END if m not in _WHILE_TRACKING)]
     _WHILE_TRACKING.clear()
     p, f = _resolve(source, pixel_size_um, fps)
@@ -426,13 +442,8 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     results: list[FrameResult] = []
     snaps: dict[int, np.ndarray] = {}
     bar = _progress_bar(n, progress, name)
-    # a free swimmer's identity runs through the frames in order: one process
-    workers = 1 if params.free_swimmer else params.resolved_workers()
-    if (params.n_workers is None and workers > 1 and not fork_is_safe()
-            and (source.path is None or isinstance(source, ArraySource))):
-        workers = 1  # in-memory frames reach workers only by fork
     try:
-        if workers <= 1 or n < 2 * params.chunk_frames:
+        if workers <= 1:
             tracker = FrameTracker(bg, params, p, shape, head_side=head_side,
                                    neck_radius_px=neck_px, expected_area_px=exp_area,
                                    expected_length_px=exp_len, head_axes_px=axes_px,
@@ -454,6 +465,7 @@ def _track(source, pixel_size_um, fps, invert, head_side, params, progress, y_ax
     finally:
         if bar is not None:
             bar.close()
+    preload.join()  # its imports done before the drawing process is forked
     result = _assemble(results, snaps, source, bg, params, p, f, invert, shape, neck_px,
                        y_axis)
     _hand_over_figures(result)
